@@ -1,0 +1,207 @@
+"""The ``cosserat`` command: list, run, paper.
+
+Exit status: 0 success, 2 bad input (one line on stderr naming the parameter, the
+value and what would be valid), 3 solver failure (where, when and why).
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import math
+import sys
+from pathlib import Path
+
+from . import registry
+from .errors import InputError, SolverError
+from .problem import Problem, jsonable
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2, no usage dump
+        raise InputError("arguments", " ".join(sys.argv[1:]), f"valid arguments ({message}); see cosserat --help")
+
+
+def parse_value(text: str):
+    """A ``--set`` value: a Python literal, ``nan``/``inf`` as floats, else the bare word as a string."""
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        pass
+    try:
+        return float(text)  # nan, inf: kept as floats so that the finiteness check names them
+    except ValueError:
+        return text
+
+
+def parse_settings(pairs) -> dict:
+    out = {}
+    for pair in pairs or []:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise InputError("--set", pair, "KEY=VALUE")
+        out[key.strip()] = parse_value(value.strip())
+    return out
+
+
+def load_problem(spec: str):
+    """A problem class from a registered name or ``path/to/file.py:ClassName``."""
+    if ":" in spec and spec.split(":", 1)[0].endswith(".py"):
+        import importlib.util
+
+        path, cls_name = spec.split(":", 1)
+        file = Path(path)
+        if not file.is_file():
+            raise InputError("problem", spec, "an existing file path/to/file.py:ClassName")
+        module_spec = importlib.util.spec_from_file_location(file.stem, file)
+        module = importlib.util.module_from_spec(module_spec)
+        try:
+            module_spec.loader.exec_module(module)
+        except Exception as exc:  # noqa: BLE001 - user code: report, don't crash
+            raise InputError("problem", spec, f"a file that imports cleanly ({type(exc).__name__}: {exc})") from None
+        cls = getattr(module, cls_name, None)
+        if not (isinstance(cls, type) and issubclass(cls, Problem)):
+            raise InputError("problem", spec, f"a Problem subclass named {cls_name} in {path}")
+        return cls
+    return registry.problems.get(spec)
+
+
+def make_problem(spec: str, settings: dict):
+    cls = load_problem(spec)
+    names = cls.fields()
+    for key, value in settings.items():
+        if key not in names:
+            raise InputError(key, value, f"a parameter of {spec}: one of {', '.join(names)}")
+    try:
+        return cls(**settings)
+    except InputError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise InputError("--set", settings, str(exc)) from None
+
+
+def _finite(obj, where="result"):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        raise SolverError(f"non-finite value in {where}")
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            _finite(v, f"{where}.{k}")
+    elif isinstance(obj, list):
+        for v in obj:
+            _finite(v, where)
+
+
+def run_problem(problem) -> dict:
+    """Solve and assemble the JSON record of DESIGN.md."""
+    result = problem.solve()
+    summary = jsonable(problem.summary(result))
+    exact, reduced = jsonable(problem.exact()), jsonable(problem.reduced())
+    record = {
+        "problem": problem.name,
+        "params": jsonable(problem.params()),
+        "result": summary,
+        "exact": exact,
+        "reduced": reduced,
+        "error": jsonable(problem.errors(summary, exact, reduced)),
+        "solver": jsonable(problem.solver_summary(result)),
+    }
+    _finite(record)
+    return record
+
+
+def _print_human(record, out=sys.stdout):
+    w = out.write
+    w(f"{record['problem']}: " + ", ".join(f"{k}={v}" for k, v in record["params"].items()) + "\n")
+    exact = record["exact"] or {}
+    for key, value in record["result"].items():
+        if isinstance(value, (int, float)):
+            ref = exact.get(key)
+            tail = f"   exact {ref:.10g}" if isinstance(ref, (int, float)) else ""
+            w(f"  {key:<24s} {value:.10g}{tail}\n")
+    for key, value in (record["error"] or {}).items():
+        w(f"  error {key:<18s} {value:.3e}\n")
+    s = record["solver"]
+    w(f"  solved in {s['wall_time_s']:.3f} s: {s['n_steps']} steps, {s['newton_iterations']} Newton iterations\n")
+
+
+def cmd_list(args):
+    sections = [("problems", registry.problems), ("elements", registry.elements),
+                ("materials", registry.materials)]
+    _load_integrators()
+    sections.append(("integrators", registry.integrators))
+    for title, reg in sections:
+        print(f"{title}:")
+        for name, obj in reg.items():
+            print(f"  {name:<22s} {registry.describe(obj)}")
+    return 0
+
+
+def _load_integrators():
+    from . import solvers  # noqa: F401 - registers the Newmark presets
+
+
+def cmd_run(args):
+    problem = make_problem(args.problem, parse_settings(args.set))
+    record = run_problem(problem)
+    if args.out:
+        out = Path(args.out)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / f"{problem.name}.json").write_text(json.dumps(record, allow_nan=False))
+        except OSError as exc:
+            raise InputError("--out", str(out), f"a writable directory ({exc.strerror})") from None
+    if args.json:
+        print(json.dumps(record, allow_nan=False))
+    elif not args.quiet:
+        _print_human(record)
+    return 0
+
+
+def cmd_paper(args):
+    reproduce = registry.reports.get("paper")
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError("--out", str(out), f"a writable directory ({exc.strerror})") from None
+    report = reproduce(out, log=(lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True)))
+    if not args.quiet:
+        print(f"report: {report}")
+    return 0
+
+
+def build_parser():
+    p = _Parser(prog="cosserat", description="Non-linear elastic strings with Rubin's Cosserat point.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub.add_parser("list", help="problems, elements, materials and integrators").set_defaults(func=cmd_list)
+    run = sub.add_parser("run", help="solve one problem")
+    run.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
+    run.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    run.add_argument("--out", help="directory for the JSON record")
+    run.add_argument("--quiet", action="store_true", help="print nothing")
+    run.set_defaults(func=cmd_run)
+    paper = sub.add_parser("paper", help="reproduce the paper: Table 1, Figs 3-5, ring dynamics")
+    paper.add_argument("--out", default="cosserat-out/paper", help="output directory (default %(default)s)")
+    paper.add_argument("--quiet", action="store_true")
+    paper.set_defaults(func=cmd_paper)
+    return p
+
+
+def main(argv=None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except InputError as exc:
+        print(f"cosserat: error: {exc}", file=sys.stderr)
+        return 2
+    except SolverError as exc:
+        print(f"cosserat: solver failed: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("cosserat: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""The element-group contract: all elements of one type, evaluated at once.
+
+An element group holds its connectivity ``conn (n_elems, n_nodes_e)`` and
+per-element arrays. Every method works on the whole group with the element axis
+first; the only Python loops allowed are over the tiny local sizes. Subclasses
+register themselves by ``name`` so that tests and the command line can sweep them.
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from . import registry
+from .errors import InputError
+
+
+class ElementGroup:
+    """Base class of element groups.
+
+    Parameters
+    ----------
+    conn : array_like of int, shape (n_elems, n_nodes_e)
+        Node numbers of each element.
+
+    Notes
+    -----
+    Subclasses implement :meth:`internal_force`, :meth:`stiffness`, :meth:`mass`
+    and :meth:`energy`, and may override :meth:`force_and_stiffness` to share work.
+    Sign convention: ``internal_force`` is the gradient of the strain energy with
+    respect to the nodal positions, so that equilibrium reads ``f_int = f_ext`` and
+    motion ``M acc + f_int = f_ext``.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    n_nodes_e: ClassVar[int] = 0
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.name:
+            registry.elements.register(cls.name, cls)
+
+    def __init__(self, conn):
+        conn = np.asarray(conn)
+        if conn.ndim == 1 and self.n_nodes_e == 1:
+            conn = conn[:, None]
+        if conn.ndim != 2 or conn.shape[1] != self.n_nodes_e or conn.shape[0] == 0:
+            raise InputError("conn", f"array of shape {conn.shape}",
+                             f"shape (n_elems >= 1, {self.n_nodes_e}) for {self.name or type(self).__name__}")
+        if not np.issubdtype(conn.dtype, np.integer) or conn.min() < 0:
+            raise InputError("conn", conn.min(), "non-negative integer node numbers")
+        self.conn = conn.astype(np.intp)
+        self.dim = None
+
+    # -- declare, then finalize ---------------------------------------------------
+    def setup(self, X: np.ndarray) -> None:
+        """Bind the group to the reference nodes ``X (n_nodes, dim)`` of its model."""
+        if self.conn.max() >= len(X):
+            raise InputError("conn", int(self.conn.max()), f"node numbers < n_nodes = {len(X)}")
+        self.dim = X.shape[1]
+
+    @property
+    def n_elems(self) -> int:
+        return len(self.conn)
+
+    @property
+    def n_dofs_e(self) -> int:
+        return self.n_nodes_e * self.dim
+
+    def gather(self, x: np.ndarray) -> np.ndarray:
+        """Element view of a nodal array: ``(n_nodes, dim) -> (n_elems, n_nodes_e, dim)``."""
+        return x[self.conn]
+
+    # -- the kernels ----------------------------------------------------------------
+    def internal_force(self, x: np.ndarray) -> np.ndarray:
+        """Gradient of the strain energy, shape (n_elems, n_nodes_e, dim)."""
+        raise NotImplementedError
+
+    def stiffness(self, x: np.ndarray) -> np.ndarray:
+        """Tangent of :meth:`internal_force`, shape (n_elems, n_dofs_e, n_dofs_e)."""
+        raise NotImplementedError
+
+    def force_and_stiffness(self, x: np.ndarray):
+        """Both at once; override to share the work."""
+        return self.internal_force(x), self.stiffness(x)
+
+    def mass(self) -> np.ndarray:
+        """Element mass matrices, shape (n_elems, n_dofs_e, n_dofs_e)."""
+        raise NotImplementedError
+
+    def energy(self, x: np.ndarray) -> np.ndarray:
+        """Strain energy per element, shape (n_elems,)."""
+        raise NotImplementedError
+
+    def distributed_load(self, b: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Nodal forces of a body force per unit reference length ``b (dim,)`` or ``(n_elems, dim)``.
+
+        Groups without extent (a point mass) take none: zeros.
+        """
+        return np.zeros((self.n_elems, self.n_nodes_e, self.dim))
+
+    def mass_times(self, acc: np.ndarray) -> np.ndarray:
+        """``M_e acc_e`` for every element, shape (n_elems, n_nodes_e, dim)."""
+        a_e = self.gather(acc).reshape(self.n_elems, -1)
+        return np.einsum("eij,ej->ei", self.mass(), a_e).reshape(self.n_elems, self.n_nodes_e, self.dim)
+
+    def contact_forces(self, x, acc, f_ext_e) -> np.ndarray:
+        """Forces the neighbours and supports exert on each element's nodes.
+
+        From the balance of each element: ``n = M_e acc_e + f_int_e - f_ext_e``
+        (for the string this is eqn 18), shape (n_elems, n_nodes_e, dim).
+        """
+        return self.mass_times(acc) + self.internal_force(x) - f_ext_e
+
+    def cell_data(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Per-element fields for output, each with the element axis first."""
+        return {}

@@ -1,0 +1,135 @@
+"""External loads: end forces, body forces per unit reference length, rotating frame.
+
+A load contributes element-level forces (distributed loads, assembled like
+internal forces), nodal forces (concentrated), and, when it depends on the
+configuration, element-level tangents ``d f_ext / d x``. A load that describes a
+moving frame of reference is *fictitious*: it enters the equations but not the
+contact forces, which use the inertial acceleration it reports instead.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError
+from .validation import finite_array, real
+
+
+class Load:
+    """Base class; every method may return ``None`` for "no contribution"."""
+
+    fictitious = False
+
+    def element_forces(self, group, x, t):
+        """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""
+        return None
+
+    def element_tangents(self, group, x, t):
+        """``d f_ext / d x`` per element, shape (n_elems, n_dofs_e, n_dofs_e)."""
+        return None
+
+    def nodal_forces(self, model, x, t):
+        """Concentrated forces, shape (n_nodes, dim)."""
+        return None
+
+    def frame_motion(self, x):
+        """Inertial velocity and acceleration of points at rest in this frame, or ``None``."""
+        return None
+
+
+class NodalForce(Load):
+    """Dead forces at nodes, e.g. an end force, optionally scaled by ``scale(t)``.
+
+    Parameters
+    ----------
+    nodes : sequence of int
+    force : array_like, shape (dim,) or (len(nodes), dim)
+    scale : callable, optional
+        ``scale(t) -> float`` multiplies the force (default 1).
+    """
+
+    def __init__(self, nodes, force, scale: Callable | None = None):
+        self.nodes = np.atleast_1d(np.asarray(nodes, dtype=np.intp))
+        self.force = finite_array("force", force)
+        self.scale = scale
+
+    def nodal_forces(self, model, x, t):
+        f = np.zeros((model.n_nodes, model.dim))
+        force = np.broadcast_to(self.force, (len(self.nodes), model.dim))
+        np.add.at(f, np.mod(self.nodes, model.n_nodes), force)
+        return f * (1.0 if self.scale is None else float(self.scale(t)))
+
+
+class BodyForce(Load):
+    """A uniform force per unit reference length ``b (dim,)`` on every group that has extent."""
+
+    def __init__(self, b):
+        self.b = finite_array("b", b, ndim=1)
+
+    def element_forces(self, group, x, t):
+        if self.b.shape != (group.dim,):
+            raise InputError("b", self.b.tolist(), f"a vector of length dim = {group.dim}")
+        return group.distributed_load(self.b, t)
+
+
+class Gravity(Load):
+    """Weight: the mass-proportional load ``M g`` on every group.
+
+    On a string this equals a body force ``rho0 g`` per unit reference length
+    (each element mass row sums to ``m/2`` whatever alpha); on a point mass it is ``m g``.
+    """
+
+    def __init__(self, g):
+        self.g = finite_array("g", g, ndim=1)
+
+    def element_forces(self, group, x, t):
+        if self.g.shape != (group.dim,):
+            raise InputError("g", self.g.tolist(), f"a vector of length dim = {group.dim}")
+        return group.mass_times(np.broadcast_to(self.g, x.shape))
+
+
+class RotatingFrame(Load):
+    """Steady rotation at rate ``omega`` about ``axis`` through ``origin``.
+
+    In the co-rotating frame a steady state is static under the centrifugal load
+    ``omega^2 M x_perp`` built from each group's own (alpha) mass matrix, with
+    ``x_perp`` the part of each position normal to the axis. The load depends on
+    the configuration, so its tangent ``omega^2 M (I (x) P_perp)`` enters Newton.
+    Coriolis forces vanish in a steady state and are not included.
+    """
+
+    fictitious = True
+
+    def __init__(self, omega, axis=(0.0, 0.0, 1.0), origin=None):
+        self.omega = real("omega", omega)
+        axis = finite_array("axis", axis, ndim=1)
+        norm = np.linalg.norm(axis)
+        if norm == 0:
+            raise InputError("axis", axis.tolist(), "a non-zero vector")
+        self.axis = axis / norm
+        self.origin = None if origin is None else finite_array("origin", origin, ndim=1)
+
+    def _projector(self, dim):
+        if dim == 2:
+            return np.eye(2)  # a planar model spins about the normal to its plane
+        return np.eye(3) - np.outer(self.axis, self.axis)
+
+    def _perp(self, x):
+        o = 0.0 if self.origin is None else self.origin
+        return (x - o) @ self._projector(x.shape[1])
+
+    def element_forces(self, group, x, t):
+        return self.omega**2 * group.mass_times(self._perp(x))
+
+    def element_tangents(self, group, x, t):
+        block = np.kron(np.eye(group.n_nodes_e), self._projector(group.dim))
+        return self.omega**2 * group.mass() @ block
+
+    def frame_motion(self, x):
+        perp = self._perp(x)
+        if x.shape[1] == 2:
+            v = self.omega * np.stack([-perp[:, 1], perp[:, 0]], axis=1)
+        else:
+            v = self.omega * np.cross(self.axis, perp)
+        return v, -self.omega**2 * perp

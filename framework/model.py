@@ -1,0 +1,109 @@
+"""The model: reference nodes, element groups, constraints, loads and the dof map.
+
+Declare everything, then the constructor finalizes once: groups are bound to the
+reference nodes, the constrained and free degrees of freedom are numbered, and
+the initial state is checked. Degree of freedom ``node * dim + component``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .constraints import Constraint
+from .element_group import ElementGroup
+from .errors import InputError
+from .loads import Load
+from .validation import finite_array
+
+
+class Model:
+    """A discretised string (or net) ready for the assembler.
+
+    Parameters
+    ----------
+    X : array_like, shape (n_nodes, dim)
+        Reference positions, ``dim`` 2 or 3.
+    groups : sequence of ElementGroup
+    constraints : sequence of Constraint, optional
+    loads : sequence of Load, optional
+    x0 : array_like, shape (n_nodes, dim), optional
+        Initial positions (default ``X``); also the static solver's first guess.
+    v0 : array_like, shape (n_nodes, dim), optional
+        Initial velocities (default zero).
+    xi : array_like, shape (n_nodes,), optional
+        Material coordinate of each node, for plots and output (default: arc length of ``X``).
+    """
+
+    def __init__(self, X, groups, constraints=(), loads=(), x0=None, v0=None, xi=None):
+        X = finite_array("X", X, ndim=2)
+        if X.shape[1] not in (2, 3) or X.shape[0] < 1:
+            raise InputError("X", f"array of shape {X.shape}", "shape (n_nodes, dim) with dim 2 or 3")
+        self.X = X
+        self.n_nodes, self.dim = X.shape
+        self.n_dofs = self.n_nodes * self.dim
+        self.groups = list(groups)
+        if not self.groups:
+            raise InputError("groups", [], "at least one element group")
+        for g in self.groups:
+            if not isinstance(g, ElementGroup):
+                raise InputError("groups", g, "ElementGroup instances")
+            g.setup(X)
+        used = np.zeros(self.n_nodes, bool)
+        for g in self.groups:
+            used[g.conn.ravel()] = True
+        if not used.all():
+            raise InputError("X", f"node {int(np.flatnonzero(~used)[0])} belongs to no element",
+                             "every node in at least one element group")
+        self.constraints = list(constraints)
+        for c in self.constraints:
+            if not isinstance(c, Constraint):
+                raise InputError("constraints", c, "Constraint instances")
+        self.loads = list(loads)
+        for ld in self.loads:
+            if not isinstance(ld, Load):
+                raise InputError("loads", ld, "Load instances")
+        self._number_dofs()
+        self.x0 = X.copy() if x0 is None else finite_array("x0", x0, shape=X.shape)
+        self.v0 = np.zeros_like(X) if v0 is None else finite_array("v0", v0, shape=X.shape)
+        if xi is None:
+            xi = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
+        self.xi = finite_array("xi", xi, shape=(self.n_nodes,))
+
+    def _number_dofs(self):
+        parts = [np.asarray(c.dofs(self), dtype=np.intp) for c in self.constraints]
+        fixed = np.concatenate(parts) if parts else np.zeros(0, np.intp)
+        if len(np.unique(fixed)) != len(fixed):
+            dup = int(fixed[np.argsort(fixed)][np.flatnonzero(np.diff(np.sort(fixed)) == 0)[0]])
+            raise InputError("constraints", f"dof {dup} (node {dup // self.dim}) constrained twice",
+                             "each degree of freedom constrained at most once")
+        self.fixed = fixed
+        mask = np.ones(self.n_dofs, bool)
+        mask[fixed] = False
+        self.free = np.flatnonzero(mask)
+        self.eq = np.full(self.n_dofs, -1, np.intp)
+        self.eq[self.free] = np.arange(len(self.free))
+        self.n_free = len(self.free)
+
+    # -- state vectors -------------------------------------------------------------------
+    def prescribed(self, t: float):
+        """Position, velocity and acceleration of the constrained dofs at ``t``, each (n_fixed,)."""
+        if not self.constraints:
+            z = np.zeros(0)
+            return z, z, z
+        vals = [c.values(self, t) for c in self.constraints]
+        return tuple(np.concatenate([v[k] for v in vals]) for k in range(3))
+
+    def expand(self, q_free: np.ndarray, q_fixed: np.ndarray) -> np.ndarray:
+        """Nodal array ``(n_nodes, dim)`` from its free and constrained parts."""
+        flat = np.empty(self.n_dofs)
+        flat[self.free] = q_free
+        flat[self.fixed] = q_fixed
+        return flat.reshape(self.n_nodes, self.dim)
+
+    def free_part(self, nodal: np.ndarray) -> np.ndarray:
+        """The free dofs of a nodal array ``(n_nodes, dim)``, shape (n_free,)."""
+        return nodal.reshape(-1)[self.free]
+
+    def __repr__(self):
+        groups = ", ".join(f"{g.n_elems} x {g.name}" for g in self.groups)
+        return (f"Model(n_nodes={self.n_nodes}, dim={self.dim}, groups=[{groups}], "
+                f"n_free={self.n_free}, loads={len(self.loads)})")

@@ -1,0 +1,99 @@
+"""Results: arrays plus energies, momenta and solver counters."""
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+
+@attrs.define
+class Counters:
+    """Work done by a solver (all its Newton solves together)."""
+
+    n_fev: int = 0            # residual evaluations
+    n_jev: int = 0            # tangent evaluations
+    n_factor: int = 0         # LU factorisations
+    n_solve: int = 0          # linear solves
+    newton_iterations: int = 0
+    n_steps: int = 0          # accepted load or time steps
+    n_rejected: int = 0       # rejected (retried) steps
+    n_backtracks: int = 0     # line-search halvings
+    n_regularized: int = 0    # singular tangents regularised
+
+    def absorb(self, res) -> None:
+        """Add the counts of one :class:`~framework.solvers.newton.NewtonResult`."""
+        self.n_fev += res.n_fev
+        self.n_jev += res.n_jev
+        self.n_factor += res.n_factor
+        self.n_solve += res.n_factor
+        self.newton_iterations += res.iterations
+        self.n_backtracks += res.n_backtracks
+        self.n_regularized += res.n_regularized
+
+    def asdict(self) -> dict:
+        return attrs.asdict(self)
+
+
+@attrs.frozen
+class State:
+    """The state handed to callbacks: full nodal arrays, shape (n_nodes, dim) each."""
+
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    step: int
+    load_factor: float = 1.0
+
+
+@attrs.frozen
+class StaticResult:
+    """An equilibrium state.
+
+    ``velocity`` and ``acceleration`` are inertial: non-zero when the equilibrium
+    is steady in a moving frame (a spinning string), zero otherwise.
+    """
+
+    model: object = attrs.field(repr=False)
+    x: np.ndarray = attrs.field(repr=False)
+    velocity: np.ndarray = attrs.field(repr=False)
+    acceleration: np.ndarray = attrs.field(repr=False)
+    contact_forces: list = attrs.field(repr=False)
+    load_factors: tuple
+    newton_results: tuple = attrs.field(repr=False)
+    strain_energy: float
+    kinetic_energy: float
+    linear_momentum: np.ndarray
+    angular_momentum: np.ndarray
+    counters: Counters
+    wall_time_s: float
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """``u = x - X`` (eqn 22), shape (n_nodes, dim)."""
+        return self.x - self.model.X
+
+
+@attrs.frozen
+class Trajectory:
+    """Recorded states of a dynamic run, ``n_rec`` of them, time axis first."""
+
+    model: object = attrs.field(repr=False)
+    scheme: str
+    dt: float
+    t: np.ndarray = attrs.field(repr=False)                # (n_rec,)
+    x: np.ndarray = attrs.field(repr=False)                # (n_rec, n_nodes, dim)
+    v: np.ndarray = attrs.field(repr=False)                # (n_rec, n_nodes, dim)
+    a: np.ndarray = attrs.field(repr=False)                # (n_rec, n_nodes, dim)
+    strain_energy: np.ndarray = attrs.field(repr=False)    # (n_rec,)
+    kinetic_energy: np.ndarray = attrs.field(repr=False)   # (n_rec,)
+    linear_momentum: np.ndarray = attrs.field(repr=False)  # (n_rec, dim)
+    angular_momentum: np.ndarray = attrs.field(repr=False)  # (n_rec, 3)
+    counters: Counters
+    wall_time_s: float
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        return self.strain_energy + self.kinetic_energy
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return self.x - self.model.X

@@ -1,0 +1,218 @@
+"""The Newmark beta-gamma family and HHT-alpha, with consistent initial acceleration.
+
+Variants are data (:class:`NewmarkScheme`). Implicit members solve each step for
+the new positions with :func:`newton`; ``beta = 0`` (central difference) is
+explicit and needs only the mass matrix, factorised once.
+"""
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+
+from .. import registry
+from ..errors import ConvergenceError, InputError, StabilityError
+from ..linalg import SingularMatrixError, factorize
+from ..results import Trajectory
+from ..validation import attrs_validator, integer, positive, real
+from .base import Solver
+from .newton import NewtonOptions, newton
+
+
+@attrs.frozen
+class NewmarkScheme:
+    """Newmark parameters (and Hilber-Hughes-Taylor ``alpha_hht`` in [-1/3, 0]).
+
+    ``x1 = x + dt v + dt^2 [(1/2 - beta) a + beta a1]``,
+    ``v1 = v + dt [(1 - gamma) a + gamma a1]``, and the balance
+    ``M a1 + (1 + alpha_hht) (f_int - f_ext)(x1) - alpha_hht (f_int - f_ext)(x) = 0``.
+    """
+
+    name: str
+    beta: float = attrs.field(validator=attrs_validator(real, low=0.0, high=0.5))
+    gamma: float = attrs.field(validator=attrs_validator(real, low=0.0, high=1.0))
+    alpha_hht: float = attrs.field(default=0.0, validator=attrs_validator(real, low=-1.0 / 3.0, high=0.0))
+    description: str = ""
+
+    @property
+    def explicit(self) -> bool:
+        return self.beta == 0.0
+
+    @classmethod
+    def hht(cls, alpha: float = -0.1) -> "NewmarkScheme":
+        """HHT-alpha: ``beta = (1 - alpha)^2 / 4``, ``gamma = 1/2 - alpha``: second order, damps high frequencies."""
+        alpha = real("alpha_hht", alpha, low=-1.0 / 3.0, high=0.0)
+        return cls(f"hht-alpha({alpha:g})", (1.0 - alpha) ** 2 / 4.0, 0.5 - alpha, alpha,
+                   "HHT-alpha: numerical damping of high frequencies, second order")
+
+
+PRESETS = {
+    "average-acceleration": NewmarkScheme("average-acceleration", 0.25, 0.5, 0.0,
+                                          "trapezoidal rule: implicit, unconditionally stable (linear), second order"),
+    "linear-acceleration": NewmarkScheme("linear-acceleration", 1.0 / 6.0, 0.5, 0.0,
+                                         "implicit, conditionally stable, second order"),
+    "central-difference": NewmarkScheme("central-difference", 0.0, 0.5, 0.0,
+                                        "explicit, stable for dt <= 2/omega_max, second order"),
+    "hht-alpha": NewmarkScheme.hht(-0.1),
+}
+for _name, _scheme in PRESETS.items():
+    registry.integrators.register(_name, _scheme)
+
+
+def get_scheme(scheme) -> NewmarkScheme:
+    """A scheme from a preset name, ``"hht-alpha:<alpha>"``, or a :class:`NewmarkScheme`."""
+    if isinstance(scheme, NewmarkScheme):
+        return scheme
+    if isinstance(scheme, str) and scheme.startswith("hht-alpha:"):
+        try:
+            return NewmarkScheme.hht(float(scheme.split(":", 1)[1]))
+        except ValueError:
+            raise InputError("integrator", scheme, "hht-alpha:<alpha> with alpha in [-1/3, 0]") from None
+    if scheme in PRESETS:
+        return PRESETS[scheme]
+    raise InputError("integrator", scheme, "one of " + ", ".join(PRESETS) + " or hht-alpha:<alpha>")
+
+
+class Newmark(Solver):
+    """Time integration of ``M acc + f_int(x) = f_ext(x, t)`` from ``t = 0`` to ``t_end``.
+
+    Parameters
+    ----------
+    model : Model
+        Initial state ``model.x0``, ``model.v0``; the initial acceleration is
+        consistent: ``M a0 = f_ext(x0) - f_int(x0)`` (not zero).
+    dt : float
+        Time step (the last step is shortened to land on ``t_end``).
+    t_end : float
+    scheme : str or NewmarkScheme
+        ``average-acceleration`` (default), ``linear-acceleration``,
+        ``central-difference``, ``hht-alpha`` or ``hht-alpha:<alpha>``.
+    newton : NewtonOptions, optional
+    record_every : int
+        Keep every k-th step in the trajectory (the first and last always).
+    """
+
+    name = "newmark"
+
+    def __init__(self, model, *, dt: float, t_end: float, scheme="average-acceleration",
+                 newton: NewtonOptions | None = None, record_every: int = 1):
+        super().__init__(model, newton)
+        self.dt = positive("dt", dt)
+        self.t_end = positive("t_end", t_end)
+        self.scheme = get_scheme(scheme)
+        self.record_every = integer("record_every", record_every, low=1)
+        self._mass_lu = None
+        self._history = {k: [] for k in ("t", "x", "v", "a", "W", "K", "p", "L")}
+
+    # -- set-up -------------------------------------------------------------------------
+    def _mass_factor(self):
+        if self._mass_lu is None:
+            try:
+                self._mass_lu = factorize(self.asm.csr(self.asm.mass()))
+            except SingularMatrixError:
+                raise StabilityError(
+                    "singular mass matrix: some free motion has no inertia (with alpha = 0 the zig-zag "
+                    "mode of each Cosserat point carries none; a free chain or a closed ring with an "
+                    "even number of points is singular). Use alpha > 0, or constrain that motion") from None
+        return self._mass_lu
+
+    def _acceleration(self, x, t, ap):
+        """Free accelerations from the balance ``M a = f_ext - f_int`` at ``x`` (full (n_nodes, dim))."""
+        m, asm = self.model, self.asm
+        rhs = asm.external_force(x, t) - asm.internal_force(x)
+        if len(ap):
+            rhs = rhs - asm.mass_times(m.expand(np.zeros(m.n_free), ap))
+        self.counters.n_fev += 1
+        self.counters.n_solve += 1
+        return self._mass_factor().solve(rhs[m.free])
+
+    def _start(self):
+        m = self.model
+        xp, vp, ap = m.prescribed(0.0)
+        self.t = 0.0
+        self.x = m.expand(m.free_part(m.x0), xp)
+        self.v = m.expand(m.free_part(m.v0), vp)
+        self.a = m.expand(self._acceleration(self.x, 0.0, ap), ap)
+
+    @property
+    def done(self):
+        return self.t >= self.t_end - 1e-12 * self.dt
+
+    # -- one step -----------------------------------------------------------------------
+    def _step_impl(self):
+        m, asm, s = self.model, self.asm, self.scheme
+        dt = min(self.dt, self.t_end - self.t)
+        t1 = self.t + dt
+        xp, vp, ap = m.prescribed(t1)
+        xf, vf, af = m.free_part(self.x), m.free_part(self.v), m.free_part(self.a)
+        x_pred = xf + dt * vf + dt * dt * (0.5 - s.beta) * af
+        v_pred = vf + dt * (1.0 - s.gamma) * af
+        if s.explicit:
+            x1 = m.expand(x_pred, xp)
+            a1 = self._acceleration(x1, t1, ap)
+        else:
+            a1, x1 = self._implicit(dt, t1, x_pred, xp, ap)
+        self.x = x1
+        self.v = m.expand(v_pred + s.gamma * dt * a1, vp)
+        self.a = m.expand(a1, ap)
+        self.t = t1
+
+    def _implicit(self, dt, t1, x_pred, xp, ap):
+        m, asm, s = self.model, self.asm, self.scheme
+        c = 1.0 / (s.beta * dt * dt)
+        w = 1.0 + s.alpha_hht
+        if s.alpha_hht:
+            old = (asm.internal_force(self.x) - asm.external_force(self.x, self.t))[m.free] * s.alpha_hht
+        else:
+            old = 0.0
+        cache = {}
+
+        def fun(q):
+            x1 = m.expand(q, xp)
+            acc = m.expand(c * (q - x_pred), ap)
+            f_int, K = asm.internal_force_and_stiffness(x1)
+            cache["q"], cache["K"], cache["x"] = q, K, x1
+            r = asm.mass_times(acc) + w * (f_int - asm.external_force(x1, t1))
+            return r[m.free] - old
+
+        def jac(q):
+            if cache.get("q") is not q:
+                fun(q)
+            K = cache["K"]
+            Kext = asm.external_tangent(cache["x"], t1)
+            data = c * asm.mass() + w * (K if Kext is None else K - Kext)
+            return asm.csr(data)
+
+        scale = max(float(np.max(np.abs(asm.mass_times(self.a)), initial=0.0)),
+                    float(np.max(np.abs(asm.internal_force(self.x)), initial=0.0)), 1e-300)
+        q0 = x_pred + dt * dt * s.beta * m.free_part(self.a)  # constant-acceleration predictor
+        res = newton(fun, jac, q0, self.newton_options, scale=scale)
+        self.counters.absorb(res)
+        if not res.converged:
+            raise ConvergenceError(f"Newton did not converge in the time step ({res.message})",
+                                   time=t1, dt=dt)
+        return c * (res.x - x_pred), m.expand(res.x, xp)
+
+    # -- record ---------------------------------------------------------------------------
+    def _record(self):
+        if not (self.step_index % self.record_every == 0 or self.done):
+            return
+        h, asm = self._history, self.asm
+        if h["t"] and h["t"][-1] == self.t:
+            return
+        h["t"].append(self.t)
+        h["x"].append(self.x.copy())
+        h["v"].append(self.v.copy())
+        h["a"].append(self.a.copy())
+        h["W"].append(asm.strain_energy(self.x))
+        h["K"].append(asm.kinetic_energy(self.v))
+        h["p"].append(asm.linear_momentum(self.v))
+        h["L"].append(asm.angular_momentum(self.x, self.v))
+
+    def _result(self, wall_time_s):
+        h = {k: np.asarray(v) for k, v in self._history.items()}
+        return Trajectory(model=self.model, scheme=self.scheme.name, dt=self.dt, t=h["t"], x=h["x"],
+                          v=h["v"], a=h["a"], strain_energy=h["W"], kinetic_energy=h["K"],
+                          linear_momentum=h["p"], angular_momentum=h["L"],
+                          counters=self.counters, wall_time_s=wall_time_s)

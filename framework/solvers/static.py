@@ -1,0 +1,133 @@
+"""Static equilibrium by Newton's method with adaptive load stepping."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConvergenceError
+from ..results import StaticResult
+from ..validation import integer, real
+from .base import Solver
+from .newton import NewtonOptions, newton
+
+
+class StaticSolver(Solver):
+    """Solve ``f_int(x) = lambda f_ext(x)`` for load factors up to ``lambda = 1``.
+
+    Parameters
+    ----------
+    model : Model
+    load_steps : int
+        Number of equal load increments to try first (default 1).
+    newton : NewtonOptions, optional
+    min_increment : float
+        A failed increment is halved and retried until it falls below this; then
+        :class:`ConvergenceError` names the load factor reached.
+    t : float
+        Time at which constraints are evaluated.
+
+    Notes
+    -----
+    Loads that depend on the configuration (the centrifugal load of a rotating
+    frame) enter both residual and tangent; the tangent is ``K - lambda K_ext``.
+    """
+
+    name = "static"
+
+    def __init__(self, model, *, load_steps: int = 1, newton: NewtonOptions | None = None,
+                 min_increment: float = 1e-6, t: float = 0.0):
+        super().__init__(model, newton)
+        self.load_steps = integer("load_steps", load_steps, low=1)
+        self.min_increment = real("min_increment", min_increment, low=0.0, low_open=True)
+        self.t = real("t", t)
+        self.load_factor = 0.0
+        self._newton_results = []
+        self._factors = []
+
+    def _start(self):
+        m = self.model
+        xp, _, _ = m.prescribed(self.t)
+        self.x = m.expand(m.free_part(m.x0), xp)
+        self.v = np.zeros_like(self.x)
+        self.a = np.zeros_like(self.x)
+        self._increment = 1.0 / self.load_steps
+        self._path = [(0.0, m.free_part(self.x))]
+
+    @property
+    def done(self):
+        return self.load_factor >= 1.0
+
+    def _system(self, lam):
+        m, asm = self.model, self.asm
+        xp = m.prescribed(self.t)[0]
+        cache = {}
+
+        def fun(q):
+            x = m.expand(q, xp)
+            f_int, K = asm.internal_force_and_stiffness(x)
+            cache["q"], cache["K"], cache["x"] = q, K, x
+            return (f_int - lam * asm.external_force(x, self.t))[m.free]
+
+        def jac(q):
+            if cache.get("q") is not q:
+                fun(q)
+            K = cache["K"]
+            Kext = asm.external_tangent(cache["x"], self.t)
+            return asm.csr(K if Kext is None else K - lam * Kext)
+
+        return fun, jac
+
+    def _scale(self, lam):
+        f = self.asm.internal_force(self.x)[self.model.free]
+        g = lam * self.asm.external_force(self.x, self.t)[self.model.free]
+        s = max(float(np.max(np.abs(f), initial=0.0)), float(np.max(np.abs(g), initial=0.0)))
+        return s if s > 0 else 1.0
+
+    def _step_impl(self):
+        m = self.model
+        while True:
+            target = min(1.0, self.load_factor + self._increment)
+            fun, jac = self._system(target)
+            res = newton(fun, jac, self._predict(target), self.newton_options, scale=self._scale(target))
+            self.counters.absorb(res)
+            self._newton_results.append(res)
+            if res.converged:
+                self._path.append((target, res.x))
+                self.x = m.expand(res.x, m.prescribed(self.t)[0])
+                self.load_factor = target
+                self._factors.append(target)
+                if res.iterations <= 4:  # easy: grow back towards the first increment
+                    self._increment = min(2.0 * self._increment, 1.0 / self.load_steps)
+                return
+            self.counters.n_rejected += 1
+            self._increment *= 0.5
+            if self._increment < self.min_increment:
+                raise ConvergenceError(
+                    f"static solve stalled at load factor {self.load_factor:.6g} "
+                    f"(increment below {self.min_increment:g}; last Newton: {res.message})",
+                    load_factor=self.load_factor)
+
+    def _predict(self, target):
+        """Secant predictor along the load path (the current state on the first step)."""
+        if len(self._path) < 2:
+            return self.model.free_part(self.x)
+        (l0, q0), (l1, q1) = self._path[-2], self._path[-1]
+        return q1 + (target - l1) / (l1 - l0) * (q1 - q0)
+
+    def _frame_motion(self, x):
+        v, a = np.zeros_like(x), np.zeros_like(x)
+        for ld in self.model.loads:
+            motion = ld.frame_motion(x)
+            if motion is not None:
+                v, a = v + motion[0], a + motion[1]
+        return v, a
+
+    def _result(self, wall_time_s):
+        asm, x = self.asm, self.x
+        v, a = self._frame_motion(x)
+        return StaticResult(
+            model=self.model, x=x, velocity=v, acceleration=a,
+            contact_forces=asm.contact_forces(x, a, self.t),
+            load_factors=tuple(self._factors), newton_results=tuple(self._newton_results),
+            strain_energy=asm.strain_energy(x), kinetic_energy=asm.kinetic_energy(v),
+            linear_momentum=asm.linear_momentum(v), angular_momentum=asm.angular_momentum(x, v),
+            counters=self.counters, wall_time_s=wall_time_s)

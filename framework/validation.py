@@ -1,0 +1,70 @@
+"""Checks at the boundary: every public constructor validates its inputs here.
+
+Each function returns the cleaned value or raises :class:`InputError` naming the
+parameter, the value and what would be valid.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from .errors import InputError
+
+
+def real(name: str, value, *, low=None, high=None, low_open=False, high_open=False) -> float:
+    """A finite real number inside optional bounds."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(name, value, "a real number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise InputError(name, value, "a finite real number")
+    if low is not None and (value < low or (low_open and value == low)):
+        raise InputError(name, value, f"a number {'>' if low_open else '>='} {low:g}")
+    if high is not None and (value > high or (high_open and value == high)):
+        raise InputError(name, value, f"a number {'<' if high_open else '<='} {high:g}")
+    return value
+
+
+def positive(name: str, value) -> float:
+    """A finite real number > 0."""
+    return real(name, value, low=0.0, low_open=True)
+
+
+def integer(name: str, value, *, low=None, high=None) -> int:
+    """An integer inside optional bounds (a float with an integral value is refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InputError(name, value, "an integer" + (f" >= {low}" if low is not None else ""))
+    value = int(value)
+    if low is not None and value < low:
+        raise InputError(name, value, f"an integer >= {low}")
+    if high is not None and value > high:
+        raise InputError(name, value, f"an integer <= {high}")
+    return value
+
+
+def finite_array(name: str, value, *, shape=None, ndim=None) -> np.ndarray:
+    """A float array with only finite entries and, optionally, a given shape."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, value, "an array of real numbers") from None
+    if ndim is not None and arr.ndim != ndim:
+        raise InputError(name, f"array of shape {arr.shape}", f"an array with {ndim} dimensions")
+    if shape is not None and any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+        raise InputError(name, f"array of shape {arr.shape}", f"shape {shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise InputError(name, f"non-finite entry at index {tuple(int(i) for i in bad)}",
+                         "finite values only")
+    return arr
+
+
+def attrs_validator(check, **kwargs):
+    """Wrap one of the checks above as an attrs field validator."""
+
+    def _validate(instance, attribute, value):
+        check(attribute.name, value, **kwargs)
+
+    return _validate

@@ -1,0 +1,68 @@
+"""A law from any Python callable, with its derivative by complex step if missing."""
+from __future__ import annotations
+
+from typing import Callable
+
+import attrs
+import numpy as np
+
+from framework.errors import InputError
+from framework.material import Material
+
+_GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(20)
+_COMPLEX_STEP = 1e-30
+
+
+@attrs.frozen
+class FromCallable(Material):
+    """A law given as a callable ``g(a)``, optionally with ``dg(a)`` and ``energy(a)``.
+
+    Without ``dg`` the derivative is taken by complex step,
+    ``dg = Im g(a + i h) / h``, exact to round-off for real-analytic ``g`` written
+    with numpy ufuncs (avoid ``abs`` and ``maximum``, which are not analytic).
+    Without ``energy`` the integral ``int_1^a g`` is taken by 20-point
+    Gauss-Legendre quadrature (exact for polynomials up to degree 39).
+    """
+
+    g: Callable = attrs.field()
+    dg: Callable | None = None
+    energy_fn: Callable | None = None
+    label: str = "from_callable"
+
+    name = "from_callable"
+    description = "a law given as a Python callable g(a)"
+
+    @g.validator
+    def _check(self, attribute, value):
+        if not callable(value):
+            raise InputError("g", value, "a callable g(a) -> array")
+        try:
+            out = np.asarray(value(np.array([1.0, 1.5])), dtype=float)
+        except Exception as exc:  # noqa: BLE001 - report any failure of user code
+            raise InputError("g", value, f"a callable accepting an array of stretches ({exc})") from None
+        if out.shape != (2,) or not np.all(np.isfinite(out)):
+            raise InputError("g", value, "a callable returning one finite value per stretch")
+
+    def _g(self, a):
+        return np.asarray(self.g(a), dtype=float) * np.ones_like(a, dtype=float)
+
+    def response(self, a):
+        a = np.asarray(a, dtype=float)
+        if self.dg is not None:
+            dg = np.asarray(self.dg(a), dtype=float) * np.ones_like(a)
+        else:
+            dg = np.imag(self.g(a + 1j * _COMPLEX_STEP)) / _COMPLEX_STEP * np.ones_like(a)
+        return self._g(a), dg
+
+    def energy(self, a):
+        a = np.asarray(a, dtype=float)
+        if self.energy_fn is not None:
+            return np.asarray(self.energy_fn(a), dtype=float)
+        half = 0.5 * (a - 1.0)
+        s = 1.0 + half[..., None] * (_GAUSS_T + 1.0)
+        return half * (self._g(s) @ _GAUSS_W) if a.ndim else float(half * (self._g(s) @ _GAUSS_W))
+
+
+def from_callable(g, dg=None, energy=None, label="from_callable") -> FromCallable:
+    """Wrap ``g(a)`` (and optionally ``dg(a)``, ``energy(a)``) as a material."""
+    return FromCallable(g=g, dg=dg, energy_fn=energy, label=label)

@@ -1,0 +1,113 @@
+"""A law from measured stretch-force data, interpolated monotonically (PCHIP)."""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import attrs
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from framework.errors import InputError
+from framework.material import Material
+
+
+def _as_table(name, value):
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, value, "a sequence of real numbers") from None
+    if arr.ndim != 1 or arr.size < 2:
+        raise InputError(name, value, "a 1-D sequence of at least two values")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(name, value, "finite values only")
+    return arr
+
+
+@attrs.frozen(eq=False)
+class Tabulated(Material):
+    """``g*`` interpolated through measured points ``(stretch_k, g_k)``.
+
+    Stretch must increase strictly and ``g`` must not decrease, so the law stays
+    monotone and the tangent non-negative. Between points the interpolant is
+    piecewise-cubic Hermite (PCHIP), which preserves monotonicity; beyond the table
+    it continues linearly with the end slopes. Force data are given as
+    ``g = T / P``: with ``P = 1`` in the problem, ``g`` is the tension itself.
+    """
+
+    stretch: np.ndarray = attrs.field(converter=lambda v: _as_table("stretch", v))
+    g: np.ndarray = attrs.field(converter=lambda v: _as_table("g", v))
+    _spline: PchipInterpolator = attrs.field(init=False, repr=False)
+
+    name = "tabulated"
+    description = "monotone interpolation of measured stretch-force data"
+
+    def __attrs_post_init__(self):
+        s, g = self.stretch, self.g
+        if s.shape != g.shape:
+            raise InputError("g", f"{g.size} values", f"as many values as stretches ({s.size})")
+        bad = np.flatnonzero(np.diff(s) <= 0)
+        if bad.size:
+            k = int(bad[0])
+            raise InputError("stretch", f"{s[k]:g} then {s[k + 1]:g} at rows {k}, {k + 1}",
+                             "strictly increasing stretches")
+        bad = np.flatnonzero(np.diff(g) < 0)
+        if bad.size:
+            k = int(bad[0])
+            raise InputError("g", f"{g[k]:g} then {g[k + 1]:g} at rows {k}, {k + 1}",
+                             "non-decreasing force (a string stiffens or holds as it stretches)")
+        if np.any(s <= 0):
+            raise InputError("stretch", s[s <= 0][0], "stretches > 0")
+        object.__setattr__(self, "_spline", PchipInterpolator(s, g, extrapolate=False))
+
+    @classmethod
+    def from_csv(cls, path) -> "Tabulated":
+        """Read a CSV with a header row ``stretch,force`` (or ``stretch,g``)."""
+        path = Path(path)
+        try:
+            with path.open(newline="") as fh:
+                rows = list(csv.reader(fh))
+        except OSError as exc:
+            raise InputError("path", str(path), f"a readable CSV file ({exc.strerror})") from None
+        header = [h.strip().lower() for h in rows[0]] if rows else []
+        if len(header) < 2 or header[0] != "stretch" or header[1] not in ("force", "g"):
+            raise InputError("path", str(path), "a CSV whose header is 'stretch,force'")
+        try:
+            data = np.array([[float(c) for c in r[:2]] for r in rows[1:] if r], dtype=float)
+        except ValueError as exc:
+            raise InputError("path", str(path), f"numeric rows below the header ({exc})") from None
+        if data.ndim != 2 or len(data) < 2:
+            raise InputError("path", str(path), "at least two data rows")
+        return cls(data[:, 0], data[:, 1])
+
+    def _ends(self):
+        s, g = self.stretch, self.g
+        d = self._spline.derivative()
+        return s[0], s[-1], g[0], g[-1], float(d(s[0])), float(d(s[-1]))
+
+    def response(self, a):
+        a = np.asarray(a, dtype=float)
+        s0, s1, g0, g1, d0, d1 = self._ends()
+        inside = np.clip(a, s0, s1)
+        g = np.where(a < s0, g0 + d0 * (a - s0),
+                     np.where(a > s1, g1 + d1 * (a - s1), self._spline(inside)))
+        dg = np.where(a < s0, d0, np.where(a > s1, d1, self._spline.derivative()(inside)))
+        return g, dg
+
+    def _primitive(self, a):
+        s0, s1, g0, g1, d0, d1 = self._ends()
+        anti = self._spline.antiderivative()
+        inside = np.clip(a, s0, s1)
+        lo = a - s0
+        hi = a - s1
+        return np.where(a < s0, g0 * lo + 0.5 * d0 * lo**2,
+                        np.where(a > s1, anti(s1) + g1 * hi + 0.5 * d1 * hi**2, anti(inside)))
+
+    def energy(self, a):
+        a = np.asarray(a, dtype=float)
+        return self._primitive(a) - self._primitive(np.float64(1.0))
+
+
+def tabulated(stretch, g) -> Tabulated:
+    """A monotone law through the points ``(stretch_k, g_k)``."""
+    return Tabulated(stretch, g)

@@ -1,0 +1,159 @@
+"""The paper's first example: a closed circular string spinning and breathing (Appendix B).
+
+A closed ring of N Cosserat points, started on a circle with stretch ``stretch0``,
+stretch rate ``stretch_rate0`` and spin ``spin0``, is integrated in 3-D by the
+generic Newmark solver. By symmetry every chord keeps the same stretch ``a``
+(chord / D), and the general equations reduce to (35a, b); the continuum answer
+is (B2a, b), the same ODE with ``f = 1``.
+"""
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from elements.cosserat_string import CosseratString
+from framework import Model, Newmark, chain_connectivity
+from framework.errors import InputError
+from framework.solvers import NewtonOptions, get_scheme
+from framework.validation import attrs_validator, integer, positive, real
+
+from .base import StringProblem
+
+
+def f_factor(N, alpha):
+    """``f(beta_N, alpha)`` of eqn (31b), ``beta_N = 2 pi / N``."""
+    b = 2.0 * np.pi / np.asarray(N, dtype=float)
+    return 6.0 / ((3.0 + alpha) + (3.0 - alpha) * np.cos(b)) * (np.sin(b / 2) / (b / 2)) ** 2
+
+
+def h_factor(N, alpha):
+    """``h(beta_N, alpha)`` of eqn (33): the ratio of Cosserat to exact contact force."""
+    b = 2.0 * np.pi / np.asarray(N, dtype=float)
+    return 6.0 * np.cos(b / 2) / ((3.0 + alpha) + (3.0 - alpha) * np.cos(b))
+
+
+def breathing_ode(t, law, omega0_sq, stretch0, stretch_rate0, spin0, f=1.0, rtol=1e-12):
+    """Integrate ``a'' - b3^2/a^3 + omega0^2 f g*(a) = 0``, ``theta' = b3/a^2`` (eqns 35, B2).
+
+    ``omega0^2 = 4 pi^2 P / (rho0 L^2)``; ``f = 1`` is the exact (B2a), ``f(beta_N, alpha)``
+    the N-point reduced model (35a). Returns ``a(t)`` and ``theta(t)``, with ``theta(0) = 0``.
+    """
+    t = np.asarray(t, dtype=float)
+    b3 = stretch0**2 * spin0  # eqn (35b) at t = 0
+
+    def rhs(_, y):
+        a = y[0]
+        return [y[1], b3**2 / a**3 - omega0_sq * f * law(np.array([a]))[0], b3 / a**2]
+
+    sol = solve_ivp(rhs, (0.0, float(t.max())), [stretch0, stretch_rate0, 0.0], method="DOP853",
+                    rtol=rtol, atol=rtol * 1e-2, t_eval=t)
+    if not sol.success:
+        raise RuntimeError(f"reference ODE failed: {sol.message}")
+    return sol.y[0], sol.y[2]
+
+
+def _integrator(instance, attribute, value):
+    get_scheme(value)  # raises InputError naming the valid choices
+
+
+@attrs.frozen
+class RotatingCircle(StringProblem):
+    """Closed circular string spinning and breathing (paper, Appendix B): 3-D Newmark dynamics."""
+
+    name = "rotating-circle"
+    description = "closed ring spinning and breathing (Appendix B); 3-D Newmark dynamics"
+
+    n_points: int = attrs.field(default=8, validator=attrs_validator(integer, low=3))
+    stretch0: float = attrs.field(default=1.5, validator=attrs_validator(positive))
+    stretch_rate0: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    spin0: float = attrs.field(default=3.0, validator=attrs_validator(real))
+    integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
+    dt: float = attrs.field(default=1e-3, validator=attrs_validator(positive))
+    t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
+
+    def __attrs_post_init__(self):
+        if self.alpha == 0 and self.n_points % 2 == 0:
+            raise InputError("alpha", self.alpha,
+                             f"alpha > 0, or an odd n_points: with alpha = 0 the zig-zag mode of a ring of "
+                             f"{self.n_points} points has no inertia and the mass matrix is singular")
+        if self.dt > self.t_end:
+            raise InputError("dt", self.dt, f"a step no longer than t_end = {self.t_end:g}")
+
+    @property
+    def omega0_sq(self) -> float:
+        """``4 pi^2 P / (rho0 L^2)``, the coefficient of g* in (35a) and (B2a)."""
+        return 4.0 * math.pi**2 * self.P / (self.rho0 * self.length**2)
+
+    def build(self) -> Model:
+        N, D = self.n_points, self.length / self.n_points
+        beta = 2.0 * math.pi / N
+        chord_to_radius = 1.0 / (2.0 * math.sin(beta / 2.0))  # eqn (29a)
+        phi = beta * np.arange(N)
+        er = np.zeros((N, self.dim))
+        er[:, 0], er[:, 1] = np.cos(phi), np.sin(phi)
+        et = np.zeros((N, self.dim))
+        et[:, 0], et[:, 1] = -np.sin(phi), np.cos(phi)
+        X = D * chord_to_radius * er  # stress-free circle: every chord has length D
+        r0 = self.stretch0 * D * chord_to_radius
+        x0 = r0 * er
+        v0 = self.stretch_rate0 * D * chord_to_radius * er + r0 * self.spin0 * et
+        ring = CosseratString(chain_connectivity(N, closed=True), P=self.P, rho0=self.rho0,
+                              alpha=self.alpha, material=self.law(), D=D)
+        return Model(X, [ring], x0=x0, v0=v0, xi=D * np.arange(N))
+
+    def solve(self, model=None, callbacks=()):
+        model = self.build() if model is None else model
+        solver = Newmark(model, dt=self.dt, t_end=self.t_end, scheme=self.integrator,
+                         newton=NewtonOptions(rtol=1e-12), record_every=self.record_every)
+        return solver.solve(callbacks)
+
+    def record_times(self) -> np.ndarray:
+        """The times a run records (as :class:`~framework.solvers.Newmark` does)."""
+        n = math.ceil(self.t_end / self.dt - 1e-9)
+        k = np.arange(n + 1)
+        keep = (k % self.record_every == 0) | (k == n)
+        return np.minimum(k[keep] * self.dt, self.t_end)
+
+    def summary(self, result) -> dict:
+        ring = result.model.groups[0]
+        stretch = np.array([ring.stretch(x) for x in result.x])
+        angle = np.unwrap(np.arctan2(result.x[:, 0, 1], result.x[:, 0, 0]))
+        return {
+            "t": result.t.tolist(),
+            "stretch": stretch.mean(axis=1).tolist(),
+            "stretch_spread": float(np.max(stretch.max(axis=1) - stretch.min(axis=1))),
+            "angle": angle.tolist(),
+            "angular_momentum": result.angular_momentum[:, 2].tolist(),
+            "strain_energy": result.strain_energy.tolist(),
+            "kinetic_energy": result.kinetic_energy.tolist(),
+        }
+
+    def errors(self, summary, exact, reduced) -> dict:
+        """Max over t of |a - a_ref| / a_ref against (B2a) and (35a); angular-momentum drift."""
+        a = np.asarray(summary["stretch"])
+        out = {}
+        for key, ref in (("stretch_vs_exact", exact), ("stretch_vs_reduced", reduced)):
+            if ref is not None:
+                a_ref = np.asarray(ref["stretch"])
+                out[key] = float(np.max(np.abs(a - a_ref) / a_ref))
+        L = np.asarray(summary["angular_momentum"])
+        out["angular_momentum_drift"] = float(np.max(np.abs(L - L[0])) / max(abs(L[0]), 1e-300))
+        return out
+
+    def _ode(self, f, t):
+        t = self.record_times() if t is None else np.asarray(t, dtype=float)
+        a, theta = breathing_ode(t, self.law(), self.omega0_sq, self.stretch0, self.stretch_rate0,
+                                 self.spin0, f=f)
+        return {"t": t.tolist(), "stretch": a.tolist(), "angle": theta.tolist()}
+
+    def exact(self, t=None) -> dict:
+        """The continuum answer (B2a, b), integrated tightly (DOP853, rtol 1e-12)."""
+        return self._ode(1.0, t)
+
+    def reduced(self, t=None) -> dict:
+        """The N-point reduced ODE (35a, b) with ``f(beta_N, alpha)``: a check on the 3-D run."""
+        return self._ode(float(f_factor(self.n_points, self.alpha)), t)
