@@ -136,14 +136,19 @@ class Newmark(Solver):
         self.a = m.expand(self._acceleration(self.x, 0.0, ap), ap)
 
     @property
+    def n_steps(self) -> int:
+        """Number of steps to ``t_end``; step k ends at ``min(k dt, t_end)`` (no drift in t)."""
+        return math.ceil(self.t_end / self.dt - 1e-9)
+
+    @property
     def done(self):
-        return self.t >= self.t_end - 1e-12 * self.dt
+        return self.step_index >= self.n_steps
 
     # -- one step -----------------------------------------------------------------------
     def _step_impl(self):
         m, asm, s = self.model, self.asm, self.scheme
-        dt = min(self.dt, self.t_end - self.t)
-        t1 = self.t + dt
+        t1 = min((self.step_index + 1) * self.dt, self.t_end)
+        dt = t1 - self.t
         xp, vp, ap = m.prescribed(t1)
         xf, vf, af = m.free_part(self.x), m.free_part(self.v), m.free_part(self.a)
         x_pred = xf + dt * vf + dt * dt * (0.5 - s.beta) * af
@@ -196,7 +201,7 @@ class Newmark(Solver):
 
     # -- record ---------------------------------------------------------------------------
     def _record(self):
-        if not (self.step_index % self.record_every == 0 or self.done):
+        if not (self.step_index % self.record_every == 0 or self.step_index == self.n_steps):
             return
         h, asm = self._history, self.asm
         if h["t"] and h["t"][-1] == self.t:
