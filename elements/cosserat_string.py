@@ -57,13 +57,14 @@ class CosseratString(ElementGroup):
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
             raise InputError(name, value, expected) from None
-        if arr.ndim == 0:
+        scalar = arr.ndim == 0
+        if scalar:
             arr = np.full(n, float(arr))
         if arr.shape != (n,):
             raise InputError(name, f"array of shape {arr.shape}", f"a scalar or an array of shape ({n},)")
         bad = np.flatnonzero(~(np.isfinite(arr) & ok(arr)))
         if bad.size:
-            raise InputError(f"{name}[{bad[0]}]" if arr.size > 1 else name, float(arr[bad[0]]), expected)
+            raise InputError(name if scalar else f"{name}[{bad[0]}]", float(arr[bad[0]]), expected)
         return arr
 
     def setup(self, X):

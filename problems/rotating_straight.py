@@ -60,12 +60,13 @@ def exact_by_shooting(gamma: float, law=Quadratic(), s=None, rtol=1e-13):
                         events=folded)
         return sol.y[1, -1] - a_free
 
-    hi = 2.0 * a_free
+    lo, hi = a_free, 1.25 * a_free
     while miss(hi) < 0:
-        hi *= 2.0
-        if hi > 1e12:
-            raise ConvergenceError("shooting found no root stretch below 1e12")
-    a0 = brentq(miss, a_free, hi, xtol=4 * np.finfo(float).eps * hi, rtol=4 * np.finfo(float).eps, maxiter=500)
+        lo, hi = hi, 1.25 * hi
+        if hi > 1e9 * a_free:
+            raise ConvergenceError(f"no steady state at gamma = {gamma:g}: the law is too soft for this spin "
+                                   "(the free-end stretch never returns to the unstressed value)")
+    a0 = brentq(miss, lo, hi, xtol=4 * np.finfo(float).eps * hi, rtol=4 * np.finfo(float).eps, maxiter=500)
     if s.size == 0:
         return a0, s, s
     order = np.argsort(s)

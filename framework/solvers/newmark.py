@@ -189,8 +189,11 @@ class Newmark(Solver):
             data = c * asm.mass() + w * (K if Kext is None else K - Kext)
             return asm.csr(data)
 
+        # force scale of the step: inertia, internal force, and the force that would stop the
+        # current motion within one step (never zero while anything moves)
         scale = max(float(np.max(np.abs(asm.mass_times(self.a)), initial=0.0)),
-                    float(np.max(np.abs(asm.internal_force(self.x)), initial=0.0)), 1e-300)
+                    float(np.max(np.abs(asm.internal_force(self.x)), initial=0.0)),
+                    float(np.max(np.abs(asm.mass_times(self.v)), initial=0.0)) / dt, 1e-300)
         q0 = x_pred + dt * dt * s.beta * m.free_part(self.a)  # constant-acceleration predictor
         res = newton(fun, jac, q0, self.newton_options, scale=scale)
         self.counters.absorb(res)

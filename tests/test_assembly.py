@@ -1,0 +1,109 @@
+"""The generic assembler: tangents of the assembled system, mass, loads, constraints."""
+import numpy as np
+import pytest
+
+import materials
+from conftest import fd_derivative
+from elements import CosseratString, PointMass
+from framework import (Assembler, BodyForce, Fixed, Gravity, Model, NodalForce, RotatingFrame,
+                       chain_connectivity)
+from framework.errors import InputError
+
+
+def chain_model(n=6, dim=3, closed=False, alpha=1.0, constraints=(), loads=(), extra=()):
+    X = np.zeros((n, dim))
+    X[:, 0] = np.linspace(0, 1, n)
+    g = CosseratString(chain_connectivity(n, closed), P=2.0, rho0=0.5, alpha=alpha,
+                       material=materials.Quadratic(), D=1.0 / (n - 1))
+    return Model(X, [g, *extra], constraints=constraints, loads=loads)
+
+
+def test_stiffness_is_derivative_of_assembled_force(rng):
+    m = chain_model(constraints=[Fixed([0])], extra=[PointMass([3], m=0.2)])
+    asm = Assembler(m)
+    x = m.X * 1.1 + 0.03 * rng.normal(size=m.X.shape)
+    _, K = asm.internal_force_and_stiffness(x)
+
+    def f_free(q):
+        return asm.internal_force(m.expand(q, x.reshape(-1)[m.fixed]))[m.free]
+
+    np.testing.assert_allclose(asm.csr(K).toarray(), fd_derivative(f_free, m.free_part(x)),
+                               rtol=1e-6, atol=1e-7)
+
+
+def test_ring_assembly_closes(rng):
+    m = chain_model(n=5, closed=True)
+    asm = Assembler(m)
+    x = m.X + 0.05 * rng.normal(size=m.X.shape)
+    _, K = asm.internal_force_and_stiffness(x)
+    np.testing.assert_allclose(asm.csr(K).toarray(), fd_derivative(lambda q: asm.internal_force(q.reshape(x.shape)),
+                                                                  x.ravel()), rtol=1e-6, atol=1e-7)
+    # a closed ring has as many elements as nodes, and the internal forces balance
+    assert m.groups[0].n_elems == 5
+    np.testing.assert_allclose(asm.internal_force(x).reshape(-1, 3).sum(0), 0.0, atol=1e-12)
+
+
+def test_assembled_mass_by_hand():
+    m = chain_model(n=3, dim=2, alpha=0.5)
+    M = Assembler(m).csr(Assembler(m).mass()).toarray()
+    me = 0.5 * 0.5 / 12  # m/12 with m = rho0 D
+    s = np.array([[3.5, 2.5, 0], [2.5, 7.0, 2.5], [0, 2.5, 3.5]]) * me  # eqn (19)
+    np.testing.assert_allclose(M, np.kron(s, np.eye(2)), rtol=1e-14)
+
+
+def test_centrifugal_tangent_matches_finite_differences(rng):
+    m = chain_model(constraints=[Fixed([0])], loads=[RotatingFrame(3.0, axis=(0.2, 0.1, 1.0))])
+    asm = Assembler(m)
+    x = m.X + 0.1 * rng.normal(size=m.X.shape)
+    Kext = asm.csr(asm.external_tangent(x, 0.0)).toarray()
+
+    def f_free(q):
+        return asm.external_force(m.expand(q, x.reshape(-1)[m.fixed]), 0.0)[m.free]
+
+    np.testing.assert_allclose(Kext, fd_derivative(f_free, m.free_part(x)), rtol=1e-6, atol=1e-8)
+
+
+def test_gravity_equals_body_force_per_unit_length():
+    g = np.array([0.0, 0.0, -9.81])
+    m1 = chain_model(alpha=2.0, loads=[Gravity(g)])
+    m2 = chain_model(alpha=2.0, loads=[BodyForce(0.5 * g)])  # rho0 g per unit reference length
+    f1 = Assembler(m1).external_force(m1.X, 0.0)
+    f2 = Assembler(m2).external_force(m2.X, 0.0)
+    np.testing.assert_allclose(f1, f2, rtol=1e-14)
+    assert f1.reshape(-1, 3)[:, 2].sum() == pytest.approx(-9.81 * 0.5)  # total weight
+
+
+def test_nodal_force_and_constraints():
+    m = chain_model(constraints=[Fixed([0]), Fixed([-1], components=[1, 2])],
+                    loads=[NodalForce([-1], [1.0, 2.0, 3.0], scale=lambda t: 2 * t)])
+    assert m.n_free == m.n_dofs - 3 - 2
+    f = Assembler(m).external_force(m.X, 0.5).reshape(-1, 3)
+    np.testing.assert_allclose(f[-1], [1.0, 2.0, 3.0])
+    with pytest.raises(InputError):
+        chain_model(constraints=[Fixed([0]), Fixed([0], components=[1])])
+
+
+def test_momenta_match_the_cosserat_point_formulas(rng):
+    """Angular momentum sum x_I x (M v)_I equals sum m (rbar x vbar + y11 d x w) (eqn 5)."""
+    alpha = 1.3
+    m = chain_model(n=5, alpha=alpha)
+    asm = Assembler(m)
+    x = m.X + 0.1 * rng.normal(size=m.X.shape)
+    v = rng.normal(size=m.X.shape)
+    g = m.groups[0]
+    c = g.conn
+    rbar, vbar = 0.5 * (x[c[:, 0]] + x[c[:, 1]]), 0.5 * (v[c[:, 0]] + v[c[:, 1]])
+    d, w = x[c[:, 1]] - x[c[:, 0]], v[c[:, 1]] - v[c[:, 0]]
+    H = (g.m[:, None] * (np.cross(rbar, vbar) + alpha / 12 * np.cross(d, w))).sum(0)
+    np.testing.assert_allclose(asm.angular_momentum(x, v), H, rtol=1e-12)
+    np.testing.assert_allclose(asm.linear_momentum(v), (g.m[:, None] * vbar).sum(0), rtol=1e-12)
+
+
+def test_model_refuses_orphan_nodes_and_bad_shapes():
+    X = np.zeros((4, 3))
+    X[:, 0] = np.arange(4)
+    g = CosseratString([[0, 1], [1, 2]], P=1.0, rho0=1.0, material=materials.Linear())
+    with pytest.raises(InputError, match="node 3"):
+        Model(X, [g])
+    with pytest.raises(InputError):
+        Model(np.zeros((3, 4)), [g])
