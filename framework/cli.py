@@ -109,8 +109,8 @@ def run_problem(problem) -> dict:
     return record
 
 
-def _print_human(record, out=sys.stdout):
-    w = out.write
+def _print_human(record, out=None):
+    w = (out or sys.stdout).write
     w(f"{record['problem']}: " + ", ".join(f"{k}={v}" for k, v in record["params"].items()) + "\n")
     exact = record["exact"] or {}
     for key, value in record["result"].items():
