@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 import materials
 from conftest import fd_derivative, random_rotation
 from elements import CosseratString, PointMass
-from framework import chain_connectivity
+from framework import chain_connectivity, registry
 from framework.errors import DomainError, InputError
 
 LAWS = [materials.Quadratic(), materials.Linear(), materials.Logarithmic(),
@@ -150,3 +150,39 @@ def test_rigid_translation_of_reference_gives_zero_force(seed):
     g, X = string(6)
     f = g.internal_force(X + rng.normal(size=3))
     np.testing.assert_allclose(f, 0.0, atol=1e-12)
+
+
+def make_group(name):
+    """A small instance of every registered element type, for the contract sweep."""
+    if name == "cosserat-string":
+        return CosseratString(chain_connectivity(4), P=1.5, rho0=0.4, alpha=1.2, material=materials.Quadratic(),
+                              D=0.3)
+    if name == "point-mass":
+        return PointMass([0, 2], m=[0.5, 1.5])
+    raise AssertionError(f"no factory for the registered element {name!r}: add one")
+
+
+@pytest.mark.parametrize("name", registry.elements.names())
+def test_every_registered_element_honours_the_contract(name, rng):
+    g = make_group(name)
+    X = np.zeros((4, 3))
+    X[:, 0] = np.linspace(0, 1, 4)
+    g.setup(X)
+    x = X * 1.2 + 0.05 * rng.normal(size=X.shape)
+    f, K = g.force_and_stiffness(x)
+    assert f.shape == (g.n_elems, g.n_nodes_e, 3) and K.shape == (g.n_elems, g.n_dofs_e, g.n_dofs_e)
+    M = g.mass()
+    assert M.shape == K.shape and np.all(np.linalg.eigvalsh(M) >= 0)
+    np.testing.assert_allclose(M, np.swapaxes(M, 1, 2))
+    assert g.energy(x).shape == (g.n_elems,)
+
+    def total(y):
+        out = np.zeros_like(x)
+        np.add.at(out, g.conn, g.internal_force(y.reshape(x.shape)))
+        return out
+
+    full = np.zeros((x.size, x.size))
+    dofs = (g.conn[:, :, None] * 3 + np.arange(3)).reshape(g.n_elems, -1)
+    for e in range(g.n_elems):
+        full[np.ix_(dofs[e], dofs[e])] += K[e]
+    np.testing.assert_allclose(full, fd_derivative(total, x.ravel()), rtol=1e-6, atol=1e-7)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import observed_order
+from framework import Assembler
 from problems import RotatingCircle
 from problems.rotating_circle import f_factor, h_factor
 
@@ -94,3 +95,23 @@ def test_initial_state_matches_the_paper_kinematics():
     r = np.linalg.norm(m.x0, axis=1)
     vr = np.sum(m.v0 * m.x0, axis=1) / r
     np.testing.assert_allclose(vr / r, 0.4 / 1.3, rtol=1e-13)  # a'/a = r'/r
+
+
+@pytest.mark.parametrize("alpha", [0.0, 1.0, 2.0])
+def test_contact_forces_are_tangential_with_factor_h(alpha):
+    """Eqn (32): n_I1 = -P g*(a) h(beta_N, alpha) e_theta(phi_I) at every time of the 3-D run,
+    with the contact forces recovered by eqn (18) from the run's own accelerations."""
+    N = 7
+    p = RotatingCircle(n_points=N, alpha=alpha, t_end=0.2, dt=2e-3, record_every=20)
+    res = p.solve()
+    asm = Assembler(res.model)
+    ring = res.model.groups[0]
+    for x, acc in zip(res.x, res.a):
+        n = asm.contact_forces(x, acc, 0.0)[0]
+        a = ring.stretch(x)
+        expected = p.P * 0.5 * (a**2 - 1) * h_factor(N, alpha)
+        np.testing.assert_allclose(np.linalg.norm(n[:, 0], axis=1), expected, rtol=1e-9)
+        phi = np.arctan2(x[:, 1], x[:, 0])
+        e_theta = np.stack([-np.sin(phi), np.cos(phi), 0 * phi], axis=1)
+        np.testing.assert_allclose(n[:, 0], -expected[:, None] * e_theta, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(n[:, 0] + np.roll(n[:, 1], 1, axis=0), 0.0, atol=1e-10)  # eqn (17)
