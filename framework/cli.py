@@ -1,5 +1,8 @@
 """The ``cosserat`` command: list, run, paper.
 
+``run --vtu`` writes a ParaView series, ``--plot`` PNG figures, and a progress bar is
+drawn on a terminal (never with ``--quiet``, ``--json`` or when stdout is not a TTY).
+
 Exit status: 0 success, 2 bad input (one line on stderr naming the parameter, the
 value and what would be valid), 3 solver failure (where, when and why).
 """
@@ -14,6 +17,9 @@ from pathlib import Path
 
 from . import registry
 from .errors import InputError, SolverError
+from .output import OutputError, VTUWriter, ensure_writable
+from .plotting import plot_result
+from .progress import Progress
 from .problem import Problem, jsonable
 
 
@@ -91,9 +97,9 @@ def _finite(obj, where="result"):
             _finite(v, where)
 
 
-def run_problem(problem) -> dict:
-    """Solve and assemble the JSON record of DESIGN.md."""
-    result = problem.solve()
+def run_problem(problem, callbacks=()):
+    """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``."""
+    result = problem.solve(callbacks=callbacks)
     summary = jsonable(problem.summary(result))
     exact, reduced = jsonable(problem.exact()), jsonable(problem.reduced())
     record = {
@@ -106,7 +112,7 @@ def run_problem(problem) -> dict:
         "solver": jsonable(problem.solver_summary(result)),
     }
     _finite(record)
-    return record
+    return record, result
 
 
 def _print_human(record, out=None):
@@ -142,18 +148,43 @@ def _load_integrators():
 
 def cmd_run(args):
     problem = make_problem(args.problem, parse_settings(args.set))
-    record = run_problem(problem)
-    if args.out:
-        out = Path(args.out)
+    out = Path(args.out) if args.out else Path("cosserat-out")
+    callbacks = []
+    if args.vtu or args.plot or args.out:
+        ensure_writable(out)
+    if args.vtu:
+        callbacks.append(VTUWriter(out, problem.name, every=getattr(problem, "record_every", 1),
+                                   interval=args.vtu_interval))
+    if not (args.quiet or args.json) and sys.stdout.isatty():
+        callbacks.append(Progress(getattr(problem, "t_end", 1.0), enabled=True,
+                                  label=problem.name + (" t" if hasattr(problem, "t_end") else " load")))
+    try:
+        record, result = run_problem(problem, callbacks)
+    finally:
+        for cb in callbacks:
+            if isinstance(cb, Progress):
+                cb.close()
+    text = json.dumps(record, allow_nan=False)
+    written = []
+    if args.vtu or args.plot or args.out:
         try:
-            out.mkdir(parents=True, exist_ok=True)
-            (out / f"{problem.name}.json").write_text(json.dumps(record, allow_nan=False))
+            target = out / f"{problem.name}.json"
+            tmp = target.with_name(target.name + ".tmp")
+            tmp.write_text(text)
+            tmp.replace(target)
+            written.append(target)
+            if args.plot:
+                written += plot_result(result, out, problem.name, exact=record["exact"])
         except OSError as exc:
-            raise InputError("--out", str(out), f"a writable directory ({exc.strerror})") from None
+            raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
+        if args.vtu:
+            written.append(out / f"{problem.name}.pvd")
     if args.json:
-        print(json.dumps(record, allow_nan=False))
+        print(text)
     elif not args.quiet:
         _print_human(record)
+        for path in written:
+            print(f"  wrote {path}")
     return 0
 
 
@@ -178,7 +209,11 @@ def build_parser():
     run.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     run.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
-    run.add_argument("--out", help="directory for the JSON record")
+    run.add_argument("--out", help="directory for the JSON record, VTU files and plots (default cosserat-out)")
+    run.add_argument("--vtu", action="store_true", help="write a ParaView time series (OUT/PROBLEM.pvd)")
+    run.add_argument("--vtu-interval", type=float, metavar="DT",
+                     help="with --vtu: also write whenever DT of time has passed")
+    run.add_argument("--plot", action="store_true", help="write PNG figures of the run")
     run.add_argument("--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
     paper = sub.add_parser("paper", help="reproduce the paper: Table 1, Figs 3-5, ring dynamics")
@@ -197,6 +232,9 @@ def main(argv=None) -> int:
         return 2
     except SolverError as exc:
         print(f"cosserat: solver failed: {exc}", file=sys.stderr)
+        return 3
+    except OutputError as exc:
+        print(f"cosserat: output failed: {exc}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
         print("cosserat: interrupted", file=sys.stderr)

@@ -33,8 +33,11 @@ class Load:
         """Concentrated forces, shape (n_nodes, dim)."""
         return None
 
-    def frame_motion(self, x):
-        """Inertial velocity and acceleration of points at rest in this frame, or ``None``."""
+    def frame_motion(self, x, factor=1.0):
+        """Inertial velocity and acceleration of points at rest in this frame, or ``None``.
+
+        ``factor`` is the static load factor: the frame's load scaled by it.
+        """
         return None
 
 
@@ -126,10 +129,11 @@ class RotatingFrame(Load):
         block = np.kron(np.eye(group.n_nodes_e), self._projector(group.dim))
         return self.omega**2 * group.mass() @ block
 
-    def frame_motion(self, x):
+    def frame_motion(self, x, factor=1.0):
+        omega = self.omega * np.sqrt(factor)  # the load scales with omega^2
         perp = self._perp(x)
         if x.shape[1] == 2:
-            v = self.omega * np.stack([-perp[:, 1], perp[:, 0]], axis=1)
+            v = omega * np.stack([-perp[:, 1], perp[:, 0]], axis=1)
         else:
-            v = self.omega * np.cross(self.axis, perp)
-        return v, -self.omega**2 * perp
+            v = omega * np.cross(self.axis, perp)
+        return v, -omega**2 * perp

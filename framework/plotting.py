@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import attrs
+import numpy as np
 import matplotlib
 
 matplotlib.use("Agg")
@@ -58,3 +59,99 @@ def save_panels(path, panels, suptitle=None, width=5.2, height=4.0) -> Path:
     plt.close(fig)
     tmp.replace(path)
     return path
+
+
+def _string_groups(model):
+    return [g for g in model.groups if g.n_nodes_e == 2]
+
+
+def _projection(frames):
+    """The two coordinates with the largest range over all frames (a planar view of 3-D)."""
+    pts = np.concatenate([f.reshape(-1, f.shape[-1]) for f in frames])
+    if pts.shape[1] == 2:
+        return (0, 1)
+    order = np.argsort(np.ptp(pts, axis=0))[::-1]
+    return tuple(sorted(order[:2]))
+
+
+def plot_shapes(path, model, frames, times, title, time_label="t") -> Path:
+    """String shapes at a few times, each element coloured by its tension."""
+    from matplotlib.collections import LineCollection
+
+    path = Path(path)
+    i, j = _projection(frames)
+    axis_names = "xyz"
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    tensions = [np.concatenate([g.cell_data(x)["tension"] for g in _string_groups(model)]) for x in frames]
+    lo, hi = min(t.min() for t in tensions), max(t.max() for t in tensions)
+    norm = matplotlib.colors.Normalize(lo, hi if hi > lo else lo + 1.0)
+    for k, (x, tension, t) in enumerate(zip(frames, tensions, times)):
+        segs = np.concatenate([x[g.conn][:, :, [i, j]] for g in _string_groups(model)])
+        lc = LineCollection(segs, cmap="viridis", norm=norm, linewidths=2.0)
+        lc.set_array(tension)
+        ax.add_collection(lc)
+        ax.plot(x[:, i], x[:, j], ".", ms=3, color="0.4")
+        tip = x[-1]
+        ax.annotate(f"{time_label}={t:.3g}", (tip[i], tip[j]), fontsize=7, color="0.3")
+    ax.autoscale()
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"{axis_names[i]} [length]")
+    ax.set_ylabel(f"{axis_names[j]} [length]")
+    ax.set_title(title)
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, label="tension T [units of P]")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    tmp = path.with_name(path.name + ".part.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def element_midpoints(model, group):
+    """Material coordinate of each element's centre."""
+    start = model.xi[group.conn[:, 0]]
+    D = getattr(group, "D", None)
+    return start + 0.5 * D if D is not None else model.xi[group.conn].mean(axis=1)
+
+
+def plot_result(result, directory, name, exact=None) -> list:
+    """The standard figures of a run: shapes, stretch and tension along the string, and
+    for dynamic runs energy and angular momentum against time. Returns the paths."""
+    directory = Path(directory)
+    model = result.model
+    dynamic = hasattr(result, "t")
+    paths = []
+    if dynamic:
+        picks = np.unique(np.linspace(0, len(result.t) - 1, 5).round().astype(int))
+        frames, times = [result.x[k] for k in picks], [result.t[k] for k in picks]
+        final = result.x[-1]
+    else:
+        frames, times, final = [result.x], [1.0], result.x
+    paths.append(plot_shapes(directory / f"{name}_shape.png", model, frames, times, f"{name}: shape",
+                             "t" if dynamic else "load factor"))
+    groups = _string_groups(model)
+    if groups:
+        g = groups[0]
+        data = g.cell_data(final)
+        xi = element_midpoints(model, g)
+        sc = [Curve(xi, data["stretch"], "Cosserat points", "o-")]
+        tc = [Curve(xi, data["tension"], "Cosserat points", "o-")]
+        if exact and "xi" in exact and "stretch" in exact and "tension" in exact:
+            sc.append(Curve(exact["xi"], exact["stretch"], "exact", "k--"))
+            tc.append(Curve(exact["xi"], exact["tension"], "exact", "k--"))
+        when = f" at t={result.t[-1]:.4g}" if dynamic else ""
+        paths.append(save_panels(directory / f"{name}_along.png", [
+            Panel(sc, "material coordinate xi [length]", "stretch a [-]", f"stretch{when}"),
+            Panel(tc, "material coordinate xi [length]", "tension T = P g*(a) [units of P]", f"tension{when}")]))
+    if dynamic:
+        t = result.t
+        ec = [Curve(t, result.kinetic_energy, "kinetic", "-"), Curve(t, result.strain_energy, "strain", "-"),
+              Curve(t, result.total_energy, "total", "k-")]
+        L = result.angular_momentum[:, 2]
+        lc = [Curve(t, L, "L_z about the origin", "-")]
+        paths.append(save_panels(directory / f"{name}_energy.png", [
+            Panel(ec, "time t", "energy [P x length]", "energies"),
+            Panel(lc, "time t", "angular momentum L_z [rho0 length^3 / time]",
+                  f"angular momentum (drift {np.ptp(L) / max(abs(L[0]), 1e-300):.2e} relative)")]))
+    return paths

@@ -42,6 +42,7 @@ class State:
     a: np.ndarray
     step: int
     load_factor: float = 1.0
+    newton_iterations: int = 0  # so far, all steps together
 
 
 @attrs.frozen

@@ -11,7 +11,8 @@
    (time, step) and re-raised, and the status becomes ``"failed"``. A state that
    is not finite is a :class:`StabilityError`: no NaN reaches a result.
 5. ``solve(callbacks)`` runs to the end, calling every ``callback(model, t, state)``
-   after the start and after each accepted step, and returns the result record.
+   after the start and after each accepted step (and ``callback.close(model, t,
+   state)`` at the end, where a callback has it), and returns the result record.
    Output and monitoring live in callbacks, never in a solver.
 """
 from __future__ import annotations
@@ -80,7 +81,8 @@ class Solver:
             self.status = "finished"
 
     def state(self) -> State:
-        return State(self.x, self.v, self.a, self.step_index)
+        return State(self.x, self.v, self.a, self.step_index,
+                     newton_iterations=self.counters.newton_iterations)
 
     def solve(self, callbacks=()):
         """Run to the end; returns the result record."""
@@ -91,12 +93,21 @@ class Solver:
             self.step()
             self._notify(callbacks)
         self.status = "finished"
+        for cb in callbacks:
+            if hasattr(cb, "close"):
+                cb.close(self.model, self.output_time(), self.state())
         return self._result(time.perf_counter() - start)
+
+    def output_time(self) -> float:
+        """The time stamp callbacks receive (static solvers report the load factor)."""
+        return self.t
 
     def _notify(self, callbacks):
         self._record()
-        for cb in callbacks:
-            cb(self.model, self.t, self.state())
+        if callbacks:
+            state = self.state()
+            for cb in callbacks:
+                cb(self.model, self.output_time(), state)
 
     def _record(self) -> None:
         """Hook for subclasses that keep their own history."""

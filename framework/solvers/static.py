@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConvergenceError
-from ..results import StaticResult
+from ..results import State, StaticResult
 from ..validation import integer, real
 from .base import Solver
 from .newton import NewtonOptions, newton
@@ -113,10 +113,17 @@ class StaticSolver(Solver):
         (l0, q0), (l1, q1) = self._path[-2], self._path[-1]
         return q1 + (target - l1) / (l1 - l0) * (q1 - q0)
 
-    def _frame_motion(self, x):
+    def output_time(self):
+        return self.load_factor
+
+    def state(self):
+        v, a = self._frame_motion(self.x, self.load_factor)
+        return State(self.x, v, a, self.step_index, self.load_factor, self.counters.newton_iterations)
+
+    def _frame_motion(self, x, factor=1.0):
         v, a = np.zeros_like(x), np.zeros_like(x)
         for ld in self.model.loads:
-            motion = ld.frame_motion(x)
+            motion = ld.frame_motion(x, factor)
             if motion is not None:
                 v, a = v + motion[0], a + motion[1]
         return v, a

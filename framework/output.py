@@ -1,0 +1,145 @@
+"""ParaView output: one ``.vtu`` per recorded step and a ``.pvd`` time series, via meshio.
+
+:class:`VTUWriter` is a callback ``(model, t, state)``; solvers never write files.
+Every file is written under a temporary name and renamed into place, and the
+``.pvd`` collection is rewritten the same way after each step, so a run killed at
+any moment leaves a valid series of every step written so far.
+"""
+from __future__ import annotations
+
+import os
+import xml.sax.saxutils
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from .assembly import Assembler
+from .errors import CosseratError, InputError
+
+CELL_TYPES = {1: "vertex", 2: "line"}
+
+
+class OutputError(CosseratError, OSError):
+    """Writing a result file failed (disk full, permissions, ...)."""
+
+
+def _as3d(arr: np.ndarray) -> np.ndarray:
+    """Pad the last axis of a (..., 2) array to (..., 3) with z = 0."""
+    if arr.shape[-1] == 3:
+        return arr
+    pad = np.zeros(arr.shape[:-1] + (3 - arr.shape[-1],))
+    return np.concatenate([arr, pad], axis=-1)
+
+
+def ensure_writable(directory) -> Path:
+    """Create ``directory`` if needed and check that files can be written there."""
+    path = Path(directory)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".cosserat-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError("--out", str(path), f"a writable directory ({exc.strerror or exc})") from None
+    return path
+
+
+def mesh_of(model, x, v, a, t, asm=None) -> meshio.Mesh:
+    """The meshio mesh of one state: current positions as points, line (and vertex) cells.
+
+    Point data ``displacement``, ``velocity``, ``acceleration``; cell data from each
+    group's ``cell_data`` (``stretch``, ``tension``, ``director`` for strings) and
+    the contact forces on each cell's ends, ``contact_force_1`` and ``contact_force_2``.
+    """
+    asm = asm or Assembler(model)
+    contact = asm.contact_forces(x, a, t)
+    blocks, per_block = [], []
+    for group, cf in zip(model.groups, contact):
+        blocks.append((CELL_TYPES.get(group.n_nodes_e, "line"), group.conn))
+        fields = {k: np.asarray(v) for k, v in group.cell_data(x).items()}
+        fields["contact_force_1"] = cf[:, 0]
+        fields["contact_force_2"] = cf[:, -1]
+        per_block.append(fields)
+    names = sorted({k for f in per_block for k in f})
+    cell_data = {}
+    for name in names:
+        shapes = [f[name].shape[1:] for f in per_block if name in f]
+        arrays = []
+        for group, fields in zip(model.groups, per_block):
+            arr = fields.get(name, np.zeros((group.n_elems,) + shapes[0]))
+            arrays.append(_as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr)
+        cell_data[name] = arrays
+    return meshio.Mesh(
+        _as3d(x), blocks,
+        point_data={"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(a)},
+        cell_data=cell_data)
+
+
+def write_pvd(path: Path, entries) -> None:
+    """Write a ParaView collection of ``(time, filename)`` entries, atomically."""
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
+    for t, name in entries:
+        lines.append(f'    <DataSet timestep="{t:.17g}" group="" part="0" '
+                     f'file={xml.sax.saxutils.quoteattr(name)}/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("\n".join(lines))
+    os.replace(tmp, path)
+
+
+class VTUWriter:
+    """Callback writing ``DIR/NAME_000000.vtu ...`` and ``DIR/NAME.pvd``.
+
+    Parameters
+    ----------
+    directory : path
+    name : str
+        File stem, e.g. the problem name.
+    every : int
+        Write every k-th step (the first and, through :meth:`close`, the last always).
+    interval : float, optional
+        Also write whenever this much time has passed since the last write.
+    """
+
+    def __init__(self, directory, name: str, every: int = 1, interval: float | None = None):
+        self.directory = ensure_writable(directory)
+        self.name, self.every, self.interval = name, int(every), interval
+        self.entries: list[tuple[float, str]] = []
+        self.pvd = self.directory / f"{name}.pvd"
+        self._asm = None
+        self._last_step = None
+        self.bytes_written = 0
+
+    def _due(self, t, step):
+        if not self.entries:
+            return True
+        if step % self.every == 0:
+            return True
+        return self.interval is not None and t - self.entries[-1][0] >= self.interval * (1 - 1e-9)
+
+    def __call__(self, model, t, state):
+        if self._due(t, state.step):
+            self.write(model, t, state)
+
+    def close(self, model, t, state):
+        """Write the final state if it was not written yet."""
+        if self._last_step != state.step:
+            self.write(model, t, state)
+
+    def write(self, model, t, state):
+        if self._asm is None or self._asm.model is not model:
+            self._asm = Assembler(model)
+        filename = f"{self.name}_{len(self.entries):06d}.vtu"
+        target = self.directory / filename
+        tmp = self.directory / (filename + ".tmp")
+        try:
+            meshio.write(tmp, mesh_of(model, state.x, state.v, state.a, t, self._asm), file_format="vtu")
+            os.replace(tmp, target)
+            self.bytes_written += target.stat().st_size
+            self.entries.append((float(t), filename))
+            write_pvd(self.pvd, self.entries)
+        except OSError as exc:
+            raise OutputError(f"cannot write {target}: {exc.strerror or exc}") from None
+        self._last_step = state.step
