@@ -38,6 +38,7 @@ class CosseratString(ElementGroup):
     name = "cosserat-string"
     description = "Rubin's Cosserat point for strings (director d = r_{I+1} - r_I, y11 = alpha/12)"
     n_nodes_e = 2
+    symmetric = True  # hyperelastic: K is the Hessian of the strain energy
 
     def __init__(self, conn, *, P, rho0, material: Material, alpha=1.0, D=None):
         super().__init__(conn)
@@ -77,24 +78,27 @@ class CosseratString(ElementGroup):
                                  "distinct end nodes (or give D explicitly)")
             self.D = D
         self.m = self.rho0 * self.D  # eqn (15a)
+        self._inv_D = 1.0 / self.D
+        self._c0, self._c1 = self.conn[:, 0].copy(), self.conn[:, 1].copy()
         self._local = None
 
     # -- kinematics ----------------------------------------------------------------
     def director(self, x):
-        """``d_I = r_{I+1} - r_I`` (eqn 3), shape (n_elems, dim)."""
-        return x[self.conn[:, 1]] - x[self.conn[:, 0]]
+        """``d_I = r_{I+1} - r_I`` (eqn 3), shape (..., n_elems, dim) for x of shape (..., n_nodes, dim)."""
+        if x.ndim == 2:
+            return x[self._c1] - x[self._c0]
+        return x[..., self._c1, :] - x[..., self._c0, :]
 
     def _kinematics(self, x):
         d = self.director(x)
-        length = np.sqrt(np.einsum("ei,ei->e", d, d))
-        bad = np.flatnonzero(~(length > 0))
-        if bad.size:
-            raise DomainError("stretch a <= 0 (the director vanished), eqn (1c)", element=int(bad[0]))
-        a = length / self.D
-        return d, length, a, d / length[:, None]
+        length = np.sqrt(np.einsum("...i,...i->...", d, d))
+        if not length.min() > 0:
+            bad = int(np.flatnonzero(~(length > 0).ravel())[0] % self.n_elems)
+            raise DomainError("stretch a <= 0 (the director vanished), eqn (1c)", element=bad)
+        return d, length, length * self._inv_D, d / length[..., None]
 
     def stretch(self, x):
-        """``a_I = |d_I| / D_I`` (eqn 25), shape (n_elems,)."""
+        """``a_I = |d_I| / D_I`` (eqn 25), shape (..., n_elems)."""
         return self._kinematics(x)[2]
 
     def tension(self, x):
@@ -102,29 +106,41 @@ class CosseratString(ElementGroup):
         return self.P * self.material.response(self.stretch(x))[0]
 
     # -- kernels ---------------------------------------------------------------------
-    def _couple(self, x):
+    def internal_force(self, x):
+        d = self.director(x)
+        length = np.sqrt(np.einsum("ei,ei->e", d, d))
+        if not length.min() > 0:
+            return self._kinematics(x)  # raises, naming the element
+        T = self.P * self.material.response(length * self._inv_D)[0]
+        f = np.empty((self.n_elems, 2, self.dim))
+        np.multiply(d, (T / length)[:, None], out=f[:, 1])  # +k_I on r_{I+1} (eqns 7, 26)
+        np.negative(f[:, 1], out=f[:, 0])
+        return f
+
+    def force_and_stiffness(self, x, out=None):
+        """Internal force and tangent together (shared kinematics).
+
+        ``out = (f, K)`` are optional preallocated arrays of the returned shapes; the
+        assembler passes its own so that large chains allocate nothing per call.
+        """
         d, length, a, e = self._kinematics(x)
         g, dg = self.material.response(a)
         T = self.P * g
-        k = T[:, None] * e  # eqns (7), (26)
-        return d, length, a, e, T, dg, k
-
-    def internal_force(self, x):
-        k = self._couple(x)[-1]
-        return np.stack([-k, k], axis=1)  # d psi / d r_I = -k_I, d psi / d r_{I+1} = +k_I
-
-    def force_and_stiffness(self, x):
-        d, length, a, e, T, dg, k = self._couple(x)
-        ee = e[:, :, None] * e[:, None, :]
+        n, dim = self.n_elems, self.dim
+        f, K = out if out is not None else (np.empty((n, 2, dim)), np.empty((n, 2 * dim, 2 * dim)))
+        k = np.multiply(e, T[:, None], out=f[:, 1])  # k_I = T e (eqns 7, 26)
+        np.negative(k, out=f[:, 0])
+        # dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)  (NOTES, tangent)
         geo = T / length
-        Kd = (self.P * dg / self.D - geo)[:, None, None] * ee
-        Kd[:, range(self.dim), range(self.dim)] += geo[:, None]
-        K = np.empty((self.n_elems, 2, self.dim, 2, self.dim))
-        K[:, 0, :, 0] = Kd
-        K[:, 1, :, 1] = Kd
-        K[:, 0, :, 1] = -Kd
-        K[:, 1, :, 0] = -Kd
-        return np.stack([-k, k], axis=1), K.reshape(self.n_elems, 2 * self.dim, 2 * self.dim)
+        Kd = e[:, :, None] * e[:, None, :]
+        Kd *= (self.P * dg / self.D - geo)[:, None, None]
+        Kd.reshape(n, dim * dim)[:, ::dim + 1] += geo[:, None]
+        K4 = K.reshape(n, 2, dim, 2, dim)
+        K4[:, 0, :, 0] = Kd
+        K4[:, 1, :, 1] = Kd
+        np.negative(Kd, out=K4[:, 0, :, 1])
+        K4[:, 1, :, 0] = K4[:, 0, :, 1]
+        return f, K
 
     def stiffness(self, x):
         return self.force_and_stiffness(x)[1]
@@ -146,10 +162,10 @@ class CosseratString(ElementGroup):
             self.n_elems, 2 * self.dim, 2 * self.dim)
 
     def mass_times(self, acc):
-        return np.einsum("eab,ebd->ead", self._local_mass(), acc[self.conn])
+        return np.einsum("eab,...ebd->...ead", self._local_mass(), acc[..., self.conn, :])
 
     def energy(self, x):
-        """``psi_I = D_I P integral_1^{a_I} g*`` (consistent with eqn 13), shape (n_elems,)."""
+        """``psi_I = D_I P integral_1^{a_I} g*`` (consistent with eqn 13), shape (..., n_elems)."""
         return self.D * self.P * self.material.energy(self.stretch(x))
 
     def distributed_load(self, b, t=0.0):
@@ -159,5 +175,5 @@ class CosseratString(ElementGroup):
         return np.stack([half, half], axis=1)
 
     def cell_data(self, x):
-        d, length, a, e, T, dg, k = self._couple(x)
-        return {"stretch": a, "tension": T, "director": d}
+        d, length, a, e = self._kinematics(x)
+        return {"stretch": a, "tension": self.P * self.material.response(a)[0], "director": d}

@@ -13,6 +13,7 @@ class PointMass(ElementGroup):
     name = "point-mass"
     description = "a concentrated mass at a node (inertia, no stiffness)"
     n_nodes_e = 1
+    symmetric = True
 
     def __init__(self, conn, *, m):
         super().__init__(conn)
@@ -35,4 +36,4 @@ class PointMass(ElementGroup):
         return self.m[:, None, None] * np.eye(self.dim)
 
     def energy(self, x):
-        return np.zeros(self.n_elems)
+        return np.zeros(x.shape[:-2] + (self.n_elems,))

@@ -9,45 +9,92 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse
 
+from . import linalg
+
 
 class Assembler:
     """Assembles a :class:`~framework.model.Model`.
 
     Vectors are full (``n_dofs``, constrained dofs included) so that reactions and
-    contact forces can be read off; matrices are over the free dofs only, as
-    ``data`` arrays in one shared CSR pattern (``indptr``, ``indices``), so that
-    stiffness, load tangents and mass can be combined by adding data arrays.
+    contact forces can be read off. Matrices are over the free dofs only, as flat
+    ``data`` arrays in one shared storage, so that stiffness, load tangents and mass
+    combine by adding data arrays; :meth:`as_matrix` wraps ``data`` for the solver.
+    The storage is chosen once from the sparsity pattern:
+
+    - ``"dense"`` for tiny systems (``n_free <= DENSE_MAX``);
+    - ``"banded"`` (LAPACK band storage) when the bandwidth is small, as for open chains;
+    - ``"sparse"`` (CSR) otherwise, as for closed rings and nets.
     """
 
-    def __init__(self, model):
+    def __init__(self, model, storage: str | None = None):
         self.model = model
-        dim, eq, n_free = model.dim, model.eq, model.n_free
-        self._dofs, rows, cols = [], [], []
+        dim, eq, n = model.dim, model.eq, model.n_free
+        self._dofs, reduced = [], []
+        bandwidth, n_entries = 0, n
         for g in model.groups:
             dofs = (g.conn[:, :, None] * dim + np.arange(dim)).reshape(g.n_elems, -1)
             self._dofs.append(dofs)
             red = eq[dofs]
-            rows.append(np.repeat(red, red.shape[1], axis=1).ravel())
-            cols.append(np.tile(red, (1, red.shape[1])).ravel())
-        rows.append(np.arange(n_free))  # keep the diagonal in the pattern
-        cols.append(np.arange(n_free))
-        sizes = [len(r) for r in rows]
-        rows, cols = np.concatenate(rows), np.concatenate(cols)
-        keep = (rows >= 0) & (cols >= 0)
-        key = rows[keep].astype(np.int64) * max(n_free, 1) + cols[keep]
-        unique, inverse = np.unique(key, return_inverse=True)
-        self.nnz = len(unique)
-        self.indices = (unique % max(n_free, 1)).astype(np.int32)
-        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(unique // max(n_free, 1),
-                                                                 minlength=n_free))]).astype(np.int32)
-        target = np.full(len(rows), -1, np.intp)
-        target[keep] = inverse.ravel()
-        self._scatter = []
-        for part in np.split(target, np.cumsum(sizes)[:-1])[:-1]:
-            mask = part >= 0
-            self._scatter.append((mask, part[mask]))
-        self.diagonal = target[-n_free:] if n_free else np.zeros(0, np.intp)
+            reduced.append(red)
+            valid = red >= 0
+            if valid.any():
+                hi = np.where(valid, red, -1).max(axis=1)
+                lo = np.where(valid, red, np.iinfo(red.dtype).max).min(axis=1)
+                some = valid.any(axis=1)
+                bandwidth = max(bandwidth, int(np.max(hi[some] - lo[some])))
+            n_entries += red.shape[0] * red.shape[1] ** 2
+        self.bandwidth = bandwidth
+        if storage is None:
+            if n <= linalg.DENSE_MAX:
+                storage = "dense"
+            elif (2 * bandwidth + 1) * n <= 4 * n_entries:
+                storage = "banded"
+            else:
+                storage = "sparse"
+        if storage not in ("dense", "banded", "sparse"):
+            raise ValueError(f"unknown storage {storage!r}")
+        self.storage = storage
+        diag = np.arange(n, dtype=np.int64)
+        if storage == "dense":
+            self.size = n * n
+            self.diagonal_index = diag * n + diag
+        elif storage == "banded":
+            self.size = (2 * bandwidth + 1) * n
+            self.diagonal_index = bandwidth * n + diag
+        else:
+            keys = [diag * n + diag]
+            for red in reduced:
+                r, c = red[:, :, None].astype(np.int64), red[:, None, :]
+                keys.append(np.where((r >= 0) & (c >= 0), r * n + c, -1).ravel())
+            key = np.unique(np.concatenate(keys))
+            key = key[key >= 0]
+            self.size = len(key)
+            self.indices = (key % n).astype(np.int32)
+            self.indptr = np.concatenate([[0], np.cumsum(np.bincount(key // n, minlength=n))]).astype(np.int32)
+            self.diagonal_index = np.searchsorted(key, diag * n + diag)
+            self._key = key
+        index_type = np.int32 if self.size < 2**31 - 1 else np.int64
+        # each element entry's place in ``data``; entries that touch a constrained dof go
+        # to a dump slot at index ``size``
+        self._scatter = [self._flat_index(red, index_type) for red in reduced]
+        self._key = None
         self._mass_data = None
+        self._work = {}
+        self.symmetric = (all(getattr(g, "symmetric", False) for g in model.groups)
+                          and all(getattr(ld, "symmetric_tangent", False) for ld in model.loads))
+
+    def _flat_index(self, red, index_type):
+        n = self.model.n_free
+        r = red[:, :, None].astype(np.int64)
+        c = red[:, None, :].astype(np.int64)
+        if self.storage == "dense":
+            flat = r * n + c
+        elif self.storage == "banded":
+            flat = (self.bandwidth + r - c) * n + c
+        else:
+            flat = np.searchsorted(self._key, r * n + c)
+        flat[(r < 0) | (c < 0)] = self.size
+        return flat.astype(index_type).ravel()
 
     # -- generic scatter -----------------------------------------------------------------
     def vector(self, per_group) -> np.ndarray:
@@ -58,27 +105,69 @@ class Assembler:
                 out += np.bincount(dofs.ravel(), weights=vec.ravel(), minlength=self.model.n_dofs)
         return out
 
-    def matrix(self, per_group) -> np.ndarray:
-        """Assemble element matrices ``[(n_elems, n_dofs_e, n_dofs_e), ...]`` into CSR ``data``."""
-        data = np.zeros(self.nnz)
-        for (mask, index), mat in zip(self._scatter, per_group):
+    def matrix(self, per_group, out=None) -> np.ndarray:
+        """Assemble element matrices ``[(n_elems, n_dofs_e, n_dofs_e), ...]`` into flat ``data``.
+
+        ``out``, an array of shape (size + 1,), is overwritten and its first ``size``
+        entries returned (the last is the dump slot of constrained entries).
+        """
+        if out is None or self.size < 100_000:  # small: bincount's per-call cost is lower
+            data = None
+            for index, mat in zip(self._scatter, per_group):
+                if mat is not None:
+                    part = np.bincount(index, weights=mat.reshape(-1), minlength=self.size + 1)
+                    data = part if data is None else data + part
+            return np.zeros(self.size) if data is None else data[:self.size]
+        out.fill(0.0)  # large: accumulate into the caller's buffer, no new pages to fault in
+        for index, mat in zip(self._scatter, per_group):
             if mat is not None:
-                data += np.bincount(index, weights=mat.reshape(-1)[mask], minlength=self.nnz)
-        return data
+                np.add.at(out, index, mat.reshape(-1))
+        return out[:self.size]
+
+    def as_matrix(self, data, symmetric: bool | None = None):
+        """The free-dof matrix of ``data`` in this assembler's storage, ready for :func:`factorize`.
+
+        ``symmetric`` (default: every group and load declares a symmetric tangent) lets
+        banded systems try Cholesky first.
+        """
+        n = self.model.n_free
+        symmetric = self.symmetric if symmetric is None else symmetric
+        if self.storage == "dense":
+            return data.reshape(n, n)
+        if self.storage == "banded":
+            return linalg.BandedMatrix(data.reshape(2 * self.bandwidth + 1, n), self.bandwidth, symmetric)
+        return scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=(n, n))
 
     def csr(self, data) -> scipy.sparse.csr_matrix:
-        n = self.model.n_free
-        return scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=(n, n))
+        """``data`` as a scipy CSR matrix, whatever the storage (for inspection and tests)."""
+        A = self.as_matrix(data)
+        if isinstance(A, linalg.BandedMatrix):
+            A = A.toarray()
+        return scipy.sparse.csr_matrix(A)
 
     # -- the physics, assembled ----------------------------------------------------------
     def internal_force(self, x) -> np.ndarray:
         """``f_int = d Psi / d x``, shape (n_dofs,)."""
         return self.vector([g.internal_force(x) for g in self.model.groups])
 
+    def _buffers(self, g):
+        """Per-group output arrays reused across calls (large chains then allocate nothing)."""
+        key = id(g)
+        if key not in self._work:
+            self._work[key] = (np.empty((g.n_elems, g.n_nodes_e, g.dim)),
+                               np.empty((g.n_elems, g.n_dofs_e, g.n_dofs_e)))
+        return self._work[key]
+
     def internal_force_and_stiffness(self, x):
-        """``f_int`` (n_dofs,) and the free-dof stiffness ``K`` as CSR data (nnz,)."""
-        pairs = [g.force_and_stiffness(x) for g in self.model.groups]
-        return self.vector([p[0] for p in pairs]), self.matrix([p[1] for p in pairs])
+        """``f_int`` (n_dofs,) and the free-dof stiffness ``K`` as flat ``data`` (size,).
+
+        The ``K`` array is a buffer of this assembler, overwritten by the next call:
+        copy it to keep it.
+        """
+        pairs = [g.force_and_stiffness(x, out=self._buffers(g)) for g in self.model.groups]
+        if "K" not in self._work:
+            self._work["K"] = np.empty(self.size + 1)
+        return self.vector([p[0] for p in pairs]), self.matrix([p[1] for p in pairs], out=self._work["K"])
 
     def element_external_forces(self, x, t, fictitious=True):
         """Per-group element-level external forces (``None`` where a group has none)."""
@@ -126,6 +215,32 @@ class Assembler:
         return self.vector([g.mass_times(acc) for g in self.model.groups])
 
     # -- energies and momenta ----------------------------------------------------------
+    def diagnostics(self, x, v) -> dict:
+        """Strain and kinetic energy, linear and angular momentum (about the origin).
+
+        Computed element by element (``sum_e x_e x (M_e v_e)`` equals the nodal sum),
+        so ``x`` and ``v`` may carry leading batch axes: shape (..., n_nodes, dim).
+        Returns arrays of shape (...), (...), (..., dim) and (..., 3).
+        """
+        batch = x.shape[:-2]
+        strain = np.zeros(batch)
+        kinetic = np.zeros(batch)
+        linear = np.zeros(batch + (self.model.dim,))
+        angular = np.zeros(batch + (3,))
+        for g in self.model.groups:
+            strain = strain + g.energy(x).sum(axis=-1)
+            p = g.mass_times(v)
+            xe, ve = x[..., g.conn, :], v[..., g.conn, :]
+            kinetic = kinetic + 0.5 * np.einsum("...ij,...ij->...", ve.reshape(batch + (-1, g.dim)),
+                                                p.reshape(batch + (-1, g.dim)))
+            linear = linear + p.sum(axis=(-3, -2))
+            if g.dim == 2:
+                angular[..., 2] += np.sum(xe[..., 0] * p[..., 1] - xe[..., 1] * p[..., 0], axis=(-2, -1))
+            else:
+                angular = angular + np.cross(xe, p).sum(axis=(-3, -2))
+        return {"strain_energy": strain, "kinetic_energy": kinetic, "linear_momentum": linear,
+                "angular_momentum": angular}
+
     def strain_energy(self, x) -> float:
         return float(sum(g.energy(x).sum() for g in self.model.groups))
 
@@ -139,10 +254,7 @@ class Assembler:
 
     def angular_momentum(self, x, v) -> np.ndarray:
         """``sum_I x_I x (M v)_I`` about the origin, shape (3,) (planar models: (0, 0, Lz))."""
-        p = self.mass_times(v).reshape(-1, self.model.dim)
-        if self.model.dim == 2:
-            return np.array([0.0, 0.0, float(np.sum(x[:, 0] * p[:, 1] - x[:, 1] * p[:, 0]))])
-        return np.cross(x, p).sum(axis=0)
+        return self.diagnostics(x, v)["angular_momentum"]
 
     def contact_forces(self, x, acc, t):
         """Per-group contact forces on each element's nodes (eqn 18 for the string).

@@ -35,6 +35,8 @@ class ElementGroup:
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     n_nodes_e: ClassVar[int] = 0
+    #: Whether ``stiffness`` is symmetric (true of every hyperelastic element).
+    symmetric: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -81,8 +83,12 @@ class ElementGroup:
         """Tangent of :meth:`internal_force`, shape (n_elems, n_dofs_e, n_dofs_e)."""
         raise NotImplementedError
 
-    def force_and_stiffness(self, x: np.ndarray):
-        """Both at once; override to share the work."""
+    def force_and_stiffness(self, x: np.ndarray, out=None):
+        """Both at once; override to share the work.
+
+        ``out = (f, K)``, when given, are preallocated arrays of the returned shapes that
+        an override may fill and return instead of allocating.
+        """
         return self.internal_force(x), self.stiffness(x)
 
     def mass(self) -> np.ndarray:
@@ -90,7 +96,7 @@ class ElementGroup:
         raise NotImplementedError
 
     def energy(self, x: np.ndarray) -> np.ndarray:
-        """Strain energy per element, shape (n_elems,)."""
+        """Strain energy per element, shape (..., n_elems) for x of shape (..., n_nodes, dim)."""
         raise NotImplementedError
 
     def distributed_load(self, b: np.ndarray, t: float = 0.0) -> np.ndarray:
@@ -101,9 +107,13 @@ class ElementGroup:
         return np.zeros((self.n_elems, self.n_nodes_e, self.dim))
 
     def mass_times(self, acc: np.ndarray) -> np.ndarray:
-        """``M_e acc_e`` for every element, shape (n_elems, n_nodes_e, dim)."""
-        a_e = self.gather(acc).reshape(self.n_elems, -1)
-        return np.einsum("eij,ej->ei", self.mass(), a_e).reshape(self.n_elems, self.n_nodes_e, self.dim)
+        """``M_e acc_e`` for every element, shape (..., n_elems, n_nodes_e, dim).
+
+        Leading batch axes (e.g. time) are allowed: ``acc`` of shape (..., n_nodes, dim).
+        """
+        a_e = acc[..., self.conn, :]
+        flat = a_e.reshape(a_e.shape[:-2] + (-1,))
+        return np.einsum("eij,...ej->...ei", self.mass(), flat).reshape(a_e.shape)
 
     def contact_forces(self, x, acc, f_ext_e) -> np.ndarray:
         """Forces the neighbours and supports exert on each element's nodes.

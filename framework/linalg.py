@@ -1,56 +1,145 @@
-"""Linear solves for Newton and the mass matrix: dense LU for tiny systems, sparse LU otherwise."""
+"""Linear solves: dense LU for tiny systems, banded Cholesky/LU for chains, sparse LU otherwise.
+
+A system matrix is one of: a dense ``ndarray``; a :class:`BandedMatrix` (LAPACK band
+storage); or a scipy sparse matrix. :func:`factorize` picks the solver that fits.
+"""
 from __future__ import annotations
 
 import warnings
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack as lapack
 import scipy.sparse
 import scipy.sparse.linalg
 
-#: Systems up to this size are solved densely: a dense LU is faster there.
+#: Systems up to this size are assembled and solved densely: faster there.
 DENSE_MAX = 200
+
+_EPS = np.finfo(float).eps
 
 
 class SingularMatrixError(ArithmeticError):
-    """The matrix has no usable LU factorisation (a zero or vanishing pivot)."""
+    """The matrix has no usable factorisation (a zero or vanishing pivot)."""
+
+
+class BandedMatrix:
+    """A square matrix in LAPACK band storage: ``ab[u + i - j, j] = A[i, j]`` for ``|i - j| <= u``.
+
+    Parameters
+    ----------
+    ab : ndarray, shape (2 u + 1, n)
+    u : int
+        Half-bandwidth (equal upper and lower).
+    symmetric : bool
+        Whether the caller knows ``A`` to be symmetric (then Cholesky is tried first).
+    """
+
+    def __init__(self, ab: np.ndarray, u: int, symmetric: bool = False):
+        self.ab, self.u, self.symmetric = ab, int(u), symmetric
+        self.shape = (ab.shape[1], ab.shape[1])
+
+    def diagonal(self):
+        return self.ab[self.u]
+
+    def toarray(self):
+        n, u = self.shape[0], self.u
+        A = np.zeros((n, n))
+        for k in range(-u, u + 1):
+            diag = self.ab[u - k, max(k, 0): n + min(k, 0)]
+            A += np.diag(diag, k)
+        return A
+
+    def __matmul__(self, v):
+        n, u = self.shape[0], self.u
+        out = np.zeros(n)
+        for k in range(-u, u + 1):  # A[i, i + k] = ab[u - k, i + k]
+            lo, hi = max(0, -k), min(n, n - k)
+            out[lo:hi] += self.ab[u - k, lo + k: hi + k] * v[lo + k: hi + k]
+        return out
+
+
+def _check_pivots(pivots, what):
+    pivots = np.abs(pivots)
+    if pivots.size:
+        lo, hi = pivots.min(), pivots.max()
+        if not (np.isfinite(hi) and lo > 64 * _EPS * hi):
+            raise SingularMatrixError(f"vanishing pivot in {what}")
 
 
 class Factorization:
-    """An LU factorisation with ``solve(b)``; build it with :func:`factorize`."""
+    """A factorisation with ``solve(b)``; build it with :func:`factorize`. ``kind`` says which."""
 
     def __init__(self, A):
         n = A.shape[0]
         self.n = n
         if n == 0:
+            self.kind = "empty"
             self._solve = lambda b: np.zeros_like(b)
-            return
-        if n <= DENSE_MAX:
-            dense = A.toarray() if scipy.sparse.issparse(A) else np.asarray(A)
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
-                try:
-                    lu, piv = scipy.linalg.lu_factor(dense, check_finite=False)
-                except (scipy.linalg.LinAlgWarning, ValueError) as exc:
-                    raise SingularMatrixError(str(exc)) from None
-            pivots = np.abs(np.diag(lu))
-            if not np.all(np.isfinite(pivots)) or pivots.min() <= 64 * np.finfo(float).eps * max(pivots.max(), 1e-300):
-                raise SingularMatrixError("vanishing pivot")
-            self._solve = lambda b: scipy.linalg.lu_solve((lu, piv), b, check_finite=False)
+        elif isinstance(A, BandedMatrix):
+            self._banded(A)
+        elif scipy.sparse.issparse(A) and n > DENSE_MAX:
+            self._sparse(A)
         else:
-            try:
-                lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(A))
-            except RuntimeError as exc:
-                raise SingularMatrixError(str(exc)) from None
-            diag = np.abs(lu.U.diagonal())
-            if not np.all(np.isfinite(diag)) or diag.min() <= 64 * np.finfo(float).eps * max(diag.max(), 1e-300):
-                raise SingularMatrixError("vanishing pivot")
-            self._solve = lu.solve
+            self._dense(A.toarray() if scipy.sparse.issparse(A) or isinstance(A, BandedMatrix) else np.asarray(A))
+
+    def _dense(self, dense):
+        self.kind = "dense-lu"
+        lu, piv, info = lapack.dgetrf(dense)
+        if info != 0:
+            raise SingularMatrixError(f"dense LU: zero pivot at row {info}")
+        _check_pivots(np.diag(lu), "dense LU")
+        getrs = lapack.dgetrs
+        self._solve = lambda b: getrs(lu, piv, b)[0]
+
+    def _sparse(self, A):
+        self.kind = "sparse-lu"
+        try:
+            lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(A))
+        except RuntimeError as exc:
+            raise SingularMatrixError(str(exc)) from None
+        _check_pivots(lu.U.diagonal(), "sparse LU")
+        self._solve = lu.solve
+
+    def _banded(self, A):
+        u, ab = A.u, A.ab
+        if A.symmetric:
+            cb, info = lapack.dpbtrf(ab[u:], lower=1)
+            if info == 0:
+                _check_pivots(cb[0] ** 2, "banded Cholesky")
+                self.kind = "banded-cholesky"
+                self._solve = lambda b: lapack.dpbtrs(cb, b, lower=1)[0]
+                return
+        # general band LU: LAPACK wants u extra rows on top for the fill-in
+        n = A.shape[0]
+        work = np.zeros((3 * u + 1, n))
+        work[u:] = ab
+        lub, piv, info = lapack.dgbtrf(work, u, u)
+        if info != 0:
+            raise SingularMatrixError(f"banded LU: zero pivot at row {info}")
+        _check_pivots(lub[2 * u], "banded LU")
+        self.kind = "banded-lu"
+        self._solve = lambda b: lapack.dgbtrs(lub, u, u, b, piv)[0]
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
 
 
 def factorize(A) -> Factorization:
-    """LU-factorise a square matrix (dense array or scipy sparse); raises :class:`SingularMatrixError`."""
+    """Factorise a square matrix (dense, banded or sparse); raises :class:`SingularMatrixError`."""
     return Factorization(A)
+
+
+def add_to_diagonal(A, mu: float):
+    """``A + mu I`` in the storage of ``A``."""
+    if isinstance(A, BandedMatrix):
+        ab = A.ab.copy()
+        ab[A.u] += mu
+        return BandedMatrix(ab, A.u, A.symmetric)
+    if scipy.sparse.issparse(A):
+        return A + mu * scipy.sparse.identity(A.shape[0], format="csr")
+    return A + mu * np.eye(A.shape[0])
+
+
+def diagonal(A) -> np.ndarray:
+    return A.diagonal() if hasattr(A, "diagonal") else np.diag(A)

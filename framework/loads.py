@@ -20,6 +20,8 @@ class Load:
     """Base class; every method may return ``None`` for "no contribution"."""
 
     fictitious = False
+    #: Whether ``element_tangents`` is symmetric (dead loads have none; the centrifugal one is).
+    symmetric_tangent = True
 
     def element_forces(self, group, x, t):
         """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""

@@ -94,13 +94,17 @@ class Model:
 
     def expand(self, q_free: np.ndarray, q_fixed: np.ndarray) -> np.ndarray:
         """Nodal array ``(n_nodes, dim)`` from its free and constrained parts."""
+        if not self.fixed.size:
+            return q_free.reshape(self.n_nodes, self.dim)
         flat = np.empty(self.n_dofs)
         flat[self.free] = q_free
         flat[self.fixed] = q_fixed
         return flat.reshape(self.n_nodes, self.dim)
 
     def free_part(self, nodal: np.ndarray) -> np.ndarray:
-        """The free dofs of a nodal array ``(n_nodes, dim)``, shape (n_free,)."""
+        """The free dofs of a nodal array ``(n_nodes, dim)`` (or a flat one), shape (n_free,)."""
+        if not self.fixed.size:
+            return nodal.reshape(-1)
         return nodal.reshape(-1)[self.free]
 
     def __repr__(self):

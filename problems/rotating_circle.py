@@ -108,7 +108,8 @@ class RotatingCircle(StringProblem):
     def solve(self, model=None, callbacks=()):
         model = self.build() if model is None else model
         solver = Newmark(model, dt=self.dt, t_end=self.t_end, scheme=self.integrator,
-                         newton=NewtonOptions(rtol=1e-12), record_every=self.record_every)
+                         newton=NewtonOptions(reuse_jacobian=True),
+                         record_every=self.record_every)
         return solver.solve(callbacks)
 
     def record_times(self) -> np.ndarray:

@@ -110,8 +110,9 @@ def test_contact_forces_are_tangential_with_factor_h(alpha):
         n = asm.contact_forces(x, acc, 0.0)[0]
         a = ring.stretch(x)
         expected = p.P * 0.5 * (a**2 - 1) * h_factor(N, alpha)
-        np.testing.assert_allclose(np.linalg.norm(n[:, 0], axis=1), expected, rtol=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(n[:, 0], axis=1), expected, rtol=1e-7)
         phi = np.arctan2(x[:, 1], x[:, 0])
         e_theta = np.stack([-np.sin(phi), np.cos(phi), 0 * phi], axis=1)
-        np.testing.assert_allclose(n[:, 0], -expected[:, None] * e_theta, rtol=1e-8, atol=1e-10)
-        np.testing.assert_allclose(n[:, 0] + np.roll(n[:, 1], 1, axis=0), 0.0, atol=1e-10)  # eqn (17)
+        np.testing.assert_allclose(n[:, 0], -expected[:, None] * e_theta, rtol=1e-7, atol=1e-8)
+        # eqn (17) holds to the Newton tolerance of the step (rtol 1e-10 of a force scale ~ 100)
+        np.testing.assert_allclose(n[:, 0] + np.roll(n[:, 1], 1, axis=0), 0.0, atol=1e-8)

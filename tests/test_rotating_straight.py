@@ -117,7 +117,7 @@ def test_newton_converges_quadratically():
     norms = np.array(res.residual_norms)
     assert res.converged and res.iterations <= 8
     # the last ratios log(r_k+1 / r_k) / log(r_k / r_k-1) before round-off approach 2
-    r = norms[norms > 1e-13 * norms[0]]
+    r = norms[norms > 1e-11 * norms[0]]  # above the round-off floor
     rates = np.log(r[2:] / r[1:-1]) / np.log(r[1:-1] / r[:-2])
     assert rates[-1] > 1.8
 

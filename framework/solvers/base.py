@@ -32,9 +32,9 @@ class Solver:
 
     name = ""
 
-    def __init__(self, model, newton: NewtonOptions | None = None):
+    def __init__(self, model, newton: NewtonOptions | None = None, storage: str | None = None):
         self.model = model
-        self.asm = Assembler(model)
+        self.asm = Assembler(model, storage)
         self.newton_options = newton if newton is not None else NewtonOptions()
         self.counters = Counters()
         self.status = "ready"
@@ -113,8 +113,11 @@ class Solver:
         """Hook for subclasses that keep their own history."""
 
     def _check_state(self) -> None:
-        for name in ("x", "v", "a"):
-            arr = getattr(self, name)
-            if arr is not None and not np.all(np.isfinite(arr)):
-                node = int(np.argwhere(~np.isfinite(arr))[0][0])
-                raise StabilityError(f"non-finite {name} at node {node}")
+        # one reduction: any NaN or inf in x or v makes the sum non-finite (a follows x)
+        total = sum(float(arr.sum()) for arr in (self.x, self.v, self.a) if arr is not None)
+        if not np.isfinite(total):
+            for name in ("x", "v", "a"):
+                arr = getattr(self, name)
+                if arr is not None and not np.all(np.isfinite(arr)):
+                    node = int(np.argwhere(~np.isfinite(arr))[0][0])
+                    raise StabilityError(f"non-finite {name} at node {node}")

@@ -89,27 +89,34 @@ class Newmark(Solver):
         ``average-acceleration`` (default), ``linear-acceleration``,
         ``central-difference``, ``hht-alpha`` or ``hht-alpha:<alpha>``.
     newton : NewtonOptions, optional
+        Default: modified Newton, reusing the factorised tangent across steps while it
+        contracts the residual tenfold per iteration (``reuse_jacobian=True``).
     record_every : int
         Keep every k-th step in the trajectory (the first and last always).
+    storage : {"dense", "banded", "sparse"}, optional
+        Matrix storage; chosen from the sparsity pattern by default.
     """
 
     name = "newmark"
 
     def __init__(self, model, *, dt: float, t_end: float, scheme="average-acceleration",
-                 newton: NewtonOptions | None = None, record_every: int = 1):
-        super().__init__(model, newton)
+                 newton: NewtonOptions | None = None, record_every: int = 1, storage: str | None = None):
+        super().__init__(model, newton if newton is not None else NewtonOptions(reuse_jacobian=True), storage)
         self.dt = positive("dt", dt)
         self.t_end = positive("t_end", t_end)
         self.scheme = get_scheme(scheme)
         self.record_every = integer("record_every", record_every, low=1)
         self._mass_lu = None
-        self._history = {k: [] for k in ("t", "x", "v", "a", "W", "K", "p", "L")}
+        self._M = None
+        self._lumped = None
+        self._jacobian, self._jacobian_dt = None, None
+        self._a_prev = None
 
     # -- set-up -------------------------------------------------------------------------
     def _mass_factor(self):
         if self._mass_lu is None:
             try:
-                self._mass_lu = factorize(self.asm.csr(self.asm.mass()))
+                self._mass_lu = factorize(self._mass_matrix())
             except SingularMatrixError:
                 raise StabilityError(
                     "singular mass matrix: some free motion has no inertia (with alpha = 0 the zig-zag "
@@ -117,23 +124,38 @@ class Newmark(Solver):
                     "even number of points is singular). Use alpha > 0, or constrain that motion") from None
         return self._mass_lu
 
+    def _mass_matrix(self):
+        if self._M is None:
+            self._M = self.asm.as_matrix(self.asm.mass())
+        return self._M
+
+    def _coupling(self, ap):
+        """``(M a)_free`` of the prescribed accelerations alone (zero without constraints)."""
+        m = self.model
+        if not len(ap) or not np.any(ap):
+            return 0.0
+        return m.free_part(self.asm.mass_times(m.expand(np.zeros(m.n_free), ap)))
+
     def _acceleration(self, x, t, ap):
         """Free accelerations from the balance ``M a = f_ext - f_int`` at ``x`` (full (n_nodes, dim))."""
         m, asm = self.model, self.asm
-        rhs = asm.external_force(x, t) - asm.internal_force(x)
-        if len(ap):
-            rhs = rhs - asm.mass_times(m.expand(np.zeros(m.n_free), ap))
+        rhs = m.free_part(asm.external_force(x, t) - asm.internal_force(x)) - self._coupling(ap)
         self.counters.n_fev += 1
         self.counters.n_solve += 1
-        return self._mass_factor().solve(rhs[m.free])
+        return self._mass_factor().solve(rhs)
 
     def _start(self):
         m = self.model
         xp, vp, ap = m.prescribed(0.0)
         self.t = 0.0
-        self.x = m.expand(m.free_part(m.x0), xp)
-        self.v = m.expand(m.free_part(m.v0), vp)
+        self.x = m.expand(m.free_part(m.x0).copy(), xp)
+        self.v = m.expand(m.free_part(m.v0).copy(), vp)
         self.a = m.expand(self._acceleration(self.x, 0.0, ap), ap)
+        n_rec = self.n_steps // self.record_every + 2
+        self._hist_t = np.empty(n_rec)
+        self._hist = np.empty((3, n_rec) + self.x.shape)
+        self._n_rec = 0
+        self._f_int = None
 
     @property
     def n_steps(self) -> int:
@@ -146,7 +168,7 @@ class Newmark(Solver):
 
     # -- one step -----------------------------------------------------------------------
     def _step_impl(self):
-        m, asm, s = self.model, self.asm, self.scheme
+        m, s = self.model, self.scheme
         t1 = min((self.step_index + 1) * self.dt, self.t_end)
         dt = t1 - self.t
         xp, vp, ap = m.prescribed(t1)
@@ -167,60 +189,81 @@ class Newmark(Solver):
         m, asm, s = self.model, self.asm, self.scheme
         c = 1.0 / (s.beta * dt * dt)
         w = 1.0 + s.alpha_hht
-        if s.alpha_hht:
-            old = (asm.internal_force(self.x) - asm.external_force(self.x, self.t))[m.free] * s.alpha_hht
-        else:
-            old = 0.0
+        loaded = bool(m.loads)
+        M = self._mass_matrix()
+        coupling = self._coupling(ap)
+        if self._f_int is None:
+            self._f_int = m.free_part(asm.internal_force(self.x)).copy()
+            self._f_scale = float(np.abs(self._f_int).max(initial=0.0))
+        f_ext0 = m.free_part(asm.external_force(self.x, self.t)) if loaded else 0.0
+        old = s.alpha_hht * (self._f_int - f_ext0) if s.alpha_hht else 0.0
         cache = {}
+
+        extra = None if (np.isscalar(coupling) and coupling == 0.0 and np.isscalar(old)) else coupling - old
 
         def fun(q):
             x1 = m.expand(q, xp)
-            acc = m.expand(c * (q - x_pred), ap)
-            f_int, K = asm.internal_force_and_stiffness(x1)
-            cache["q"], cache["K"], cache["x"] = q, K, x1
-            r = asm.mass_times(acc) + w * (f_int - asm.external_force(x1, t1))
-            return r[m.free] - old
+            f_int = m.free_part(asm.internal_force(x1))
+            cache["q"], cache["x"], cache["f"] = q, x1, f_int
+            r = f_int - m.free_part(asm.external_force(x1, t1)) if loaded else f_int
+            if w != 1.0:
+                r = w * r
+            r = r + M @ (c * (q - x_pred))
+            return r if extra is None else r + extra
 
         def jac(q):
-            if cache.get("q") is not q:
-                fun(q)
-            K = cache["K"]
-            Kext = asm.external_tangent(cache["x"], t1)
+            x1 = m.expand(q, xp)
+            K = asm.internal_force_and_stiffness(x1)[1]
+            Kext = asm.external_tangent(x1, t1) if loaded else None
             data = c * asm.mass() + w * (K if Kext is None else K - Kext)
-            return asm.csr(data)
+            return asm.as_matrix(data)
 
-        # force scale of the step: inertia, internal force, and the force that would stop the
-        # current motion within one step (never zero while anything moves)
-        scale = max(float(np.max(np.abs(asm.mass_times(self.a)), initial=0.0)),
-                    float(np.max(np.abs(asm.internal_force(self.x)), initial=0.0)),
-                    float(np.max(np.abs(asm.mass_times(self.v)), initial=0.0)) / dt, 1e-300)
-        q0 = x_pred + dt * dt * s.beta * m.free_part(self.a)  # constant-acceleration predictor
-        res = newton(fun, jac, q0, self.newton_options, scale=scale)
+        same_dt = self._jacobian_dt is not None and abs(self._jacobian_dt - dt) <= 1e-9 * dt
+        # force scale of the step: internal and external force, and the force that would
+        # stop the current motion within one step (never zero while anything moves)
+        if self._lumped is None:
+            lumped = np.abs(M) @ np.ones(m.n_free) if isinstance(M, np.ndarray) else \
+                np.abs(asm.csr(asm.mass())) @ np.ones(m.n_free)
+            self._lumped = float(lumped.max(initial=0.0))
+        scale = max(self._f_scale, float(np.abs(f_ext0).max(initial=0.0)) if loaded else 0.0,
+                    self._lumped * float(np.abs(m.free_part(self.v)).max(initial=0.0)) / dt, 1e-300)
+        # predictor: the acceleration extrapolated linearly from the last two steps (constant
+        # on the first); only Newton's starting point, the converged answer is the same
+        a_guess = m.free_part(self.a)
+        if self._a_prev is not None and same_dt:
+            a_guess = 2.0 * a_guess - self._a_prev
+        q0 = x_pred + dt * dt * s.beta * a_guess
+        reuse = self._jacobian if same_dt else None  # the tangent depends on dt
+        res = newton(fun, jac, q0, self.newton_options, scale=scale, factorization=reuse)
         self.counters.absorb(res)
         if not res.converged:
             raise ConvergenceError(f"Newton did not converge in the time step ({res.message})",
                                    time=t1, dt=dt)
+        self._jacobian, self._jacobian_dt = res.factorization, dt
+        if cache.get("q") is not res.x:
+            fun(res.x)
+        self._f_int = cache["f"].copy()
+        self._f_scale = float(np.abs(self._f_int).max(initial=0.0))
+        self._a_prev = m.free_part(self.a).copy()
         return c * (res.x - x_pred), m.expand(res.x, xp)
 
     # -- record ---------------------------------------------------------------------------
     def _record(self):
         if not (self.step_index % self.record_every == 0 or self.step_index == self.n_steps):
             return
-        h, asm = self._history, self.asm
-        if h["t"] and h["t"][-1] == self.t:
+        k = self._n_rec
+        if k and self._hist_t[k - 1] == self.t:
             return
-        h["t"].append(self.t)
-        h["x"].append(self.x.copy())
-        h["v"].append(self.v.copy())
-        h["a"].append(self.a.copy())
-        h["W"].append(asm.strain_energy(self.x))
-        h["K"].append(asm.kinetic_energy(self.v))
-        h["p"].append(asm.linear_momentum(self.v))
-        h["L"].append(asm.angular_momentum(self.x, self.v))
+        self._hist_t[k] = self.t
+        self._hist[0, k], self._hist[1, k], self._hist[2, k] = self.x, self.v, self.a
+        self._n_rec = k + 1
 
     def _result(self, wall_time_s):
-        h = {k: np.asarray(v) for k, v in self._history.items()}
-        return Trajectory(model=self.model, scheme=self.scheme.name, dt=self.dt, t=h["t"], x=h["x"],
-                          v=h["v"], a=h["a"], strain_energy=h["W"], kinetic_energy=h["K"],
-                          linear_momentum=h["p"], angular_momentum=h["L"],
-                          counters=self.counters, wall_time_s=wall_time_s)
+        n = self._n_rec
+        x, v, a = self._hist[0, :n], self._hist[1, :n], self._hist[2, :n]
+        diag = self.asm.diagnostics(x, v)  # all recorded states at once
+        return Trajectory(model=self.model, scheme=self.scheme.name, dt=self.dt, t=self._hist_t[:n].copy(),
+                          x=x, v=v, a=a, strain_energy=diag["strain_energy"],
+                          kinetic_energy=diag["kinetic_energy"], linear_momentum=diag["linear_momentum"],
+                          angular_momentum=diag["angular_momentum"], counters=self.counters,
+                          wall_time_s=wall_time_s)

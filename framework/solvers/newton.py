@@ -6,10 +6,9 @@ from typing import Callable
 
 import attrs
 import numpy as np
-import scipy.sparse as sp
 
 from ..errors import DomainError
-from ..linalg import SingularMatrixError, factorize
+from ..linalg import SingularMatrixError, add_to_diagonal, diagonal, factorize
 from ..validation import attrs_validator, integer, positive, real
 
 
@@ -30,6 +29,10 @@ class NewtonOptions:
     max_backtracks: int = attrs.field(default=10, validator=attrs_validator(integer, low=0))
     armijo: float = attrs.field(default=1e-4, validator=attrs_validator(real, low=0.0, high=0.5))
     regularization: float = attrs.field(default=1e-10, validator=attrs_validator(positive))
+    #: Keep a factorised tangent while it still contracts the residual by ``contraction``
+    #: per iteration (modified Newton); a fresh tangent is formed when it stops doing so.
+    reuse_jacobian: bool = False
+    contraction: float = attrs.field(default=0.1, validator=attrs_validator(real, low=0.0, high=1.0))
 
 
 @attrs.frozen
@@ -46,6 +49,7 @@ class NewtonResult:
     n_backtracks: int
     n_regularized: int
     message: str
+    factorization: object = attrs.field(default=None, repr=False, eq=False)
 
     @property
     def rate(self) -> float | None:
@@ -57,7 +61,7 @@ class NewtonResult:
 
 
 def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions = NewtonOptions(),
-           scale: float = 1.0) -> NewtonResult:
+           scale: float = 1.0, factorization=None) -> NewtonResult:
     """Solve ``fun(x) = 0`` by Newton's method with backtracking.
 
     Parameters
@@ -66,57 +70,76 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
         ``fun(x) -> r``, shape (n,) -> (n,). May raise :class:`DomainError` for a
         state outside its domain; the line search then backtracks.
     jac : callable
-        ``jac(x) -> J`` (dense or sparse, (n, n)), called with the accepted iterate.
-        A singular ``J`` is retried once with ``J + mu I``, ``mu = regularization *
-        max|diag J|`` (this handles, e.g., the zero transverse stiffness of a slack string).
+        ``jac(x) -> J`` (dense, banded or sparse, (n, n)), called with the accepted
+        iterate. A singular ``J`` is retried once with ``J + mu I``, ``mu =
+        regularization * max|diag J|`` (this handles, e.g., the zero transverse
+        stiffness of a slack string).
     x0 : ndarray, shape (n,)
     options : NewtonOptions
     scale : float
         Force scale of the residual for the relative tolerance.
+    factorization : Factorization, optional
+        With ``options.reuse_jacobian``, a factorised tangent to start from (e.g. the
+        previous time step's); it is replaced as soon as it contracts too slowly.
 
     Returns
     -------
     NewtonResult
         Never raises on non-convergence: the caller decides (``converged`` is False).
+        ``factorization`` holds the last tangent used, for reuse.
     """
     opts = options
     tol = opts.atol + opts.rtol * scale
     x = np.array(x0, dtype=float)
     n_fev = n_jev = n_factor = n_back = n_reg = 0
+    fac = factorization if opts.reuse_jacobian else None
+    fresh = False
+
+    def result(ok, it, message):
+        return NewtonResult(x, ok, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg, message, fac)
+
+    norms = []
     try:
         r = fun(x)
     except DomainError as exc:
-        return NewtonResult(x, False, 0, (), 1, 0, 0, 0, 0, f"initial state outside the domain: {exc}")
+        n_fev = 1
+        return result(False, 0, f"initial state outside the domain: {exc}")
     n_fev += 1
-    norm = float(np.max(np.abs(r))) if r.size else 0.0
-    norms = [norm]
+    norm = float(np.abs(r).max()) if r.size else 0.0
+    norms.append(norm)
     if not math.isfinite(norm):
-        return NewtonResult(x, False, 0, tuple(norms), n_fev, 0, 0, 0, 0, "non-finite residual")
-    for it in range(1, opts.max_iter + 1):
+        return result(False, 0, "non-finite residual")
+    it = 0
+    while it < opts.max_iter:
         if norm <= tol:
-            return NewtonResult(x, True, it - 1, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg, "converged")
-        J = jac(x)
-        n_jev += 1
-        try:
-            fac = factorize(J)
-        except SingularMatrixError:
-            n_reg += 1
-            diag = J.diagonal() if hasattr(J, "diagonal") else np.diag(J)
-            mu = opts.regularization * max(float(np.max(np.abs(diag))), 1e-300)
+            return result(True, it, "converged")
+        it += 1
+        if fac is None or not opts.reuse_jacobian:
+            J = jac(x)
+            n_jev += 1
             try:
-                fac = factorize(J + mu * (sp.identity(len(x)) if sp.issparse(J) else np.eye(len(x))))
+                fac = factorize(J)
             except SingularMatrixError:
-                return NewtonResult(x, False, it, tuple(norms), n_fev, n_jev, n_factor + 1, n_back, n_reg,
-                                    "singular tangent (even regularised)")
-        n_factor += 1
+                n_reg += 1
+                mu = opts.regularization * max(float(np.abs(diagonal(J)).max()), 1e-300)
+                try:
+                    fac = factorize(add_to_diagonal(J, mu))
+                except SingularMatrixError:
+                    n_factor += 1
+                    fac = None
+                    return result(False, it, "singular tangent (even regularised)")
+            n_factor += 1
+            fresh = True
         dx = -fac.solve(r)
-        if not np.all(np.isfinite(dx)):
-            return NewtonResult(x, False, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg,
-                                "non-finite Newton step")
-        small_step = float(np.max(np.abs(dx))) <= opts.xtol * (1.0 + float(np.max(np.abs(x))))
+        if not np.isfinite(dx.sum()):
+            if not fresh:
+                fac = None
+                continue
+            return result(False, it, "non-finite Newton step")
+        small_step = float(np.abs(dx).max()) <= opts.xtol * (1.0 + float(np.abs(x).max()))
         step = 1.0
         accepted = False
-        l2 = float(np.linalg.norm(r))
+        l2 = math.sqrt(float(r @ r))
         # Near the round-off floor no decrease can be demanded: take the step once, unchecked.
         backtracks = 0 if (small_step or norm <= 1e3 * tol) else opts.max_backtracks
         for _ in range(backtracks + 1):
@@ -124,7 +147,7 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
             try:
                 r_trial = fun(trial)
                 n_fev += 1
-                l2_trial = float(np.linalg.norm(r_trial))
+                l2_trial = math.sqrt(float(r_trial @ r_trial))
             except DomainError:
                 n_fev += 1
                 l2_trial = math.inf
@@ -132,24 +155,29 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
             if math.isfinite(l2_trial) and (not opts.line_search or sufficient):
                 accepted = True
                 break
+            if not fresh:  # a stale tangent: refresh it before backtracking
+                break
             step *= 0.5
             n_back += 1
+        if not accepted and not fresh:
+            fac = None
+            continue
         if accepted and backtracks == 0 and norm <= 1e3 * tol and not l2_trial < l2:
-            return NewtonResult(x, True, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg,
-                                "converged (round-off floor)")
+            return result(True, it, "converged (round-off floor)")
         if not accepted:
             if small_step and norm <= 1e3 * tol:
-                return NewtonResult(x, True, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg,
-                                    "converged (round-off floor)")
-            return NewtonResult(x, False, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg,
-                                "line search failed")
+                return result(True, it, "converged (round-off floor)")
+            return result(False, it, "line search failed")
         x, r = trial, r_trial
-        norm = float(np.max(np.abs(r)))
+        new_norm = float(np.abs(r).max())
+        if opts.reuse_jacobian and new_norm > opts.contraction * norm and new_norm > tol:
+            fac, fresh = None, False  # contracting too slowly: form a fresh tangent next
+        else:
+            fresh = False
+        norm = new_norm
         norms.append(norm)
         if small_step and norm <= 1e3 * tol:
-            return NewtonResult(x, True, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg,
-                                "converged (step below xtol)")
+            return result(True, it, "converged (step below xtol)")
     if norm <= tol:
-        return NewtonResult(x, True, opts.max_iter, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg, "converged")
-    return NewtonResult(x, False, opts.max_iter, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg,
-                        f"no convergence in {opts.max_iter} iterations (max|r| = {norm:.3e}, tol {tol:.3e})")
+        return result(True, it, "converged")
+    return result(False, it, f"no convergence in {opts.max_iter} iterations (max|r| = {norm:.3e}, tol {tol:.3e})")

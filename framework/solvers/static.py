@@ -24,6 +24,8 @@ class StaticSolver(Solver):
         :class:`ConvergenceError` names the load factor reached.
     t : float
         Time at which constraints are evaluated.
+    storage : {"dense", "banded", "sparse"}, optional
+        Matrix storage; chosen from the sparsity pattern by default.
 
     Notes
     -----
@@ -34,8 +36,8 @@ class StaticSolver(Solver):
     name = "static"
 
     def __init__(self, model, *, load_steps: int = 1, newton: NewtonOptions | None = None,
-                 min_increment: float = 1e-6, t: float = 0.0):
-        super().__init__(model, newton)
+                 min_increment: float = 1e-6, t: float = 0.0, storage: str | None = None):
+        super().__init__(model, newton, storage)
         self.load_steps = integer("load_steps", load_steps, low=1)
         self.min_increment = real("min_increment", min_increment, low=0.0, low_open=True)
         self.t = real("t", t)
@@ -72,7 +74,7 @@ class StaticSolver(Solver):
                 fun(q)
             K = cache["K"]
             Kext = asm.external_tangent(cache["x"], self.t)
-            return asm.csr(K if Kext is None else K - lam * Kext)
+            return asm.as_matrix(K if Kext is None else K - lam * Kext)
 
         return fun, jac
 
