@@ -1,4 +1,4 @@
-"""The ``cosserat`` command: list, run, paper.
+"""The ``cosserat`` command: list, run, paper, bench.
 
 ``run --vtu`` writes a ParaView series, ``--plot`` PNG figures, and a progress bar is
 drawn on a terminal (never with ``--quiet``, ``--json`` or when stdout is not a TTY).
@@ -201,6 +201,36 @@ def cmd_paper(args):
     return 0
 
 
+def cmd_bench(args):
+    from .bench import run_bench
+
+    sizes = tuple(10**k for k in range(2, args.max_exponent + 1))
+    log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
+    record = jsonable(run_bench(sizes=sizes, repeats=args.repeats, log=log))
+    if args.json:
+        print(json.dumps(record, allow_nan=False))
+    return 0
+
+
+def cmd_study(args):
+    from .studies import work_precision
+
+    problem = make_problem(args.problem, parse_settings(args.set))
+    out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
+    log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
+    try:
+        summary = work_precision(problem, out, log=log)
+    except OSError as exc:
+        raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
+    record = jsonable({"study": args.kind, "problem": problem.name, "params": problem.params(), **summary})
+    _finite(record)
+    if args.json:
+        print(json.dumps(record, allow_nan=False))
+    elif not args.quiet:
+        print(f"wrote {summary['csv']} and {summary['figure']}")
+    return 0
+
+
 def build_parser():
     p = _Parser(prog="cosserat", description="Non-linear elastic strings with Rubin's Cosserat point.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -220,6 +250,21 @@ def build_parser():
     paper.add_argument("--out", default="cosserat-out/paper", help="output directory (default %(default)s)")
     paper.add_argument("--quiet", action="store_true")
     paper.set_defaults(func=cmd_paper)
+    study = sub.add_parser("study", help="studies over N, dt, alpha and integrators against exact solutions")
+    study.add_argument("kind", choices=["work-precision"], help="which study")
+    study.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
+    study.add_argument("--set", action="append", metavar="KEY=VALUE", help="base parameters (repeatable)")
+    study.add_argument("--out", help="output directory (default cosserat-out/study-KIND-PROBLEM)")
+    study.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    study.add_argument("--quiet", action="store_true")
+    study.set_defaults(func=cmd_study)
+    bench = sub.add_parser("bench", help="performance benchmarks, as ratios against baselines of the same run")
+    bench.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    bench.add_argument("--repeats", type=int, default=5, help="repeats per case (the median is kept)")
+    bench.add_argument("--max-exponent", type=int, default=6, choices=range(2, 8), metavar="K",
+                       help="largest chain is 10^K points (default 6)")
+    bench.add_argument("--quiet", action="store_true")
+    bench.set_defaults(func=cmd_bench)
     return p
 
 

@@ -98,3 +98,16 @@ class Trajectory:
     @property
     def displacement(self) -> np.ndarray:
         return self.x - self.model.X
+
+
+def trajectory_from_states(model, t, x, v, a, *, scheme: str, dt: float, counters=None,
+                           wall_time_s: float = 0.0) -> Trajectory:
+    """A :class:`Trajectory` from recorded states computed elsewhere (e.g. by scipy),
+    with its energies and momenta evaluated by the same assembler as every other run."""
+    from .assembly import Assembler
+
+    diag = Assembler(model).diagnostics(x, v)
+    return Trajectory(model=model, scheme=scheme, dt=dt, t=np.asarray(t), x=x, v=v, a=a,
+                      strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
+                      linear_momentum=diag["linear_momentum"], angular_momentum=diag["angular_momentum"],
+                      counters=counters or Counters(), wall_time_s=wall_time_s)

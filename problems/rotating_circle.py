@@ -75,6 +75,19 @@ class RotatingCircle(StringProblem):
     t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
 
+    study_errors = ("stretch_vs_exact",)
+
+    def study_methods(self) -> dict:
+        """Work-precision sweep: implicit Newmark (and HHT) for alpha = 1, 2, 3, and the
+        classical lumped-mass (alpha = 3) central difference."""
+        methods = {f"{i}, alpha={a:g}": {"integrator": i, "alpha": a}
+                   for i in ("average-acceleration", "hht-alpha") for a in (1.0, 2.0, 3.0)}
+        methods["central-difference, alpha=3 (lumped)"] = {"integrator": "central-difference", "alpha": 3.0}
+        return methods
+
+    def study_refinements(self) -> list:
+        return [{"n_points": n, "dt": dt} for n in (4, 8, 16, 32) for dt in (4e-3, 2e-3, 1e-3, 5e-4)]
+
     def __attrs_post_init__(self):
         if self.alpha == 0 and self.n_points % 2 == 0:
             raise InputError("alpha", self.alpha,

@@ -122,6 +122,14 @@ class RotatingStraight(StringProblem):
     gamma: float = attrs.field(default=10.0, validator=attrs_validator(real, low=0.0))
     load_steps: int = attrs.field(default=0, validator=attrs_validator(integer, low=0))
 
+    study_errors = ("tip_displacement", "root_tension")
+
+    def study_methods(self) -> dict:
+        return {f"alpha={a:g}": {"alpha": a} for a in (0.0, 1.0, 1.5, 2.0, 3.0)}
+
+    def study_refinements(self) -> list:
+        return [{"n_points": n} for n in (1, 2, 4, 8, 16, 32, 64, 128)]
+
     @property
     def omega(self) -> float:
         """Spin rate from eqn (40)."""

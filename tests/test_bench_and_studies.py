@@ -1,0 +1,69 @@
+"""The bench and the work-precision study: contracts, and answers checked by a second route."""
+import csv
+import json
+
+import attrs
+import numpy as np
+import pytest
+
+from framework import Assembler
+from framework.bench import baseline_iteration, newton_iteration, tensioned_chain
+from framework.cli import main
+from framework.semidiscrete import solve_with_scipy
+from framework.studies import work_precision
+from problems import RotatingCircle, RotatingStraight
+
+
+@pytest.mark.parametrize("n_points", [50, 300])
+def test_bench_iteration_matches_the_scipy_baseline(n_points):
+    """The banded (or dense) Newton step and the straightforward COO + splu step agree."""
+    model, x = tensioned_chain(n_points)
+    asm = Assembler(model)
+    np.testing.assert_allclose(newton_iteration(model, x, asm), baseline_iteration(model, x),
+                               rtol=1e-9, atol=1e-12)
+    assert asm.storage == ("banded" if n_points == 300 else "dense")
+
+
+def test_bench_json_contract(capsys):
+    code = main(["bench", "--json", "--repeats", "1", "--max-exponent", "3"])
+    rec = json.loads(capsys.readouterr().out)
+    assert code == 0
+    keys = {"name", "n_points", "wall_time_s", "us_per_point_per_iteration", "baseline", "ratio_to_baseline"}
+    assert rec["cases"] and all(keys <= set(c) for c in rec["cases"])
+    names = {c["name"] for c in rec["cases"]}
+    assert {"newton-chain-1000", "baseline-coo-splu-1000"} <= names
+    assert any(n.startswith("ring-N8-T5-solve_ivp-RK45") for n in names)
+    assert all(c["wall_time_s"] > 0 for c in rec["cases"])
+
+
+def test_scipy_route_matches_newmark_on_the_ring():
+    p = RotatingCircle(n_points=6, t_end=0.3, dt=5e-4, record_every=100)
+    a_newmark = np.asarray(p.summary(p.solve())["stretch"])
+    traj = solve_with_scipy(p.build(), p.t_end, "DOP853", rtol=1e-11, atol=1e-13, t_eval=p.record_times())
+    a_scipy = np.asarray(p.summary(traj)["stretch"])
+    np.testing.assert_allclose(a_newmark, a_scipy, rtol=1e-6)  # Newmark's O(dt^2) error at dt = 5e-4
+    L = traj.angular_momentum[:, 2]
+    assert np.ptp(L) / abs(L[0]) < 1e-8
+
+
+@attrs.frozen
+class SmallStraight(RotatingStraight):
+    def study_methods(self):
+        return {"alpha=1": {"alpha": 1.0}, "alpha=2": {"alpha": 2.0}}
+
+    def study_refinements(self):
+        return [{"n_points": n} for n in (1, 2, 4)]
+
+
+def test_work_precision_study_records_honest_errors(tmp_path):
+    problem = SmallStraight(gamma=1.0)
+    summary = work_precision(problem, tmp_path, log=lambda m: None)
+    with open(tmp_path / "work_precision.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 6 and (tmp_path / "work_precision.png").stat().st_size > 10_000
+    for row in rows:
+        p = RotatingStraight(gamma=1.0, n_points=int(row["n_points"]), alpha=float(row["method"].split("=")[1]))
+        direct = p.errors(p.summary(p.solve()), p.exact())
+        assert float(row["tip_displacement"]) == pytest.approx(direct["tip_displacement"], rel=1e-9)
+        assert float(row["wall_time_s"]) > 0
+    assert summary["cheapest_root_tension_below_0.01"]["method"] in ("alpha=1", "alpha=2")
