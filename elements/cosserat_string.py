@@ -80,12 +80,16 @@ class CosseratString(ElementGroup):
         self.m = self.rho0 * self.D  # eqn (15a)
         self._inv_D = 1.0 / self.D
         self._c0, self._c1 = self.conn[:, 0].copy(), self.conn[:, 1].copy()
+        self._sequential = (len(X) == self.n_elems + 1 and np.array_equal(self._c0, np.arange(self.n_elems))
+                            and np.array_equal(self._c1, self._c0 + 1))
         self._local = None
 
     # -- kinematics ----------------------------------------------------------------
     def director(self, x):
         """``d_I = r_{I+1} - r_I`` (eqn 3), shape (..., n_elems, dim) for x of shape (..., n_nodes, dim)."""
         if x.ndim == 2:
+            if self._sequential:  # nodes 0..n in order: views, no gather
+                return x[1:] - x[:-1]
             return x[self._c1] - x[self._c0]
         return x[..., self._c1, :] - x[..., self._c0, :]
 
@@ -163,6 +167,23 @@ class CosseratString(ElementGroup):
 
     def mass_times(self, acc):
         return np.einsum("eab,...ebd->...ead", self._local_mass(), acc[..., self.conn, :])
+
+    def algorithmic_force(self, x0, x1):
+        """Simo-Tarnow discrete gradient: ``k = T_alg d_mid / (D a_bar)`` with
+        ``T_alg = [psi(a1) - psi(a0)] / (D (a1 - a0))``, ``d_mid = (d0 + d1)/2``,
+        ``a_bar = (a0 + a1)/2``; then ``k . (d1 - d0) = psi(a1) - psi(a0)`` exactly and
+        ``k`` is parallel to ``d_mid`` (angular momentum is kept). Where the stretches
+        nearly coincide, ``T_alg = P g*(a_bar)``."""
+        d0, _, a0, _ = self._kinematics(x0)
+        d1, _, a1, _ = self._kinematics(x1)
+        a_bar = 0.5 * (a0 + a1)
+        da = a1 - a0
+        close = np.abs(da) <= 1e-7 * a_bar
+        safe = np.where(close, 1.0, da)
+        law = self.material
+        T_alg = self.P * np.where(close, law.response(a_bar)[0], (law.energy(a1) - law.energy(a0)) / safe)
+        k = (T_alg / (self.D * a_bar))[:, None] * (0.5 * (d0 + d1))
+        return np.stack([-k, k], axis=1)
 
     def energy(self, x):
         """``psi_I = D_I P integral_1^{a_I} g*`` (consistent with eqn 13), shape (..., n_elems)."""

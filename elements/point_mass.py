@@ -32,6 +32,9 @@ class PointMass(ElementGroup):
     def stiffness(self, x):
         return np.zeros((self.n_elems, self.dim, self.dim))
 
+    def algorithmic_force(self, x0, x1):
+        return np.zeros((self.n_elems, 1, self.dim))
+
     def mass(self):
         return self.m[:, None, None] * np.eye(self.dim)
 

@@ -169,6 +169,10 @@ class Assembler:
             self._work["K"] = np.empty(self.size + 1)
         return self.vector([p[0] for p in pairs]), self.matrix([p[1] for p in pairs], out=self._work["K"])
 
+    def algorithmic_force(self, x0, x1) -> np.ndarray:
+        """Discrete gradient of the strain energy between two states, shape (n_dofs,)."""
+        return self.vector([g.algorithmic_force(x0, x1) for g in self.model.groups])
+
     def element_external_forces(self, x, t, fictitious=True):
         """Per-group element-level external forces (``None`` where a group has none)."""
         out = []

@@ -95,6 +95,12 @@ class ElementGroup:
         """Element mass matrices, shape (n_elems, n_dofs_e, n_dofs_e)."""
         raise NotImplementedError
 
+    def algorithmic_force(self, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
+        """A discrete gradient of the strain energy between two states, for energy-momentum
+        integration: ``sum f . (x1 - x0) = Psi(x1) - Psi(x0)`` exactly, and objective.
+        Shape (n_elems, n_nodes_e, dim). Groups that provide none cannot use that integrator."""
+        raise NotImplementedError(f"{self.name or type(self).__name__} has no algorithmic force")
+
     def energy(self, x: np.ndarray) -> np.ndarray:
         """Strain energy per element, shape (..., n_elems) for x of shape (..., n_nodes, dim)."""
         raise NotImplementedError

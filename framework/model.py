@@ -15,6 +15,9 @@ from .loads import Load
 from .validation import finite_array
 
 
+_NO_DOFS = (np.zeros(0), np.zeros(0), np.zeros(0))
+
+
 class Model:
     """A discretised string (or net) ready for the assembler.
 
@@ -87,8 +90,7 @@ class Model:
     def prescribed(self, t: float):
         """Position, velocity and acceleration of the constrained dofs at ``t``, each (n_fixed,)."""
         if not self.constraints:
-            z = np.zeros(0)
-            return z, z, z
+            return _NO_DOFS
         vals = [c.values(self, t) for c in self.constraints]
         return tuple(np.concatenate([v[k] for v in vals]) for k in range(3))
 

@@ -44,6 +44,13 @@ def integer(name: str, value, *, low=None, high=None) -> int:
     return value
 
 
+def boolean(name: str, value) -> bool:
+    """True or False (not 0/1, not a string)."""
+    if not isinstance(value, bool):
+        raise InputError(name, value, "True or False")
+    return value
+
+
 def finite_array(name: str, value, *, shape=None, ndim=None) -> np.ndarray:
     """A float array with only finite entries and, optionally, a given shape."""
     try:

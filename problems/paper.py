@@ -74,7 +74,7 @@ def _ring_initial_factors(N, alpha):
     """f and h measured from the generic 3-D ring at t = 0 (consistent acceleration, eqn 18)."""
     p = RotatingCircle(n_points=N, alpha=alpha, spin0=0.0, stretch0=1.5, stretch_rate0=0.0)
     model = p.build()
-    solver = Newmark(model, dt=p.dt, t_end=p.t_end)
+    solver = Newmark(model, dt=p.time_step(), t_end=p.t_end)
     solver.start()
     x, acc = solver.x, solver.a
     D, beta = p.length / N, 2 * math.pi / N

@@ -15,10 +15,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from elements.cosserat_string import CosseratString
-from framework import Model, Newmark, chain_connectivity
+from framework import Model, chain_connectivity
+from framework.stability import critical_time_step
 from framework.errors import InputError
-from framework.solvers import NewtonOptions, get_scheme
-from framework.validation import attrs_validator, integer, positive, real
+from framework.solvers import NewtonOptions, check_integrator, integrator
+from framework.validation import attrs_validator, boolean, integer, positive, real
 
 from .base import StringProblem
 
@@ -56,7 +57,7 @@ def breathing_ode(t, law, omega0_sq, stretch0, stretch_rate0, spin0, f=1.0, rtol
 
 
 def _integrator(instance, attribute, value):
-    get_scheme(value)  # raises InputError naming the valid choices
+    check_integrator(value)  # raises InputError naming the valid choices
 
 
 @attrs.frozen
@@ -71,7 +72,8 @@ class RotatingCircle(StringProblem):
     stretch_rate0: float = attrs.field(default=0.0, validator=attrs_validator(real))
     spin0: float = attrs.field(default=3.0, validator=attrs_validator(real))
     integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
-    dt: float = attrs.field(default=1e-3, validator=attrs_validator(positive))
+    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    dt: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
     t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
 
@@ -93,8 +95,16 @@ class RotatingCircle(StringProblem):
             raise InputError("alpha", self.alpha,
                              f"alpha > 0, or an odd n_points: with alpha = 0 the zig-zag mode of a ring of "
                              f"{self.n_points} points has no inertia and the mass matrix is singular")
-        if self.dt > self.t_end:
+        if self.dt is not None and self.dt > self.t_end:
             raise InputError("dt", self.dt, f"a step no longer than t_end = {self.t_end:g}")
+
+    def time_step(self) -> float:
+        """``dt``, or its default: 1e-3 for implicit integrators, 0.9 dt_crit for central difference."""
+        if self.dt is not None:
+            return self.dt
+        if self.integrator == "central-difference":
+            return 0.9 * critical_time_step(self.build())
+        return 1e-3
 
     @property
     def omega0_sq(self) -> float:
@@ -120,17 +130,20 @@ class RotatingCircle(StringProblem):
 
     def solve(self, model=None, callbacks=()):
         model = self.build() if model is None else model
-        solver = Newmark(model, dt=self.dt, t_end=self.t_end, scheme=self.integrator,
-                         newton=NewtonOptions(reuse_jacobian=True),
-                         record_every=self.record_every)
+        options = {"force": self.force}
+        if self.integrator != "energy-momentum":
+            options["newton"] = NewtonOptions(reuse_jacobian=True)
+        solver = integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
+                            record_every=self.record_every, **options)
         return solver.solve(callbacks)
 
     def record_times(self) -> np.ndarray:
         """The times a run records (as :class:`~framework.solvers.Newmark` does)."""
-        n = math.ceil(self.t_end / self.dt - 1e-9)
+        dt = self.time_step()
+        n = math.ceil(self.t_end / dt - 1e-9)
         k = np.arange(n + 1)
         keep = (k % self.record_every == 0) | (k == n)
-        return np.minimum(k[keep] * self.dt, self.t_end)
+        return np.minimum(k[keep] * dt, self.t_end)
 
     def summary(self, result) -> dict:
         ring = result.model.groups[0]

@@ -17,6 +17,7 @@
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -70,7 +71,9 @@ class Solver:
         if self.status != "running":
             raise RuntimeError(f"cannot step a solver whose status is {self.status!r}")
         try:
-            self._step_impl()
+            # overflow and NaN are not warned about: the state check below names them
+            with np.errstate(over="ignore", invalid="ignore"):
+                self._step_impl()
             self._check_state()
         except SolverError as exc:
             self.status = "failed"
@@ -114,8 +117,10 @@ class Solver:
 
     def _check_state(self) -> None:
         # one reduction: any NaN or inf in x or v makes the sum non-finite (a follows x)
-        total = sum(float(arr.sum()) for arr in (self.x, self.v, self.a) if arr is not None)
-        if not np.isfinite(total):
+        x, v, a = self.x, self.v, self.a
+        total = (float(x.sum()) if x is not None else 0.0) + (float(v.sum()) if v is not None else 0.0) \
+            + (float(a.sum()) if a is not None else 0.0)
+        if not math.isfinite(total):
             for name in ("x", "v", "a"):
                 arr = getattr(self, name)
                 if arr is not None and not np.all(np.isfinite(arr)):

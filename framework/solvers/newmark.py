@@ -15,6 +15,8 @@ from .. import registry
 from ..errors import ConvergenceError, InputError, StabilityError
 from ..linalg import SingularMatrixError, factorize
 from ..results import Trajectory
+from ..constraints import Prescribed
+from ..stability import critical_time_step
 from ..validation import attrs_validator, integer, positive, real
 from .base import Solver
 from .newton import NewtonOptions, newton
@@ -82,8 +84,10 @@ class Newmark(Solver):
     model : Model
         Initial state ``model.x0``, ``model.v0``; the initial acceleration is
         consistent: ``M a0 = f_ext(x0) - f_int(x0)`` (not zero).
-    dt : float
-        Time step (the last step is shortened to land on ``t_end``).
+    dt : float or None
+        Time step (the last step is shortened to land on ``t_end``). For the explicit
+        central difference, None picks ``0.9 dt_crit``, and a step above ``dt_crit`` is
+        refused (:class:`InputError`) unless ``force=True``.
     t_end : float
     scheme : str or NewmarkScheme
         ``average-acceleration`` (default), ``linear-acceleration``,
@@ -95,22 +99,42 @@ class Newmark(Solver):
         Keep every k-th step in the trajectory (the first and last always).
     storage : {"dense", "banded", "sparse"}, optional
         Matrix storage; chosen from the sparsity pattern by default.
+    force : bool
+        Run an explicit scheme above its critical step anyway.
+    energy_growth : float or None
+        For a conservative model (no loads, no prescribed motion), stop with
+        :class:`StabilityError` when the total energy exceeds its initial value by this
+        fraction (checked every step of an explicit scheme, every 16 of an implicit one);
+        None disables the check.
     """
 
     name = "newmark"
 
-    def __init__(self, model, *, dt: float, t_end: float, scheme="average-acceleration",
-                 newton: NewtonOptions | None = None, record_every: int = 1, storage: str | None = None):
+    def __init__(self, model, *, dt: float | None, t_end: float, scheme="average-acceleration",
+                 newton: NewtonOptions | None = None, record_every: int = 1, storage: str | None = None,
+                 force: bool = False, energy_growth: float | None = 0.1):
         super().__init__(model, newton if newton is not None else NewtonOptions(reuse_jacobian=True), storage)
-        self.dt = positive("dt", dt)
-        self.t_end = positive("t_end", t_end)
         self.scheme = get_scheme(scheme)
+        self.t_end = positive("t_end", t_end)
+        self.dt_crit = critical_time_step(model) if self.scheme.explicit else None
+        if dt is None:
+            if not self.scheme.explicit:
+                raise InputError("dt", dt, f"a time step > 0 for the implicit scheme {self.scheme.name}")
+            dt = 0.9 * self.dt_crit
+        self.dt = positive("dt", dt)
+        if self.scheme.explicit and self.dt > self.dt_crit and not force:
+            raise InputError("dt", self.dt, f"dt <= dt_crit = {self.dt_crit:.4g} for {self.scheme.name} "
+                             f"(2/omega_max of the linearised system at t = 0; dt/dt_crit = "
+                             f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
         self.record_every = integer("record_every", record_every, low=1)
+        self.energy_growth = None if energy_growth is None else real("energy_growth", energy_growth, low=0.0)
+        self._conservative = not model.loads and not any(isinstance(c, Prescribed) for c in model.constraints)
         self._mass_lu = None
         self._M = None
         self._lumped = None
         self._jacobian, self._jacobian_dt = None, None
         self._a_prev = None
+        self._E0 = None
 
     # -- set-up -------------------------------------------------------------------------
     def _mass_factor(self):
@@ -184,6 +208,24 @@ class Newmark(Solver):
         self.v = m.expand(v_pred + s.gamma * dt * a1, vp)
         self.a = m.expand(a1, ap)
         self.t = t1
+        self._check_energy()
+
+    def _check_energy(self):
+        every = 1 if self.scheme.explicit else 16  # an explicit blow-up is fast
+        if self.energy_growth is None or not self._conservative or (self.step_index + 1) % every:
+            return
+        x, v = self.x, self.v
+        if not (np.isfinite(x.sum()) and np.isfinite(v.sum())):
+            return  # reported, with its node, by the state check
+        E = self.asm.strain_energy(x) + self.asm.kinetic_energy(v)
+        if self._E0 is None:
+            self._E0 = self.asm.strain_energy(self.model.x0) + self.asm.kinetic_energy(self.model.v0)
+        if E > self._E0 * (1.0 + self.energy_growth) + 1e-300:
+            hint = (f" (dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})" if self.dt_crit
+                    else f" (dt = {self.dt:.4g})")
+            raise StabilityError(f"total energy grew from {self._E0:.6g} to {E:.6g} "
+                                 f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{hint}",
+                                 energy=E, initial_energy=self._E0)
 
     def _implicit(self, dt, t1, x_pred, xp, ap):
         m, asm, s = self.model, self.asm, self.scheme

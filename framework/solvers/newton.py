@@ -91,6 +91,7 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
     opts = options
     tol = opts.atol + opts.rtol * scale
     x = np.array(x0, dtype=float)
+    x_size = float(np.abs(x).max(initial=0.0))  # the scale of x for the step test
     n_fev = n_jev = n_factor = n_back = n_reg = 0
     fac = factorization if opts.reuse_jacobian else None
     fresh = False
@@ -136,7 +137,7 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
                 fac = None
                 continue
             return result(False, it, "non-finite Newton step")
-        small_step = float(np.abs(dx).max()) <= opts.xtol * (1.0 + float(np.abs(x).max()))
+        small_step = float(np.abs(dx).max()) <= opts.xtol * (1.0 + x_size)
         step = 1.0
         accepted = False
         l2 = math.sqrt(float(r @ r))

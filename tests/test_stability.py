@@ -1,0 +1,111 @@
+"""Where methods fail: the critical step, detection during a run, the energy-momentum scheme."""
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from framework import Assembler, Newmark
+from framework.errors import InputError, StabilityError
+from framework.solvers import EnergyMomentum
+from framework.stability import critical_time_step
+from problems import RotatingCircle
+
+
+def exact_critical_step(model):
+    """2 / omega_max from the dense generalised eigenproblem K v = omega^2 M v (independent route)."""
+    asm = Assembler(model, storage="dense")
+    K = asm.as_matrix(asm.internal_force_and_stiffness(model.x0)[1]).copy()
+    M = asm.as_matrix(asm.mass())
+    return 2.0 / math.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True).max())
+
+
+@pytest.mark.parametrize("alpha", [1.0, 2.0, 3.0])
+def test_element_bound_is_safe_and_close(alpha):
+    model = RotatingCircle(n_points=12, alpha=alpha).build()
+    bound, exact = critical_time_step(model), exact_critical_step(model)
+    assert bound <= exact and bound > 0.8 * exact
+
+
+def test_consistent_mass_lowers_the_limit_by_about_sqrt3():
+    lumped = critical_time_step(RotatingCircle(n_points=12, alpha=3.0).build())
+    consistent = critical_time_step(RotatingCircle(n_points=12, alpha=1.0).build())
+    assert lumped / consistent == pytest.approx(math.sqrt(3.0), rel=1e-12)
+
+
+def test_central_difference_above_the_limit_fails_within_the_run():
+    model = RotatingCircle(n_points=8, alpha=3.0).build()
+    dt = 1.5 * exact_critical_step(model)
+    with pytest.raises(StabilityError) as info:
+        Newmark(model, dt=dt, t_end=200 * dt, scheme="central-difference", force=True).solve()
+    assert info.value.time is not None and info.value.step is not None and info.value.time < 200 * dt
+
+
+def test_central_difference_below_the_limit_stays_bounded():
+    model = RotatingCircle(n_points=8, alpha=3.0).build()
+    dt = 0.8 * exact_critical_step(model)
+    traj = Newmark(model, dt=dt, t_end=10_000 * dt, scheme="central-difference", record_every=100).solve()
+    E = traj.total_energy
+    assert traj.counters.n_steps == 10_000
+    assert np.max(np.abs(E - E[0])) / E[0] < 0.05
+
+
+def test_explicit_step_above_the_limit_is_refused_and_the_default_is_stable():
+    model = RotatingCircle(n_points=8, alpha=1.0).build()
+    with pytest.raises(InputError, match="dt_crit"):
+        Newmark(model, dt=1.0, t_end=10.0, scheme="central-difference")
+    solver = Newmark(model, dt=None, t_end=1.0, scheme="central-difference")
+    assert solver.dt == pytest.approx(0.9 * solver.dt_crit)
+
+
+def test_average_acceleration_energy_blow_up_is_detected_where_energy_momentum_holds():
+    """Large-amplitude ring at a large step: average acceleration's energy grows (detected and
+    named); the energy-momentum scheme keeps energy and angular momentum to round-off."""
+    base = RotatingCircle(n_points=8, stretch0=2.0, spin0=2.0, dt=0.1, t_end=10.0)
+    with pytest.raises(StabilityError, match="energy grew"):
+        base.solve()
+    traj = RotatingCircle(n_points=8, stretch0=2.0, spin0=2.0, dt=0.1, t_end=10.0,
+                          integrator="energy-momentum").solve()
+    E, L = traj.total_energy, traj.angular_momentum[:, 2]
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-10
+    assert np.max(np.abs(L - L[0])) / abs(L[0]) < 1e-10
+
+
+def test_energy_momentum_conserves_to_round_off_over_ten_thousand_steps():
+    p = RotatingCircle(n_points=8, stretch0=2.5, spin0=1.0, dt=2e-3, t_end=20.0, record_every=50,
+                       integrator="energy-momentum")
+    traj = p.solve()
+    assert traj.counters.n_steps == 10_000
+    E, L = traj.total_energy, traj.angular_momentum[:, 2]
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-10
+    assert np.max(np.abs(L - L[0])) / abs(L[0]) < 1e-10
+
+
+def test_energy_momentum_is_second_order_and_matches_the_reduced_ode():
+    errs = []
+    for dt in (4e-3, 2e-3):
+        p = RotatingCircle(n_points=8, alpha=1.0, t_end=0.4, dt=dt, record_every=round(0.02 / dt),
+                           integrator="energy-momentum")
+        a = np.asarray(p.summary(p.solve())["stretch"])
+        ref = np.asarray(p.reduced()["stretch"])
+        errs.append(np.max(np.abs(a - ref) / ref))
+    assert math.log2(errs[0] / errs[1]) == pytest.approx(2.0, abs=0.2)
+
+
+def test_energy_momentum_keeps_the_discrete_energy_identity(rng):
+    """Each element's algorithmic force does work equal to its energy change, exactly."""
+    ring = RotatingCircle(n_points=7).build().groups[0]
+    x0 = RotatingCircle(n_points=7).build().x0
+    x1 = x0 * 1.3 + 0.05 * rng.normal(size=x0.shape)
+    f = ring.algorithmic_force(x0, x1)
+    work = np.einsum("ead,ead->", f, (x1 - x0)[ring.conn])
+    assert work == pytest.approx(ring.energy(x1).sum() - ring.energy(x0).sum(), rel=1e-13)
+
+
+def test_solver_failure_reports_time_and_step():
+    p = RotatingCircle(n_points=8, alpha=1.0, integrator="central-difference", dt=0.09, force=True, t_end=50.0)
+    with pytest.raises(StabilityError) as info:
+        p.solve()
+    msg = str(info.value)
+    assert "t=" in msg and "step" in msg and "dt_crit" in msg
+    assert isinstance(EnergyMomentum, type)
