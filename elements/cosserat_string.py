@@ -195,6 +195,18 @@ class CosseratString(ElementGroup):
         half = 0.5 * self.D[:, None] * b
         return np.stack([half, half], axis=1)
 
+    def check(self, x):
+        """A string carries no compression: elements with ``T < 0`` make an equilibrium spurious
+        (an inverted arch standing on compressed elements, say)."""
+        T = self.tension(x)
+        scale = max(float(np.abs(self.P).max()), 1e-300)
+        bad = np.flatnonzero(T < -1e-9 * scale)
+        if not bad.size:
+            return []
+        return [f"{bad.size} of {self.n_elems} elements in compression (min tension {T.min():.4g} at "
+                f"element {int(np.argmin(T))}): a string cannot carry compression, so this equilibrium "
+                "is spurious (e.g. an inverted arch)"]
+
     def cell_data(self, x):
         d, length, a, e = self._kinematics(x)
         return {"stretch": a, "tension": self.P * self.material.response(a)[0], "director": d}

@@ -127,6 +127,8 @@ def _print_human(record, out=None):
     for key, value in (record["error"] or {}).items():
         w(f"  error {key:<18s} {value:.3e}\n")
     s = record["solver"]
+    for flag in s.get("flags", []):
+        w(f"  WARNING: {flag}\n")
     w(f"  solved in {s['wall_time_s']:.3f} s: {s['n_steps']} steps, {s['newton_iterations']} Newton iterations\n")
 
 
@@ -183,6 +185,9 @@ def cmd_run(args):
         print(text)
     elif not args.quiet:
         _print_human(record)
+    for flag in record["solver"].get("flags", []):
+        if args.json or args.quiet:
+            print(f"cosserat: warning: {flag}", file=sys.stderr)
         for path in written:
             print(f"  wrote {path}")
     return 0

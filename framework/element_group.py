@@ -129,6 +129,10 @@ class ElementGroup:
         """
         return self.mass_times(acc) + self.internal_force(x) - f_ext_e
 
+    def check(self, x: np.ndarray) -> list[str]:
+        """Physical warnings about a converged state (empty when it is sound)."""
+        return []
+
     def cell_data(self, x: np.ndarray) -> dict[str, np.ndarray]:
         """Per-element fields for output, each with the element axis first."""
         return {}

@@ -143,3 +143,20 @@ def add_to_diagonal(A, mu: float):
 
 def diagonal(A) -> np.ndarray:
     return A.diagonal() if hasattr(A, "diagonal") else np.diag(A)
+
+
+def positive_semidefinite(A, shift: float = 1e-8) -> bool | None:
+    """Whether the symmetric ``A + shift max|diag A| I`` has a Cholesky factorisation
+    (dense or banded; None where it cannot be told cheaply, for general sparse storage)."""
+    mu = shift * max(float(np.abs(diagonal(A)).max(initial=0.0)), 1e-300)
+    if isinstance(A, BandedMatrix):
+        ab = A.ab[A.u:].copy()
+        ab[0] += mu
+        return lapack.dpbtrf(ab, lower=1)[1] == 0
+    if scipy.sparse.issparse(A):
+        return None
+    try:
+        np.linalg.cholesky(np.asarray(A) + mu * np.eye(A.shape[0]))
+        return True
+    except np.linalg.LinAlgError:
+        return False

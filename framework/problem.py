@@ -77,6 +77,9 @@ class Problem:
         c = result.counters
         out = {"wall_time_s": float(result.wall_time_s), "newton_iterations": int(c.newton_iterations)}
         out.update({k: int(v) for k, v in c.asdict().items() if k != "newton_iterations"})
+        if hasattr(result, "strategy"):
+            out["strategy"] = result.strategy
+            out["flags"] = list(result.flags)
         return out
 
 

@@ -66,6 +66,8 @@ class StaticResult:
     angular_momentum: np.ndarray
     counters: Counters
     wall_time_s: float
+    flags: tuple = ()          # warnings about the converged state (compression, instability)
+    strategy: str = "newton"   # how it was reached
 
     @property
     def displacement(self) -> np.ndarray:

@@ -37,3 +37,27 @@ class TensionOnly(Material):
 def tension_only(law: Material) -> TensionOnly:
     """Make ``law`` slack in compression."""
     return TensionOnly(law)
+
+
+@attrs.frozen
+class SlackLinear(TensionOnly):
+    """g* = a - 1 in tension, 0 when slack (a < 1): a Hookean rope."""
+
+    law: Material = attrs.field(factory=lambda: _laws().Linear())
+    name = "slack-linear"
+    description = "g* = a - 1 in tension, 0 when slack (a < 1)"
+
+
+@attrs.frozen
+class SlackQuadratic(TensionOnly):
+    """The paper's (A10) in tension, 0 when slack (a < 1)."""
+
+    law: Material = attrs.field(factory=lambda: _laws().Quadratic())
+    name = "slack-quadratic"
+    description = "g* = (a^2 - 1)/2 in tension, 0 when slack (a < 1)"
+
+
+def _laws():
+    from . import laws
+
+    return laws

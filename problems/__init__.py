@@ -1,5 +1,6 @@
 """Declarative problem definitions with their exact solutions."""
+from .catenary import Catenary
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
 
-__all__ = ["RotatingStraight", "RotatingCircle"]
+__all__ = ["RotatingStraight", "RotatingCircle", "Catenary"]

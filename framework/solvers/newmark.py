@@ -101,6 +101,9 @@ class Newmark(Solver):
         Matrix storage; chosen from the sparsity pattern by default.
     force : bool
         Run an explicit scheme above its critical step anyway.
+    damping : float
+        Mass-proportional viscous damping ``c``: a force ``-c M v`` (implicit schemes;
+        used for dynamic relaxation to a static state).
     energy_growth : float or None
         For a conservative model (no loads, no prescribed motion), stop with
         :class:`StabilityError` when the total energy exceeds its initial value by this
@@ -112,7 +115,7 @@ class Newmark(Solver):
 
     def __init__(self, model, *, dt: float | None, t_end: float, scheme="average-acceleration",
                  newton: NewtonOptions | None = None, record_every: int = 1, storage: str | None = None,
-                 force: bool = False, energy_growth: float | None = 0.1):
+                 force: bool = False, energy_growth: float | None = 0.1, damping: float = 0.0):
         super().__init__(model, newton if newton is not None else NewtonOptions(reuse_jacobian=True), storage)
         self.scheme = get_scheme(scheme)
         self.t_end = positive("t_end", t_end)
@@ -127,6 +130,9 @@ class Newmark(Solver):
                              f"(2/omega_max of the linearised system at t = 0; dt/dt_crit = "
                              f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
         self.record_every = integer("record_every", record_every, low=1)
+        self.damping = real("damping", damping, low=0.0)
+        if self.damping and self.scheme.explicit:
+            raise InputError("damping", damping, f"0 for the explicit {self.scheme.name} (damping needs an implicit scheme)")
         self.energy_growth = None if energy_growth is None else real("energy_growth", energy_growth, low=0.0)
         self._conservative = not model.loads and not any(isinstance(c, Prescribed) for c in model.constraints)
         self._mass_lu = None
@@ -203,7 +209,7 @@ class Newmark(Solver):
             x1 = m.expand(x_pred, xp)
             a1 = self._acceleration(x1, t1, ap)
         else:
-            a1, x1 = self._implicit(dt, t1, x_pred, xp, ap)
+            a1, x1 = self._implicit(dt, t1, x_pred, xp, ap, v_pred)
         self.x = x1
         self.v = m.expand(v_pred + s.gamma * dt * a1, vp)
         self.a = m.expand(a1, ap)
@@ -227,7 +233,7 @@ class Newmark(Solver):
                                  f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{hint}",
                                  energy=E, initial_energy=self._E0)
 
-    def _implicit(self, dt, t1, x_pred, xp, ap):
+    def _implicit(self, dt, t1, x_pred, xp, ap, v_pred=None):
         m, asm, s = self.model, self.asm, self.scheme
         c = 1.0 / (s.beta * dt * dt)
         w = 1.0 + s.alpha_hht
@@ -241,6 +247,7 @@ class Newmark(Solver):
         old = s.alpha_hht * (self._f_int - f_ext0) if s.alpha_hht else 0.0
         cache = {}
 
+        damp = self.damping
         extra = None if (np.isscalar(coupling) and coupling == 0.0 and np.isscalar(old)) else coupling - old
 
         def fun(q):
@@ -250,14 +257,15 @@ class Newmark(Solver):
             r = f_int - m.free_part(asm.external_force(x1, t1)) if loaded else f_int
             if w != 1.0:
                 r = w * r
-            r = r + M @ (c * (q - x_pred))
+            acc = c * (q - x_pred)
+            r = r + M @ (acc if not damp else acc + damp * (v_pred + s.gamma * dt * acc))
             return r if extra is None else r + extra
 
         def jac(q):
             x1 = m.expand(q, xp)
             K = asm.internal_force_and_stiffness(x1)[1]
             Kext = asm.external_tangent(x1, t1) if loaded else None
-            data = c * asm.mass() + w * (K if Kext is None else K - Kext)
+            data = c * (1.0 + damp * s.gamma * dt) * asm.mass() + w * (K if Kext is None else K - Kext)
             return asm.as_matrix(data)
 
         same_dt = self._jacobian_dt is not None and abs(self._jacobian_dt - dt) <= 1e-9 * dt

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConvergenceError
+from ..linalg import positive_semidefinite
 from ..results import State, StaticResult
 from ..validation import integer, real
 from .base import Solver
@@ -42,6 +43,7 @@ class StaticSolver(Solver):
         self.min_increment = real("min_increment", min_increment, low=0.0, low_open=True)
         self.t = real("t", t)
         self.load_factor = 0.0
+        self.strategy = "newton" if load_steps == 1 else "load-stepping"
         self._newton_results = []
         self._factors = []
 
@@ -130,6 +132,16 @@ class StaticSolver(Solver):
                 v, a = v + motion[0], a + motion[1]
         return v, a
 
+    def check_state(self, x) -> tuple:
+        """Warnings about an equilibrium: compressed string elements, an indefinite tangent."""
+        flags = [msg for g in self.model.groups for msg in g.check(x)]
+        fun, jac = self._system(1.0)
+        fun(self.model.free_part(x))
+        J = jac(self.model.free_part(x))
+        if self.model.n_free and self.asm.symmetric and positive_semidefinite(J) is False:
+            flags.append("the tangent is not positive semi-definite: the equilibrium is unstable")
+        return tuple(flags)
+
     def _result(self, wall_time_s):
         asm, x = self.asm, self.x
         v, a = self._frame_motion(x)
@@ -139,4 +151,5 @@ class StaticSolver(Solver):
             load_factors=tuple(self._factors), newton_results=tuple(self._newton_results),
             strain_energy=asm.strain_energy(x), kinetic_energy=asm.kinetic_energy(v),
             linear_momentum=asm.linear_momentum(v), angular_momentum=asm.angular_momentum(x, v),
-            counters=self.counters, wall_time_s=wall_time_s)
+            counters=self.counters, wall_time_s=wall_time_s, flags=self.check_state(x),
+            strategy=self.strategy)

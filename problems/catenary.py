@@ -1,0 +1,194 @@
+"""A string hanging under its weight between two supports at equal height (the elastic catenary).
+
+Exact: Irvine's elastic catenary (*Cable Structures*, 1981) for the linear law, and for any
+law by quadrature of ``dx/ds = a H / T``, ``dz/ds = -a (V - w s) / T`` (z up) with
+``T(s) = sqrt(H^2 + (V - w s)^2)`` and ``a = g*^-1(T / P)``, in the unstretched
+arc length ``s``. Started from the straight line between the supports, a string longer
+than the span is compressed there, with no transverse stiffness: the classic start
+where Newton fails or finds the inverted arch; ``strategy`` chooses how to get past it.
+"""
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+from scipy.optimize import brentq
+
+from elements.cosserat_string import CosseratString
+from framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
+from framework.errors import ConvergenceError, InputError, SolverError
+from framework.solvers.relaxation import dynamic_relaxation
+from framework.validation import attrs_validator, integer, positive
+
+from .base import StringProblem, _material
+
+_GT, _GW = np.polynomial.legendre.leggauss(160)
+STRATEGIES = ("auto", "newton", "load-stepping", "dynamic-relaxation", "tensioned-guess")
+
+
+def _stretch_of_tension(law, tau):
+    """Invert ``g*(a) = tau`` (tau = T / P > 0) by safeguarded Newton, elementwise."""
+    tau = np.asarray(tau, dtype=float)
+    a = 1.0 + tau
+    for _ in range(100):
+        g, dg = law.response(a)
+        step = (g - tau) / np.where(dg > 0, dg, 1.0)
+        a_new = np.maximum(a - step, 0.5 * a)
+        if np.max(np.abs(a_new - a)) <= 1e-15 * np.max(a):
+            return a_new
+        a = a_new
+    raise ConvergenceError("could not invert the material law g*(a) = T/P")
+
+
+def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
+    """Horizontal tension ``H``, the vertical support reaction ``V = w L0 / 2`` and, at the
+    unstretched arc lengths ``s``, positions ``x(s), z(s)`` (z up) and tension ``T(s)``."""
+    V = 0.5 * w * length
+    s = np.atleast_1d(np.asarray([] if s is None else s, dtype=float))
+
+    def profile(H, upto):
+        upto = np.atleast_1d(upto)
+        if linear_closed_form:  # Irvine's closed form for T = P (a - 1)
+            u = (V - w * upto) / H
+            x = H * upto / P + H / w * (np.arcsinh(V / H) - np.arcsinh(u))
+            z = -(upto / P * (V - 0.5 * w * upto) + H / w * (np.sqrt(1 + (V / H) ** 2) - np.sqrt(1 + u**2)))
+            return x, z
+        half = 0.5 * upto[:, None]
+        sq = half * (_GT + 1.0)
+        T = np.sqrt(H**2 + (V - w * sq) ** 2)
+        a = _stretch_of_tension(law, T / P)
+        x = (half[:, 0]) * ((a * H / T) @ _GW)
+        z = -(half[:, 0]) * ((a * (V - w * sq) / T) @ _GW)  # the string descends from the support
+        return x, z
+
+    def miss(log_h):
+        return profile(math.exp(log_h), np.array([length]))[0][0] - span
+
+    lo, hi = math.log(w * length * 1e-6), math.log(w * length * 1e6 + P * 10)
+    if miss(hi) < 0:
+        raise InputError("span", span, "a span the string can reach")
+    H = math.exp(brentq(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=400))
+    x, z = profile(H, s) if s.size else (s, s)
+    T = np.sqrt(H**2 + (V - w * s) ** 2)
+    sag = -profile(H, np.array([0.5 * length]))[1][0]
+    return {"H": H, "V": V, "sag": sag, "x": x, "z": z, "T": T}
+
+
+@attrs.frozen
+class Catenary(StringProblem):
+    """String hanging between supports at equal height under gravity (Irvine's elastic catenary)."""
+
+    name = "catenary"
+    description = "string hanging between two supports under gravity (Irvine); slack-start strategies"
+
+    span: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    length: float = attrs.field(default=1.2, validator=attrs_validator(positive))
+    P: float = attrs.field(default=100.0, validator=attrs_validator(positive))
+    gravity: float = attrs.field(default=9.81, validator=attrs_validator(positive))
+    material: object = attrs.field(default="linear")
+    n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
+    strategy: str = attrs.field(default="auto")
+
+    study_errors = ("sag", "horizontal_tension")
+
+    def __attrs_post_init__(self):
+        _material(self, attrs.fields(type(self)).material, self.material)
+        if self.strategy not in STRATEGIES:
+            raise InputError("strategy", self.strategy, "one of " + ", ".join(STRATEGIES))
+
+    @property
+    def weight(self) -> float:
+        """Weight per unit unstretched length, ``w = rho0 g``."""
+        return self.rho0 * self.gravity
+
+    def _straight(self):
+        N = self.n_points
+        X = np.zeros((N + 1, self.dim))
+        X[:, 0] = np.linspace(0.0, self.span, N + 1)
+        return X
+
+    def tensioned_guess(self) -> np.ndarray:
+        """A parabola through the supports slightly longer than the string (so every element
+        starts in tension), its nodes equally spaced in arc length."""
+        X = self._straight()
+        target = self.length * 1.001
+        if target <= self.span:
+            return X
+        t = np.linspace(0.0, 1.0, 4001)
+
+        def curve(f):
+            x = self.span * t
+            z = -4.0 * f * t * (1.0 - t)
+            return x, z, np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
+
+        f = brentq(lambda f: curve(f)[2][-1] - target, 0.0, 10.0 * self.length)
+        x, z, arc = curve(f)
+        s = np.linspace(0.0, arc[-1], self.n_points + 1)
+        guess = X.copy()
+        guess[:, 0] = np.interp(s, arc, x)
+        guess[:, -1] = np.interp(s, arc, z)
+        return guess
+
+    def build(self, x0=None) -> Model:
+        N = self.n_points
+        X = self._straight()
+        g = np.zeros(self.dim)
+        g[-1] = -self.gravity
+        string = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
+                                material=self.law(), D=self.length / N)
+        return Model(X, [string], constraints=[Fixed([0, -1])], loads=[Gravity(g)], x0=x0,
+                     xi=np.linspace(0.0, self.length, N + 1))
+
+    def _relax(self, callbacks=()):
+        omega = math.sqrt(self.gravity / self.length)  # pendulum-like sway of the hanging string
+        return dynamic_relaxation(self.build(), dt=0.01 / omega, damping=2.0 * omega, t_max=400.0 / omega)
+
+    def solve(self, model=None, callbacks=()):
+        strategy = self.strategy
+        if strategy == "newton":
+            return StaticSolver(model or self.build(), load_steps=1).solve(callbacks)
+        if strategy == "load-stepping":
+            return StaticSolver(model or self.build(), load_steps=20).solve(callbacks)
+        if strategy == "dynamic-relaxation":
+            return self._relax()
+        guess = StaticSolver(self.build(x0=self.tensioned_guess()), load_steps=1)
+        if strategy == "tensioned-guess":
+            guess.strategy = "tensioned-guess"
+            return guess.solve(callbacks)
+        try:  # auto: the tensioned guess, and dynamic relaxation if that fails or is flagged
+            guess.strategy = "tensioned-guess"
+            result = guess.solve(callbacks)
+            if not result.flags:
+                return result
+        except SolverError:
+            pass
+        return self._relax()
+
+    def summary(self, result) -> dict:
+        x, cf = result.x, result.contact_forces[0]
+        z = x[:, -1]
+        tension = np.concatenate([np.linalg.norm(cf[:, 0], axis=1), [np.linalg.norm(cf[-1, 1])]])
+        return {
+            "sag": float(-z.min()),
+            "horizontal_tension": float(abs(cf[0, 0, 0])),
+            "support_tension": float(np.linalg.norm(cf[0, 0])),
+            "xi": result.model.xi.tolist(),
+            "x": x[:, 0].tolist(),
+            "z": z.tolist(),
+            "tension": tension.tolist(),
+        }
+
+    def exact(self) -> dict:
+        s = np.linspace(0.0, self.length, self.n_points + 1)
+        law = self.law()
+        linear = isinstance(self.material, str) and self.material == "linear"
+        ex = catenary_exact(self.span, self.length, self.P, self.weight, law, s, linear_closed_form=linear)
+        return {"sag": ex["sag"], "horizontal_tension": ex["H"], "support_tension": math.hypot(ex["H"], ex["V"]),
+                "xi": s.tolist(), "x": ex["x"].tolist(), "z": ex["z"].tolist(), "tension": ex["T"].tolist()}
+
+    def errors(self, summary, exact, reduced=None) -> dict:
+        if exact is None:
+            return {}
+        return {k: abs(summary[k] - exact[k]) / abs(exact[k]) for k in ("sag", "horizontal_tension",
+                                                                        "support_tension")}
