@@ -101,7 +101,7 @@ def run_problem(problem, callbacks=()):
     """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``."""
     result = problem.solve(callbacks=callbacks)
     summary = jsonable(problem.summary(result))
-    exact, reduced = jsonable(problem.exact()), jsonable(problem.reduced())
+    exact, reduced = (jsonable(r) for r in problem.references(result))
     record = {
         "problem": problem.name,
         "params": jsonable(problem.params()),
@@ -111,6 +111,9 @@ def run_problem(problem, callbacks=()):
         "error": jsonable(problem.errors(summary, exact, reduced)),
         "solver": jsonable(problem.solver_summary(result)),
     }
+    if getattr(result, "accepted_dt", None) is not None:
+        record["solver"]["accepted_dt"] = jsonable(result.accepted_dt)
+        record["solver"]["rejected_steps"] = [{"t": t, "dt": dt, "reason": why} for t, dt, why in result.rejected]
     _finite(record)
     return record, result
 

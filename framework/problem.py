@@ -45,6 +45,10 @@ class Problem:
         """A reduced model's answer (e.g. a symmetry-reduced ODE), or None."""
         return None
 
+    def references(self, result):
+        """``(exact, reduced)`` to compare ``result`` with (default: ``exact()``, ``reduced()``)."""
+        return self.exact(), self.reduced()
+
     def summary(self, result) -> dict:
         """The quantities of interest of a result, as plain numbers and lists."""
         raise NotImplementedError

@@ -92,6 +92,8 @@ class Trajectory:
     angular_momentum: np.ndarray = attrs.field(repr=False)  # (n_rec, 3)
     counters: Counters
     wall_time_s: float
+    accepted_dt: np.ndarray | None = attrs.field(default=None, repr=False)  # adaptive runs: every step
+    rejected: tuple = ()  # adaptive runs: (t, dt, reason) of every rejected step
 
     @property
     def total_energy(self) -> np.ndarray:

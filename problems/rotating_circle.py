@@ -76,6 +76,8 @@ class RotatingCircle(StringProblem):
     dt: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
     t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
+    adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
 
     study_errors = ("stretch_vs_exact",)
 
@@ -131,6 +133,8 @@ class RotatingCircle(StringProblem):
     def solve(self, model=None, callbacks=()):
         model = self.build() if model is None else model
         options = {"force": self.force}
+        if self.adaptive:
+            options.update(adaptive=True, rtol=self.rtol)
         if self.integrator != "energy-momentum":
             options["newton"] = NewtonOptions(reuse_jacobian=True)
         solver = integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
@@ -170,6 +174,10 @@ class RotatingCircle(StringProblem):
         L = np.asarray(summary["angular_momentum"])
         out["angular_momentum_drift"] = float(np.max(np.abs(L - L[0])) / max(abs(L[0]), 1e-300))
         return out
+
+    def references(self, result):
+        """``exact`` and ``reduced`` at the result's own times (adaptive runs choose their own)."""
+        return self.exact(t=result.t), self.reduced(t=result.t)
 
     def _ode(self, f, t):
         t = self.record_times() if t is None else np.asarray(t, dtype=float)

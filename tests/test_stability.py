@@ -109,3 +109,30 @@ def test_solver_failure_reports_time_and_step():
     msg = str(info.value)
     assert "t=" in msg and "step" in msg and "dt_crit" in msg
     assert isinstance(EnergyMomentum, type)
+
+
+def test_adaptive_steps_reject_grow_and_land_on_t_end():
+    p = RotatingCircle(n_points=8, dt=0.05, t_end=2.0, adaptive=True, rtol=1e-5)
+    traj = p.solve()
+    assert traj.rejected and traj.rejected[0][1] == 0.05  # the first try was too large
+    assert traj.t[-1] == pytest.approx(2.0, abs=1e-12)
+    assert traj.accepted_dt.sum() == pytest.approx(2.0, rel=1e-12)
+    assert traj.accepted_dt.max() > 1.3 * traj.accepted_dt.min()  # the step follows the motion
+    assert traj.counters.n_rejected == len(traj.rejected)
+
+
+def test_adaptive_error_follows_the_tolerance():
+    errs = []
+    for rtol in (1e-4, 1e-6):
+        p = RotatingCircle(n_points=8, dt=0.01, t_end=1.0, adaptive=True, rtol=rtol)
+        traj = p.solve()
+        exact, reduced = p.references(traj)
+        errs.append(p.errors(p.summary(traj), exact, reduced)["stretch_vs_reduced"])
+    assert errs[1] < errs[0] / 10
+
+
+def test_adaptive_run_succeeds_where_the_fixed_step_blew_up():
+    p = RotatingCircle(n_points=8, stretch0=2.0, spin0=2.0, dt=0.1, t_end=10.0, adaptive=True, rtol=1e-4)
+    traj = p.solve()
+    E = traj.total_energy
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-2

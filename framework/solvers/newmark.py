@@ -198,8 +198,11 @@ class Newmark(Solver):
 
     # -- one step -----------------------------------------------------------------------
     def _step_impl(self):
+        self._advance(min((self.step_index + 1) * self.dt, self.t_end))
+
+    def _advance(self, t1):
+        """One step from ``self.t`` to ``t1``."""
         m, s = self.model, self.scheme
-        t1 = min((self.step_index + 1) * self.dt, self.t_end)
         dt = t1 - self.t
         xp, vp, ap = m.prescribed(t1)
         xf, vf, af = m.free_part(self.x), m.free_part(self.v), m.free_part(self.a)
