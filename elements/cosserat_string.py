@@ -168,22 +168,41 @@ class CosseratString(ElementGroup):
     def mass_times(self, acc):
         return np.einsum("eab,...ebd->...ead", self._local_mass(), acc[..., self.conn, :])
 
+    def _algorithmic(self, x0, x1):
+        d0, _, a0, _ = self._kinematics(x0)
+        d1, l1, a1, e1 = self._kinematics(x1)
+        a_bar = 0.5 * (a0 + a1)
+        da = a1 - a0
+        close = np.abs(da) <= 1e-7 * a_bar
+        safe = np.where(close, 1.0, da)
+        law = self.material
+        g_bar, dg_bar = law.response(a_bar)
+        g1 = law.response(a1)[0]
+        T_alg = self.P * np.where(close, g_bar, (law.energy(a1) - law.energy(a0)) / safe)
+        dT_da1 = np.where(close, 0.5 * self.P * dg_bar, (self.P * g1 - T_alg) / safe)
+        return 0.5 * (d0 + d1), a_bar, e1, T_alg, dT_da1
+
     def algorithmic_force(self, x0, x1):
         """Simo-Tarnow discrete gradient: ``k = T_alg d_mid / (D a_bar)`` with
         ``T_alg = [psi(a1) - psi(a0)] / (D (a1 - a0))``, ``d_mid = (d0 + d1)/2``,
         ``a_bar = (a0 + a1)/2``; then ``k . (d1 - d0) = psi(a1) - psi(a0)`` exactly and
         ``k`` is parallel to ``d_mid`` (angular momentum is kept). Where the stretches
         nearly coincide, ``T_alg = P g*(a_bar)``."""
-        d0, _, a0, _ = self._kinematics(x0)
-        d1, _, a1, _ = self._kinematics(x1)
-        a_bar = 0.5 * (a0 + a1)
-        da = a1 - a0
-        close = np.abs(da) <= 1e-7 * a_bar
-        safe = np.where(close, 1.0, da)
-        law = self.material
-        T_alg = self.P * np.where(close, law.response(a_bar)[0], (law.energy(a1) - law.energy(a0)) / safe)
-        k = (T_alg / (self.D * a_bar))[:, None] * (0.5 * (d0 + d1))
+        d_mid, a_bar, _, T_alg, _ = self._algorithmic(x0, x1)
+        k = (T_alg / (self.D * a_bar))[:, None] * d_mid
         return np.stack([-k, k], axis=1)
+
+    def algorithmic_tangent(self, x0, x1):
+        """``d f_alg / d x1`` (not symmetric), shape (n_elems, 2 dim, 2 dim)."""
+        d_mid, a_bar, e1, T_alg, dT = self._algorithmic(x0, x1)
+        D = self.D
+        coef = dT / (D * D * a_bar) - T_alg / (2.0 * D * D * a_bar * a_bar)
+        Kd = coef[:, None, None] * d_mid[:, :, None] * e1[:, None, :]
+        Kd.reshape(self.n_elems, -1)[:, ::self.dim + 1] += (T_alg / (2.0 * D * a_bar))[:, None]
+        K = np.empty((self.n_elems, 2, self.dim, 2, self.dim))
+        K[:, 0, :, 0] = K[:, 1, :, 1] = Kd
+        K[:, 0, :, 1] = K[:, 1, :, 0] = -Kd
+        return K.reshape(self.n_elems, 2 * self.dim, 2 * self.dim)
 
     def energy(self, x):
         """``psi_I = D_I P integral_1^{a_I} g*`` (consistent with eqn 13), shape (..., n_elems)."""

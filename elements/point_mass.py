@@ -35,6 +35,9 @@ class PointMass(ElementGroup):
     def algorithmic_force(self, x0, x1):
         return np.zeros((self.n_elems, 1, self.dim))
 
+    def algorithmic_tangent(self, x0, x1):
+        return np.zeros((self.n_elems, self.dim, self.dim))
+
     def mass(self):
         return self.m[:, None, None] * np.eye(self.dim)
 

@@ -221,13 +221,15 @@ def cmd_bench(args):
 
 
 def cmd_study(args):
-    from .studies import work_precision
+    from .studies import stability, work_precision
 
     problem = make_problem(args.problem, parse_settings(args.set))
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
     log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
     try:
-        summary = work_precision(problem, out, log=log)
+        if args.kind == "stability" and "integrator" not in problem.fields():
+            raise InputError("problem", args.problem, "a dynamic problem (one with an integrator) for the stability study")
+        summary = (work_precision if args.kind == "work-precision" else stability)(problem, out, log=log)
     except OSError as exc:
         raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
     record = jsonable({"study": args.kind, "problem": problem.name, "params": problem.params(), **summary})
@@ -236,6 +238,7 @@ def cmd_study(args):
         print(json.dumps(record, allow_nan=False))
     elif not args.quiet:
         print(f"wrote {summary['csv']} and {summary['figure']}")
+
     return 0
 
 
@@ -259,7 +262,7 @@ def build_parser():
     paper.add_argument("--quiet", action="store_true")
     paper.set_defaults(func=cmd_paper)
     study = sub.add_parser("study", help="studies over N, dt, alpha and integrators against exact solutions")
-    study.add_argument("kind", choices=["work-precision"], help="which study")
+    study.add_argument("kind", choices=["work-precision", "stability"], help="which study")
     study.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
     study.add_argument("--set", action="append", metavar="KEY=VALUE", help="base parameters (repeatable)")
     study.add_argument("--out", help="output directory (default cosserat-out/study-KIND-PROBLEM)")

@@ -136,3 +136,39 @@ def test_adaptive_run_succeeds_where_the_fixed_step_blew_up():
     traj = p.solve()
     E = traj.total_energy
     assert np.max(np.abs(E - E[0])) / E[0] < 1e-2
+
+
+def test_algorithmic_tangent_matches_finite_differences(rng):
+    from conftest import fd_derivative
+
+    ring = RotatingCircle(n_points=5).build().groups[0]
+    x0 = RotatingCircle(n_points=5).build().x0
+    x1 = x0 * 1.2 + 0.05 * rng.normal(size=x0.shape)
+    K = ring.algorithmic_tangent(x0, x1)
+    for e in range(ring.n_elems):
+        nodes = ring.conn[e]
+
+        def f_e(xe):
+            y = x1.copy()
+            y[nodes] = xe.reshape(2, 3)
+            return ring.algorithmic_force(x0, y)[e]
+
+        np.testing.assert_allclose(K[e], fd_derivative(f_e, x1[nodes].ravel()), rtol=1e-6, atol=1e-7)
+
+
+def test_stability_study_pieces():
+    from framework.studies.stability import exact_critical_step, largest_stable_step
+
+    base = RotatingCircle(n_points=8, alpha=3.0, t_end=10.0, record_every=10**6, force=True)
+    crit = exact_critical_step(base.build())
+    dt_max, capped = largest_stable_step(base.with_settings(integrator="central-difference"), 0.25 * crit, 20 * crit)
+    assert not capped and 0.95 < dt_max / crit < 1.15  # central difference fails just past 2/omega_max
+    dt_max, capped = largest_stable_step(base.with_settings(integrator="energy-momentum"), 0.25 * crit, 20 * crit)
+    assert capped  # stable up to the largest step tried
+
+
+def test_stability_study_needs_a_dynamic_problem(capsys, tmp_path):
+    from framework.cli import main
+
+    assert main(["study", "stability", "rotating-straight", "--out", str(tmp_path)]) == 2
+    assert "dynamic" in capsys.readouterr().err

@@ -64,11 +64,13 @@ class EnergyMomentum(Newmark):
             return r
 
         def jac(q):
-            x_mid = 0.5 * (x0 + m.expand(q, xp))
-            K = asm.internal_force_and_stiffness(x_mid)[1]
-            Kext = asm.external_tangent(x_mid, t_mid) if loaded else None
-            data = c * asm.mass() + 0.5 * (K if Kext is None else K - Kext)
-            return asm.as_matrix(data)
+            x1 = m.expand(q, xp)
+            K = asm.matrix([g.algorithmic_tangent(x0, x1) for g in m.groups])
+            if loaded:
+                Kext = asm.external_tangent(0.5 * (x0 + x1), t_mid)
+                if Kext is not None:
+                    K = K - 0.5 * Kext
+            return asm.as_matrix(c * asm.mass() + K, symmetric=False)  # the discrete gradient's tangent is not symmetric
 
         if self._lumped is None:
             self._lumped = float((np.abs(M) @ np.ones(m.n_free)).max(initial=0.0)) if isinstance(M, np.ndarray) \
