@@ -2,5 +2,6 @@
 from .catenary import Catenary
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
+from .taut_string import TautString
 
-__all__ = ["RotatingStraight", "RotatingCircle", "Catenary"]
+__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString"]

@@ -1,0 +1,137 @@
+"""A pre-stretched straight string fixed at both ends: vibration modes and waves.
+
+Reference length ``length`` (L0) stretched to ``stretch0 * L0`` between the supports, with
+tension ``T0 = P g*(a0)``. Exact small-amplitude frequencies (NOTES):
+transverse ``omega_n = (n pi / L0) sqrt(T0 / (rho0 a0))`` and longitudinal
+``omega_n = (n pi / L0) sqrt(P g*'(a0) / rho0)``. A dynamic run starts from the first
+mode's shape (``mode``, amplitude ``amplitude``) at rest: ``u(t) = A cos(omega_1 t)``.
+"""
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+
+from elements.cosserat_string import CosseratString
+from framework import Fixed, Model, chain_connectivity
+from framework.errors import InputError
+from framework.modal import modes
+from framework.solvers import NewtonOptions, check_integrator, integrator
+from framework.validation import attrs_validator, boolean, integer, positive, real
+
+from .base import StringProblem
+
+
+def _integrator(instance, attribute, value):
+    check_integrator(value)
+
+
+@attrs.frozen
+class TautString(StringProblem):
+    """Pre-stretched string between fixed supports: modes, and a first-mode vibration in time."""
+
+    name = "taut-string"
+    description = "pre-stretched string between fixed supports: natural frequencies and vibration"
+
+    material: object = attrs.field(default="linear")
+    n_points: int = attrs.field(default=16, validator=attrs_validator(integer, low=2))
+    stretch0: float = attrs.field(default=1.2, validator=attrs_validator(positive))
+    mode: str = attrs.field(default="transverse")
+    amplitude: float = attrs.field(default=1e-3, validator=attrs_validator(real))
+    integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
+    dt: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
+    t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
+    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
+    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+
+    def __attrs_post_init__(self):
+        from .base import _material
+
+        _material(self, attrs.fields(type(self)).material, self.material)
+        if self.mode not in ("transverse", "longitudinal"):
+            raise InputError("mode", self.mode, "transverse or longitudinal")
+        if self.law()(np.array([self.stretch0]))[0] <= 0:
+            raise InputError("stretch0", self.stretch0, "a stretch at which the string is in tension")
+
+    @property
+    def tension0(self) -> float:
+        return float(self.P * self.law()(np.array([self.stretch0]))[0])
+
+    def exact_frequencies(self, n, mode=None) -> np.ndarray:
+        """``omega_n`` of the continuum for ``n = 1, 2, ...``."""
+        n = np.atleast_1d(np.asarray(n, dtype=float))
+        law, a0 = self.law(), self.stretch0
+        if (mode or self.mode) == "transverse":
+            c = math.sqrt(self.tension0 / (self.rho0 * a0))
+        else:
+            c = math.sqrt(self.P * law.response(np.array([a0]))[1][0] / self.rho0)
+        return n * math.pi / self.length * c
+
+    def _shape(self):
+        N = self.n_points
+        s = np.linspace(0.0, 1.0, N + 1)
+        u = np.zeros((N + 1, self.dim))
+        u[:, 0 if self.mode == "longitudinal" else 1] = self.amplitude * np.sin(np.pi * s)
+        return u
+
+    def build(self) -> Model:
+        N = self.n_points
+        X = np.zeros((N + 1, self.dim))
+        X[:, 0] = np.linspace(0.0, self.stretch0 * self.length, N + 1)
+        string = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
+                                material=self.law(), D=self.length / N)
+        return Model(X, [string], constraints=[Fixed([0, -1])], x0=X + self._shape(),
+                     xi=np.linspace(0.0, self.length, N + 1))
+
+    def frequencies(self, k=4, mode=None):
+        """The Cosserat model's ``k`` lowest frequencies of one family (transverse or longitudinal)."""
+        model = self.build()
+        omega, shapes = modes(model, model.X, k=min(3 * k + 2, model.n_free - 1))
+        longitudinal = (mode or self.mode) == "longitudinal"
+        out = []
+        for w, sh in zip(omega, shapes):
+            axial = np.abs(sh[:, 0]).max() > 0.5 * np.abs(sh).max()
+            if axial == longitudinal and not (out and abs(w - out[-1]) <= 1e-8 * w):  # 3-D: transverse pairs
+                out.append(w)
+        return np.asarray(out[:k])
+
+    def time_step(self):
+        if self.dt is not None:
+            return self.dt
+        if self.integrator == "central-difference":
+            return None
+        return 2.0 * math.pi / self.exact_frequencies(1)[0] / 200.0
+
+    def solve(self, model=None, callbacks=()):
+        model = self.build() if model is None else model
+        options = {"force": self.force}
+        if self.integrator != "energy-momentum":
+            options["newton"] = NewtonOptions(reuse_jacobian=True)
+        return integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
+                          record_every=self.record_every, **options).solve(callbacks)
+
+    def summary(self, result) -> dict:
+        axis = 0 if self.mode == "longitudinal" else 1
+        mid = self.n_points // 2
+        return {"t": result.t.tolist(),
+                "midpoint_displacement": (result.x[:, mid, axis] - result.model.X[mid, axis]).tolist(),
+                "frequencies": self.frequencies().tolist(),
+                "total_energy": result.total_energy.tolist()}
+
+    def references(self, result):
+        return self.exact(t=result.t), None
+
+    def exact(self, t=None) -> dict:
+        t = np.asarray([] if t is None else t, dtype=float)
+        mid = self.n_points // 2
+        amp = self.amplitude * math.sin(math.pi * mid / self.n_points)
+        omega = self.exact_frequencies(np.arange(1, 5))
+        return {"t": t.tolist(), "midpoint_displacement": (amp * np.cos(omega[0] * t)).tolist(),
+                "frequencies": omega.tolist()}
+
+    def errors(self, summary, exact, reduced=None) -> dict:
+        f = np.asarray(summary["frequencies"])
+        fe = np.asarray(exact["frequencies"][: len(f)])
+        return {"first_frequency": float(abs(f[0] - fe[0]) / fe[0]),
+                "max_frequency": float(np.max(np.abs(f - fe) / fe))}

@@ -1,0 +1,48 @@
+"""Taut string: modal frequencies against the continuum, and exact discrete vibration."""
+import math
+
+import numpy as np
+import pytest
+
+from conftest import observed_order
+from framework import Newmark
+from framework.stability import critical_time_step
+from problems import TautString
+
+
+@pytest.mark.parametrize("mode", ["transverse", "longitudinal"])
+@pytest.mark.parametrize("alpha, order", [(1.0, 2.0), (2.0, 4.0), (3.0, 2.0)])
+def test_frequencies_converge_with_the_predicted_order(mode, alpha, order):
+    Ns, errs = [8, 16, 32], []
+    for N in Ns:
+        p = TautString(n_points=N, alpha=alpha, mode=mode)
+        errs.append(abs(p.frequencies(1)[0] - p.exact_frequencies(1)[0]) / p.exact_frequencies(1)[0])
+    assert -observed_order(Ns, errs) == pytest.approx(order, abs=0.1)
+
+
+def test_higher_modes_and_the_quadratic_law():
+    p = TautString(n_points=64, alpha=2.0, material="quadratic", stretch0=1.1)
+    f, fe = p.frequencies(3), p.exact_frequencies([1, 2, 3])
+    np.testing.assert_allclose(f, fe, rtol=1e-4)
+    assert p.tension0 == pytest.approx(0.5 * (1.1**2 - 1))
+
+
+def test_first_mode_vibration_is_the_discrete_cosine():
+    """sin(pi xi / L0) at the nodes is an exact eigenvector; average acceleration then gives
+    u_n = A cos(n Omega dt) with tan(Omega dt / 2) = omega_h dt / 2, omega_h the discrete frequency."""
+    p = TautString(n_points=12, mode="longitudinal", t_end=3.0, dt=0.01, record_every=10)
+    traj = p.solve()
+    omega_h = p.frequencies(1)[0]
+    Omega = 2.0 / p.dt * math.atan(omega_h * p.dt / 2.0)
+    u = np.asarray(p.summary(traj)["midpoint_displacement"])
+    np.testing.assert_allclose(u, p.amplitude * np.cos(Omega * traj.t), atol=1e-9 * p.amplitude)
+
+
+def test_average_acceleration_at_ten_times_the_critical_step_conserves_energy():
+    """The linear (longitudinal, linear-law) string: unconditionally stable and energy-exact."""
+    p = TautString(n_points=16, mode="longitudinal")
+    dt = 10.0 * critical_time_step(p.build())
+    traj = Newmark(p.build(), dt=dt, t_end=400 * dt, scheme="average-acceleration").solve()
+    E = traj.total_energy
+    assert traj.counters.n_steps == 400
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-10
