@@ -3,5 +3,6 @@ from .catenary import Catenary
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
 from .taut_string import TautString
+from .tethered_mass import TetheredMass
 
-__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString"]
+__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass"]

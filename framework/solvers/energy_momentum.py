@@ -8,6 +8,7 @@ For conservative problems both are kept to round-off, at any step size.
 """
 from __future__ import annotations
 
+import attrs
 import numpy as np
 
 from .. import registry
@@ -79,8 +80,11 @@ class EnergyMomentum(Newmark):
         scale = max(f_scale, self._lumped * float(np.abs(v0).max(initial=0.0)) / dt, 1e-300)
         same_dt = self._jacobian_dt is not None and abs(self._jacobian_dt - dt) <= 1e-9 * dt
         guess = q0 + dt * v0 + 0.5 * dt * dt * m.free_part(self.a)
-        res = newton(fun, jac, guess, self.newton_options, scale=scale,
-                     factorization=self._jacobian if same_dt else None)
+        # round-off floor of the residual: the inertia term carries eps |x| c M
+        floor = np.finfo(float).eps * c * self._lumped * float(np.abs(q0).max(initial=0.0))
+        options = self.newton_options if self.newton_options.atol >= floor else attrs.evolve(
+            self.newton_options, atol=floor)
+        res = newton(fun, jac, guess, options, scale=scale, factorization=self._jacobian if same_dt else None)
         self.counters.absorb(res)
         if not res.converged:
             raise ConvergenceError(f"Newton did not converge in the time step ({res.message})", time=t1, dt=dt)
