@@ -4,5 +4,6 @@ from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
 from .taut_string import TautString
 from .tethered_mass import TetheredMass
+from .whirling_rope import WhirlingRope
 
-__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass"]
+__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope"]

@@ -1,0 +1,119 @@
+"""A skipping rope: both ends on the spin axis, the rope bowed out and spinning steadily.
+
+The ends sit at ``(0, 0, 0)`` and ``(span, 0, 0)`` on the spin axis ``e1``; a rope longer
+than the span spins at ``omega`` and, in the co-rotating frame, is a static problem under
+the centrifugal load of its own (alpha) mass matrix. The reference is an independent
+boundary-value solve of the continuum (scipy ``solve_bvp``): in the unstretched arc length
+``s``, with ``H`` the constant axial force and ``V`` the radial one,
+``x' = a H / T``, ``r' = a V / T``, ``V' = -rho0 omega^2 r``, ``T = sqrt(H^2 + V^2)``,
+``a = g*^-1(T / P)``, and ``x(0) = r(0) = r(L0) = 0``, ``x(L0) = span``.
+"""
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+from scipy.integrate import solve_bvp
+from scipy.optimize import brentq
+
+from elements.cosserat_string import CosseratString
+from framework import Fixed, Model, RotatingFrame, StaticSolver, chain_connectivity
+from framework.errors import ConvergenceError
+from framework.validation import attrs_validator, integer, positive
+
+from .base import StringProblem, _material
+from .catenary import _stretch_of_tension
+
+
+@attrs.frozen
+class WhirlingRope(StringProblem):
+    """Skipping rope: both ends on the spin axis, steady rotation (co-rotating static solve)."""
+
+    name = "whirling-rope"
+    description = "skipping rope: both ends on the spin axis, steady whirling (solve_bvp reference)"
+
+    material: object = attrs.field(default="linear")
+    P: float = attrs.field(default=50.0, validator=attrs_validator(positive))
+    span: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    length: float = attrs.field(default=1.3, validator=attrs_validator(positive))
+    omega: float = attrs.field(default=10.0, validator=attrs_validator(positive))
+    n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
+
+    study_errors = ("midspan_radius", "midspan_tension")
+
+    def __attrs_post_init__(self):
+        _material(self, attrs.fields(type(self)).material, self.material)
+
+    def _guess(self):
+        """A half sine in the e1-e2 plane, 0.1 % longer than the rope (so it starts in tension)."""
+        N, S = self.n_points, self.span
+        target = self.length * 1.001
+        t = np.linspace(0.0, 1.0, 4001)
+
+        def curve(A):
+            x, y = S * t, A * np.sin(np.pi * t)
+            return x, y, np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+
+        A = brentq(lambda A: curve(A)[2][-1] - target, 0.0, 10.0 * self.length) if target > S else 0.0
+        x, y, arc = curve(A)
+        s = np.linspace(0.0, arc[-1], N + 1)
+        guess = np.zeros((N + 1, self.dim))
+        guess[:, 0], guess[:, 1] = np.interp(s, arc, x), np.interp(s, arc, y)
+        return guess
+
+    def build(self) -> Model:
+        N = self.n_points
+        X = np.zeros((N + 1, self.dim))
+        X[:, 0] = np.linspace(0.0, self.span, N + 1)
+        rope = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
+                              material=self.law(), D=self.length / N)
+        return Model(X, [rope], constraints=[Fixed([0, -1])],
+                     loads=[RotatingFrame(self.omega, axis=(1.0, 0.0, 0.0) if self.dim == 3 else None)],
+                     x0=self._guess(), xi=np.linspace(0.0, self.length, N + 1))
+
+    def solve(self, model=None, callbacks=()):
+        solver = StaticSolver(model or self.build(), load_steps=1)
+        solver.strategy = "tensioned-guess"
+        return solver.solve(callbacks)
+
+    def summary(self, result) -> dict:
+        x, cf = result.x, result.contact_forces[0]
+        radius = np.linalg.norm(x[:, 1:], axis=1)
+        tension = np.concatenate([np.linalg.norm(cf[:, 0], axis=1), [np.linalg.norm(cf[-1, 1])]])
+        mid = self.n_points // 2
+        return {"midspan_radius": float(radius.max()), "midspan_tension": float(tension[mid]),
+                "support_tension": float(tension[0]), "xi": result.model.xi.tolist(),
+                "radius": radius.tolist(), "tension": tension.tolist()}
+
+    def exact(self) -> dict:
+        L0, S, w2 = self.length, self.span, self.rho0 * self.omega**2
+        law, P = self.law(), self.P
+        s = np.linspace(0.0, L0, 201)
+        A = max(self._guess()[:, 1].max(), 1e-3)
+        H0 = w2 * L0**2 / math.pi**2 * 1.0 + 1e-12
+
+        def ode(s, y, p):
+            H = p[0]
+            T = np.sqrt(H**2 + y[2] ** 2)
+            a = _stretch_of_tension(law, T / P)
+            return np.vstack([a * H / T, a * y[2] / T, -w2 * y[1]])
+
+        def bc(ya, yb, p):
+            return np.array([ya[0], ya[1], yb[0] - S, yb[1]])
+
+        y0 = np.vstack([S * s / L0, A * np.sin(np.pi * s / L0), H0 * A * math.pi / L0 * np.cos(np.pi * s / L0)])
+        sol = solve_bvp(ode, bc, s, y0, p=[H0], tol=1e-10, max_nodes=100000)
+        if not sol.success or sol.sol(0.5 * L0)[1] <= 0:
+            raise ConvergenceError(f"reference boundary-value solve failed: {sol.message}")
+        xi = np.linspace(0.0, L0, self.n_points + 1)
+        y = sol.sol(xi)
+        H = float(sol.p[0])
+        T = np.sqrt(H**2 + y[2] ** 2)
+        return {"midspan_radius": float(sol.sol(0.5 * L0)[1]), "midspan_tension": H,
+                "support_tension": float(math.hypot(H, sol.sol(0.0)[2])), "xi": xi.tolist(),
+                "radius": y[1].tolist(), "tension": T.tolist()}
+
+    def errors(self, summary, exact, reduced=None) -> dict:
+        return {k: abs(summary[k] - exact[k]) / abs(exact[k])
+                for k in ("midspan_radius", "midspan_tension", "support_tension")}
