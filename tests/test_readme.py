@@ -1,14 +1,54 @@
-"""The README's Python example runs as written (so it cannot rot)."""
+"""The README's examples run as written (so they cannot rot)."""
 import re
+import sys
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+import pytest
+
+from framework.cli import main
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 
 
-def test_readme_python_blocks_run():
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+def _blocks():
+    return re.findall(r"(<!-- file: (\S+) -->\n)?```python\n(.*?)```", README, flags=re.S)
+
+
+def test_readme_python_blocks_run(tmp_path, monkeypatch, capsys):
+    blocks = _blocks()
     assert blocks, "the README shows no Python example"
-    for code in blocks:
-        namespace = {}
-        exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - our own documentation
-        assert "result" in namespace or "static" in namespace
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    files = [(name, code) for _, name, code in blocks if name]
+    for name, code in files:
+        (tmp_path / name).write_text(code)
+    ran = 0
+    for _, name, code in blocks:
+        if name:
+            continue
+        exec(compile(code, "README.md", "exec"), {})  # noqa: S102 - our own documentation
+        ran += 1
+    assert ran >= 2 and files
+    sys.modules.pop("zip_line", None)
+
+
+def test_readme_tutorial_runs_from_the_command_line(tmp_path, monkeypatch, capsys):
+    (name, code), = [(n, c) for _, n, c in _blocks() if n]
+    (tmp_path / name).write_text(code)
+    monkeypatch.chdir(tmp_path)
+    command = re.search(r"cosserat run (zip_line\.py:ZipLine[^\n]*)", README).group(1).split()
+    assert main(["run", *command]) == 0
+    out = capsys.readouterr().out
+    assert "trolley_drop" in out
+    assert (tmp_path / "out" / "zip" / "zip-line.pvd").exists()
+    assert (tmp_path / "out" / "zip" / "zip-line_shape.png").exists()
+
+
+def test_tabulated_format_in_the_readme_is_the_real_one(tmp_path):
+    import materials
+
+    assert "stretch,force" in README
+    f = tmp_path / "rope.csv"
+    f.write_text("stretch,force\n1.0,0\n1.01,2\n1.03,9\n")
+    law = materials.Tabulated.from_csv(f)
+    assert law(1.01) == pytest.approx(2.0)
