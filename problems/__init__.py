@@ -1,9 +1,10 @@
 """Declarative problem definitions with their exact solutions."""
 from .catenary import Catenary
+from .falling_chain import FallingChain
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
 from .taut_string import TautString
 from .tethered_mass import TetheredMass
 from .whirling_rope import WhirlingRope
 
-__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope"]
+__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope", "FallingChain"]
