@@ -38,6 +38,8 @@ class TautString(StringProblem):
     n_points: int = attrs.field(default=16, validator=attrs_validator(integer, low=2))
     stretch0: float = attrs.field(default=1.2, validator=attrs_validator(positive))
     mode: str = attrs.field(default="transverse")
+    shape: str = attrs.field(default="mode1")
+    pluck_at: float = attrs.field(default=0.3, validator=attrs_validator(real, low=0.0, high=1.0))
     amplitude: float = attrs.field(default=1e-3, validator=attrs_validator(real))
     integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
     dt: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
@@ -51,6 +53,10 @@ class TautString(StringProblem):
         _material(self, attrs.fields(type(self)).material, self.material)
         if self.mode not in ("transverse", "longitudinal"):
             raise InputError("mode", self.mode, "transverse or longitudinal")
+        if self.shape not in ("mode1", "pluck"):
+            raise InputError("shape", self.shape, "mode1 (the first mode's shape) or pluck (a triangle)")
+        if self.shape == "pluck" and not 0.0 < self.pluck_at < 1.0:
+            raise InputError("pluck_at", self.pluck_at, "a fraction of the length strictly between 0 and 1")
         if self.law()(np.array([self.stretch0]))[0] <= 0:
             raise InputError("stretch0", self.stretch0, "a stretch at which the string is in tension")
 
@@ -68,12 +74,32 @@ class TautString(StringProblem):
             c = math.sqrt(self.P * law.response(np.array([a0]))[1][0] / self.rho0)
         return n * math.pi / self.length * c
 
+    def _profile(self, s):
+        """Initial displacement at the fractions ``s`` of the length: the first mode, or a
+        triangle of height ``amplitude`` peaked at ``pluck_at`` (a plucked string)."""
+        if self.shape == "pluck":
+            p = self.pluck_at
+            return self.amplitude * np.where(s <= p, s / p, (1.0 - s) / (1.0 - p))
+        return self.amplitude * np.sin(np.pi * s)
+
     def _shape(self):
         N = self.n_points
-        s = np.linspace(0.0, 1.0, N + 1)
         u = np.zeros((N + 1, self.dim))
-        u[:, 0 if self.mode == "longitudinal" else 1] = self.amplitude * np.sin(np.pi * s)
+        u[:, 0 if self.mode == "longitudinal" else 1] = self._profile(np.linspace(0.0, 1.0, N + 1))
         return u
+
+    def modal_series(self, s, t, terms=400):
+        """The continuum's small-amplitude answer from rest: ``sum_n b_n sin(n pi s) cos(omega_n t)``
+        (d'Alembert's standing-wave form), ``b_n`` from the initial profile."""
+        n = np.arange(1, terms + 1)
+        if self.shape == "pluck":
+            p = self.pluck_at
+            b = 2.0 * self.amplitude * np.sin(n * np.pi * p) / (n**2 * np.pi**2 * p * (1.0 - p))
+        else:
+            b = np.where(n == 1, self.amplitude, 0.0)
+        omega = self.exact_frequencies(n)
+        s, t = np.atleast_1d(s), np.atleast_1d(t)
+        return np.einsum("n,sn,tn->ts", b, np.sin(np.pi * np.outer(s, n)), np.cos(np.outer(t, omega)))
 
     def build(self) -> Model:
         N = self.n_points
@@ -125,10 +151,9 @@ class TautString(StringProblem):
     def exact(self, t=None) -> dict:
         t = np.asarray([] if t is None else t, dtype=float)
         mid = self.n_points // 2
-        amp = self.amplitude * math.sin(math.pi * mid / self.n_points)
         omega = self.exact_frequencies(np.arange(1, 5))
-        return {"t": t.tolist(), "midpoint_displacement": (amp * np.cos(omega[0] * t)).tolist(),
-                "frequencies": omega.tolist()}
+        u = self.modal_series(mid / self.n_points, t)[:, 0] if t.size else np.zeros(0)
+        return {"t": t.tolist(), "midpoint_displacement": u.tolist(), "frequencies": omega.tolist()}
 
     def errors(self, summary, exact, reduced=None) -> dict:
         f = np.asarray(summary["frequencies"])

@@ -46,3 +46,21 @@ def test_average_acceleration_at_ten_times_the_critical_step_conserves_energy():
     E = traj.total_energy
     assert traj.counters.n_steps == 400
     assert np.max(np.abs(E - E[0])) / E[0] < 1e-10
+
+
+def test_plucked_string_approaches_the_modal_series():
+    """Small-amplitude pluck against the continuum's standing-wave series (400 terms)."""
+    errs = []
+    for N in (16, 64):
+        p = TautString(n_points=N, shape="pluck", alpha=2.0, amplitude=1e-4, t_end=2.0, dt=5e-4, record_every=20)
+        traj = p.solve()
+        u = np.asarray(p.summary(traj)["midpoint_displacement"])
+        ref = np.asarray(p.exact(t=traj.t)["midpoint_displacement"])
+        errs.append(np.max(np.abs(u - ref)) / p.amplitude)
+    assert errs[1] < 0.5 * errs[0] and errs[1] < 0.015
+
+
+def test_modal_series_reproduces_the_initial_pluck():
+    p = TautString(shape="pluck", pluck_at=0.25, amplitude=0.01)
+    s = np.linspace(0.0, 1.0, 41)
+    np.testing.assert_allclose(p.modal_series(s, 0.0, terms=4000)[0], p._profile(s), atol=2e-6)

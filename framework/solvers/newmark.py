@@ -141,6 +141,7 @@ class Newmark(Solver):
         self._jacobian, self._jacobian_dt = None, None
         self._a_prev = None
         self._E0 = None
+        self._floor_options = None
 
     # -- set-up -------------------------------------------------------------------------
     def _mass_factor(self):
@@ -287,7 +288,7 @@ class Newmark(Solver):
             a_guess = 2.0 * a_guess - self._a_prev
         q0 = x_pred + dt * dt * s.beta * a_guess
         reuse = self._jacobian if same_dt else None  # the tangent depends on dt
-        res = newton(fun, jac, q0, self.newton_options, scale=scale, factorization=reuse)
+        res = newton(fun, jac, q0, self._options_for(dt, c, q0), scale=scale, factorization=reuse)
         self.counters.absorb(res)
         if not res.converged:
             raise ConvergenceError(f"Newton did not converge in the time step ({res.message})",
@@ -299,6 +300,19 @@ class Newmark(Solver):
         self._f_scale = float(np.abs(self._f_int).max(initial=0.0))
         self._a_prev = m.free_part(self.a).copy()
         return c * (res.x - x_pred), m.expand(res.x, xp)
+
+    def _options_for(self, dt, c, q):
+        """Newton options whose absolute tolerance is at least the residual's round-off floor,
+        ``eps c M |x|`` from the inertia term (cached per step size)."""
+        cached = self._floor_options
+        if cached is not None and abs(cached[0] - dt) <= 1e-9 * dt:
+            return cached[1]
+        floor = 4.0 * np.finfo(float).eps * c * self._lumped * max(float(np.abs(q).max(initial=0.0)), 1e-300)
+        opts = self.newton_options
+        if floor > opts.atol:
+            opts = attrs.evolve(opts, atol=floor)
+        self._floor_options = (dt, opts)
+        return opts
 
     # -- record ---------------------------------------------------------------------------
     def _record(self):
