@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse
 
 from . import linalg
+from .loads import Load
 
 
 class Assembler:
@@ -80,6 +81,7 @@ class Assembler:
         self._key = None
         self._mass_data = None
         self._work = {}
+        self.element_force_scale = 0.0
         self.symmetric = (all(getattr(g, "symmetric", False) for g in model.groups)
                           and all(getattr(ld, "symmetric_tangent", False) for ld in model.loads))
 
@@ -165,6 +167,8 @@ class Assembler:
         copy it to keep it.
         """
         pairs = [g.force_and_stiffness(x, out=self._buffers(g)) for g in self.model.groups]
+        # the largest element force before assembly: the scale of the assembled force's round-off
+        self.element_force_scale = max(float(np.abs(p[0]).max(initial=0.0)) for p in pairs)
         if "K" not in self._work:
             self._work["K"] = np.empty(self.size + 1)
         return self.vector([p[0] for p in pairs]), self.matrix([p[1] for p in pairs], out=self._work["K"])
@@ -197,7 +201,17 @@ class Assembler:
         return f
 
     def external_tangent(self, x, t):
-        """``d f_ext / d x`` over the free dofs as CSR data, or ``None`` for dead loads."""
+        """``d f_ext / d x`` over the free dofs as flat data, or ``None`` for dead loads.
+
+        Assembled once when every load with a tangent declares it constant."""
+        loads = [ld for ld in self.model.loads if type(ld).element_tangents is not Load.element_tangents]
+        if loads and all(ld.constant_tangent for ld in loads):
+            if "Kext" not in self._work:
+                self._work["Kext"] = self._external_tangent(x, t)
+            return self._work["Kext"]
+        return self._external_tangent(x, t)
+
+    def _external_tangent(self, x, t):
         mats = []
         for g in self.model.groups:
             total = None

@@ -22,6 +22,8 @@ class Load:
     fictitious = False
     #: Whether ``element_tangents`` is symmetric (dead loads have none; the centrifugal one is).
     symmetric_tangent = True
+    #: Whether ``element_tangents`` is independent of the state and time (then it is assembled once).
+    constant_tangent = False
 
     def element_forces(self, group, x, t):
         """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""
@@ -105,6 +107,7 @@ class RotatingFrame(Load):
     """
 
     fictitious = True
+    constant_tangent = True  # omega^2 M (I (x) P_perp) depends on neither x nor t
 
     def __init__(self, omega, axis=(0.0, 0.0, 1.0), origin=None):
         self.omega = real("omega", omega)

@@ -76,8 +76,9 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
         stiffness of a slack string).
     x0 : ndarray, shape (n,)
     options : NewtonOptions
-    scale : float
-        Force scale of the residual for the relative tolerance.
+    scale : float or callable
+        Force scale of the residual for the relative tolerance; a callable
+        ``scale(x)`` is re-evaluated at each accepted iterate.
     factorization : Factorization, optional
         With ``options.reuse_jacobian``, a factorised tangent to start from (e.g. the
         previous time step's); it is replaced as soon as it contracts too slowly.
@@ -89,7 +90,8 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
         ``factorization`` holds the last tangent used, for reuse.
     """
     opts = options
-    tol = opts.atol + opts.rtol * scale
+    scale_of = scale if callable(scale) else None
+    tol = opts.atol + opts.rtol * (scale_of(x0) if scale_of else scale)
     x = np.array(x0, dtype=float)
     x_size = float(np.abs(x).max(initial=0.0))  # the scale of x for the step test
     n_fev = n_jev = n_factor = n_back = n_reg = 0
@@ -170,6 +172,8 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
                 return result(True, it, "converged (round-off floor)")
             return result(False, it, "line search failed")
         x, r = trial, r_trial
+        if scale_of is not None:
+            tol = opts.atol + opts.rtol * scale_of(x)
         new_norm = float(np.abs(r).max())
         if opts.reuse_jacobian and new_norm > opts.contraction * norm and new_norm > tol:
             fac, fresh = None, False  # contracting too slowly: form a fresh tangent next

@@ -91,7 +91,12 @@ class StaticSolver(Solver):
         while True:
             target = min(1.0, self.load_factor + self._increment)
             fun, jac = self._system(target)
-            res = newton(fun, jac, self._predict(target), self.newton_options, scale=self._scale(target))
+            base = self._scale(target)
+
+            def scale(q, base=base):  # grows with the element forces met on the way
+                return max(base, self.asm.element_force_scale)
+
+            res = newton(fun, jac, self._predict(target), self.newton_options, scale=scale)
             self.counters.absorb(res)
             self._newton_results.append(res)
             if res.converged:
