@@ -35,6 +35,16 @@ class Panel:
     legend: bool = True
 
 
+def save_figure(fig, path, dpi=110) -> Path:
+    """Write ``fig`` as a PNG under a temporary name and rename it into place; close it."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part.png")
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
 def save_panels(path, panels, suptitle=None, width=5.2, height=4.0) -> Path:
     """Draw ``panels`` side by side and write a PNG; returns the path."""
     path = Path(path)
@@ -54,11 +64,7 @@ def save_panels(path, panels, suptitle=None, width=5.2, height=4.0) -> Path:
     if suptitle:
         fig.suptitle(suptitle)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".part.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
 
 
 def _string_groups(model):
@@ -101,11 +107,7 @@ def plot_shapes(path, model, frames, times, title, time_label="t") -> Path:
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, label="tension T [units of P]")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".part.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
 
 
 def element_midpoints(model, group):

@@ -7,7 +7,8 @@ from framework import registry
 from framework.errors import InputError
 from framework.material import Material
 from framework.problem import Problem
-from framework.validation import attrs_validator, integer, positive, real
+from framework.solvers import NewtonOptions, check_integrator, integrator
+from framework.validation import attrs_validator, boolean, integer, positive, real
 
 
 def _material(instance, attribute, value):
@@ -15,6 +16,24 @@ def _material(instance, attribute, value):
         return
     if not isinstance(value, str) or value not in registry.materials:
         raise InputError(attribute.name, value, "a registered material: " + ", ".join(registry.materials.names()))
+
+
+def _integrator(instance, attribute, value):
+    check_integrator(value)  # raises InputError naming the valid choices
+
+
+def material_field(default):
+    """A ``material`` field (a registered name or a Material) with another default."""
+    return attrs.field(default=default, validator=_material)
+
+
+def integrator_field(default="average-acceleration"):
+    return attrs.field(default=default, validator=_integrator)
+
+
+def dt_field(default=None):
+    """A time step > 0, or None for the problem's default (see ``time_step``)."""
+    return attrs.field(default=default, validator=attrs.validators.optional(attrs_validator(positive)))
 
 
 def _dim(instance, attribute, value):
@@ -39,3 +58,30 @@ class StringProblem(Problem):
         if isinstance(self.material, Material):
             return self.material
         return registry.materials.get(self.material)()
+
+
+@attrs.frozen
+class DynamicStringProblem(StringProblem):
+    """A string problem integrated in time: the integrator and its options as parameters."""
+
+    integrator: str = integrator_field()
+    dt: float | None = dt_field()
+    t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
+    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
+
+    def time_step(self):
+        """The step to run with (``dt``; None lets an explicit scheme take 0.9 dt_crit)."""
+        return self.dt
+
+    def solve(self, model=None, callbacks=()):
+        model = self.build() if model is None else model
+        options = {"force": self.force}
+        if self.adaptive:
+            options.update(adaptive=True, rtol=self.rtol)
+        if self.integrator != "energy-momentum":
+            options["newton"] = NewtonOptions(reuse_jacobian=True)
+        return integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
+                          record_every=self.record_every, **options).solve(callbacks)

@@ -21,7 +21,7 @@ from framework.errors import ConvergenceError, InputError, SolverError
 from framework.solvers.relaxation import dynamic_relaxation
 from framework.validation import attrs_validator, integer, positive
 
-from .base import StringProblem, _material
+from .base import StringProblem, material_field
 
 _GT, _GW = np.polynomial.legendre.leggauss(160)
 STRATEGIES = ("auto", "newton", "load-stepping", "dynamic-relaxation", "tensioned-guess")
@@ -86,14 +86,13 @@ class Catenary(StringProblem):
     length: float = attrs.field(default=1.2, validator=attrs_validator(positive))
     P: float = attrs.field(default=100.0, validator=attrs_validator(positive))
     gravity: float = attrs.field(default=9.81, validator=attrs_validator(positive))
-    material: object = attrs.field(default="linear")
+    material: object = material_field("linear")
     n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
     strategy: str = attrs.field(default="auto")
 
     study_errors = ("sag", "horizontal_tension")
 
     def __attrs_post_init__(self):
-        _material(self, attrs.fields(type(self)).material, self.material)
         if self.strategy not in STRATEGIES:
             raise InputError("strategy", self.strategy, "one of " + ", ".join(STRATEGIES))
 

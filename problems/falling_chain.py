@@ -15,14 +15,9 @@ import numpy as np
 
 from elements.cosserat_string import CosseratString
 from framework import Fixed, Gravity, Model, chain_connectivity
-from framework.solvers import NewtonOptions, check_integrator, integrator
-from framework.validation import attrs_validator, boolean, integer, positive, real
+from framework.validation import attrs_validator, integer, positive
 
-from .base import StringProblem, _material
-
-
-def _integrator(instance, attribute, value):
-    check_integrator(value)
+from .base import DynamicStringProblem, dt_field, integrator_field, material_field
 
 
 def calkin_march_speed(x, length, g):
@@ -32,26 +27,22 @@ def calkin_march_speed(x, length, g):
 
 
 @attrs.frozen
-class FallingChain(StringProblem):
+class FallingChain(DynamicStringProblem):
     """Folded chain, one end fixed, the other released (Calkin & March): tip speed vs fall."""
 
     name = "falling-chain"
     description = "folded chain released with one end fixed (Calkin & March); the whip"
 
-    material: object = attrs.field(default="linear")
+    material: object = material_field("linear")
     P: float = attrs.field(default=2000.0, validator=attrs_validator(positive))
     dim: int = attrs.field(default=2)
     n_points: int = attrs.field(default=60, validator=attrs_validator(integer, low=4))
     gap: float = attrs.field(default=0.02, validator=attrs_validator(positive))
     gravity: float = attrs.field(default=9.81, validator=attrs_validator(positive))
-    integrator: str = attrs.field(default="energy-momentum", validator=_integrator)
-    dt: float | None = attrs.field(default=2e-4, validator=attrs.validators.optional(attrs_validator(positive)))
+    integrator: str = integrator_field("energy-momentum")
+    dt: float | None = dt_field(2e-4)
     t_end: float = attrs.field(default=0.4, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-
-    def __attrs_post_init__(self):
-        _material(self, attrs.fields(type(self)).material, self.material)
 
     def build(self) -> Model:
         N, L, r = self.n_points, self.length, 0.5 * self.gap
@@ -74,14 +65,6 @@ class FallingChain(StringProblem):
         g = np.zeros(self.dim)
         g[-1] = -self.gravity
         return Model(pts, [chain], constraints=[Fixed([0])], loads=[Gravity(g)], xi=s)
-
-    def solve(self, model=None, callbacks=()):
-        model = self.build() if model is None else model
-        options = {"force": self.force}
-        if self.integrator != "energy-momentum":
-            options["newton"] = NewtonOptions(reuse_jacobian=True)
-        return integrator(model, self.integrator, dt=self.dt, t_end=self.t_end,  # None: 0.9 dt_crit (explicit)
-                          record_every=self.record_every, **options).solve(callbacks)
 
     def summary(self, result) -> dict:
         fall = result.x[0, -1, -1] - result.x[:, -1, -1]

@@ -18,10 +18,9 @@ from elements.cosserat_string import CosseratString
 from framework import Model, chain_connectivity
 from framework.stability import critical_time_step
 from framework.errors import InputError
-from framework.solvers import NewtonOptions, check_integrator, integrator
-from framework.validation import attrs_validator, boolean, integer, positive, real
+from framework.validation import attrs_validator, integer, positive, real
 
-from .base import StringProblem
+from .base import DynamicStringProblem
 
 
 def f_factor(N, alpha):
@@ -56,12 +55,8 @@ def breathing_ode(t, law, omega0_sq, stretch0, stretch_rate0, spin0, f=1.0, rtol
     return sol.y[0], sol.y[2]
 
 
-def _integrator(instance, attribute, value):
-    check_integrator(value)  # raises InputError naming the valid choices
-
-
 @attrs.frozen
-class RotatingCircle(StringProblem):
+class RotatingCircle(DynamicStringProblem):
     """Closed circular string spinning and breathing (paper, Appendix B): 3-D Newmark dynamics."""
 
     name = "rotating-circle"
@@ -71,13 +66,6 @@ class RotatingCircle(StringProblem):
     stretch0: float = attrs.field(default=1.5, validator=attrs_validator(positive))
     stretch_rate0: float = attrs.field(default=0.0, validator=attrs_validator(real))
     spin0: float = attrs.field(default=3.0, validator=attrs_validator(real))
-    integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-    dt: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
-    t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
-    adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-    rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
 
     study_errors = ("stretch_vs_exact",)
 
@@ -129,17 +117,6 @@ class RotatingCircle(StringProblem):
         ring = CosseratString(chain_connectivity(N, closed=True), P=self.P, rho0=self.rho0,
                               alpha=self.alpha, material=self.law(), D=D)
         return Model(X, [ring], x0=x0, v0=v0, xi=D * np.arange(N))
-
-    def solve(self, model=None, callbacks=()):
-        model = self.build() if model is None else model
-        options = {"force": self.force}
-        if self.adaptive:
-            options.update(adaptive=True, rtol=self.rtol)
-        if self.integrator != "energy-momentum":
-            options["newton"] = NewtonOptions(reuse_jacobian=True)
-        solver = integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
-                            record_every=self.record_every, **options)
-        return solver.solve(callbacks)
 
     def record_times(self) -> np.ndarray:
         """The times a run records (as :class:`~framework.solvers.Newmark` does)."""

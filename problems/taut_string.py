@@ -17,40 +17,28 @@ from elements.cosserat_string import CosseratString
 from framework import Fixed, Model, chain_connectivity
 from framework.errors import InputError
 from framework.modal import modes
-from framework.solvers import NewtonOptions, check_integrator, integrator
-from framework.validation import attrs_validator, boolean, integer, positive, real
+from framework.validation import attrs_validator, integer, positive, real
 
-from .base import StringProblem
-
-
-def _integrator(instance, attribute, value):
-    check_integrator(value)
+from .base import DynamicStringProblem, material_field
 
 
 @attrs.frozen
-class TautString(StringProblem):
+class TautString(DynamicStringProblem):
     """Pre-stretched string between fixed supports: modes, and a first-mode vibration in time."""
 
     name = "taut-string"
     description = "pre-stretched string between fixed supports: natural frequencies and vibration"
 
-    material: object = attrs.field(default="linear")
+    material: object = material_field("linear")
     n_points: int = attrs.field(default=16, validator=attrs_validator(integer, low=2))
     stretch0: float = attrs.field(default=1.2, validator=attrs_validator(positive))
     mode: str = attrs.field(default="transverse")
     shape: str = attrs.field(default="mode1")
     pluck_at: float = attrs.field(default=0.3, validator=attrs_validator(real, low=0.0, high=1.0))
     amplitude: float = attrs.field(default=1e-3, validator=attrs_validator(real))
-    integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
-    dt: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
 
     def __attrs_post_init__(self):
-        from .base import _material
-
-        _material(self, attrs.fields(type(self)).material, self.material)
         if self.mode not in ("transverse", "longitudinal"):
             raise InputError("mode", self.mode, "transverse or longitudinal")
         if self.shape not in ("mode1", "pluck"):
@@ -128,14 +116,6 @@ class TautString(StringProblem):
         if self.integrator == "central-difference":
             return None
         return 2.0 * math.pi / self.exact_frequencies(1)[0] / 200.0
-
-    def solve(self, model=None, callbacks=()):
-        model = self.build() if model is None else model
-        options = {"force": self.force}
-        if self.integrator != "energy-momentum":
-            options["newton"] = NewtonOptions(reuse_jacobian=True)
-        return integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
-                          record_every=self.record_every, **options).solve(callbacks)
 
     def summary(self, result) -> dict:
         axis = 0 if self.mode == "longitudinal" else 1

@@ -18,24 +18,19 @@ from scipy.integrate import solve_ivp
 from elements.cosserat_string import CosseratString
 from elements.point_mass import PointMass
 from framework import Fixed, Gravity, Model, chain_connectivity
-from framework.solvers import NewtonOptions, check_integrator, integrator
-from framework.validation import attrs_validator, boolean, integer, positive, real
+from framework.validation import attrs_validator, integer, positive, real
 
-from .base import StringProblem, _material
-
-
-def _integrator(instance, attribute, value):
-    check_integrator(value)
+from .base import DynamicStringProblem, dt_field, material_field
 
 
 @attrs.frozen
-class TetheredMass(StringProblem):
+class TetheredMass(DynamicStringProblem):
     """A point mass swinging on an elastic string under gravity (elastic pendulum)."""
 
     name = "tethered-mass"
     description = "point mass swinging on an elastic string under gravity (elastic pendulum)"
 
-    material: object = attrs.field(default="linear")
+    material: object = material_field("linear")
     P: float = attrs.field(default=200.0, validator=attrs_validator(positive))
     rho0: float = attrs.field(default=0.1, validator=attrs_validator(positive))
     n_points: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
@@ -43,14 +38,8 @@ class TetheredMass(StringProblem):
     gravity: float = attrs.field(default=9.81, validator=attrs_validator(real, low=0.0))
     angle0: float = attrs.field(default=0.8, validator=attrs_validator(real))
     stretch0: float = attrs.field(default=1.05, validator=attrs_validator(positive))
-    integrator: str = attrs.field(default="average-acceleration", validator=_integrator)
-    dt: float = attrs.field(default=1e-3, validator=attrs_validator(positive))
+    dt: float | None = dt_field(1e-3)
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-
-    def __attrs_post_init__(self):
-        _material(self, attrs.fields(type(self)).material, self.material)
 
     def _direction(self):
         e = np.zeros(self.dim)
@@ -67,14 +56,6 @@ class TetheredMass(StringProblem):
         g[-1] = -self.gravity
         return Model(X, [string, PointMass([N], m=self.mass)], constraints=[Fixed([0])],
                      loads=[Gravity(g)], x0=self.stretch0 * X, xi=s)
-
-    def solve(self, model=None, callbacks=()):
-        model = self.build() if model is None else model
-        options = {"force": self.force}
-        if self.integrator != "energy-momentum":
-            options["newton"] = NewtonOptions(reuse_jacobian=True)
-        return integrator(model, self.integrator, dt=self.dt, t_end=self.t_end,
-                          record_every=self.record_every, **options).solve(callbacks)
 
     def total_energy(self, result) -> np.ndarray:
         """Kinetic + strain + gravitational potential, per recorded time."""

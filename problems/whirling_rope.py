@@ -22,7 +22,7 @@ from framework import Fixed, Model, RotatingFrame, StaticSolver, chain_connectiv
 from framework.errors import ConvergenceError
 from framework.validation import attrs_validator, integer, positive
 
-from .base import StringProblem, _material
+from .base import StringProblem, material_field
 from .catenary import _stretch_of_tension
 
 
@@ -33,7 +33,7 @@ class WhirlingRope(StringProblem):
     name = "whirling-rope"
     description = "skipping rope: both ends on the spin axis, steady whirling (solve_bvp reference)"
 
-    material: object = attrs.field(default="linear")
+    material: object = material_field("linear")
     P: float = attrs.field(default=50.0, validator=attrs_validator(positive))
     span: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     length: float = attrs.field(default=1.3, validator=attrs_validator(positive))
@@ -41,9 +41,6 @@ class WhirlingRope(StringProblem):
     n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
 
     study_errors = ("midspan_radius", "midspan_tension")
-
-    def __attrs_post_init__(self):
-        _material(self, attrs.fields(type(self)).material, self.material)
 
     def _guess(self):
         """A half sine in the e1-e2 plane, 0.1 % longer than the rope (so it starts in tension)."""

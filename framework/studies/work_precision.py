@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plotting import Curve, Panel, save_panels
+from ..plotting import save_figure
 from ..semidiscrete import solve_with_scipy
 
 SCIPY_METHODS = ("RK45", "DOP853", "Radau")
@@ -99,26 +99,8 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
         w.writeheader()
         for r in runs:
             w.writerow({c: r.get(c, "") for c in columns})
-    panels = []
     methods = list(dict.fromkeys(r["method"] for r in runs))
-    for key in keys:
-        curves = []
-        for i, m in enumerate(methods):
-            rs = [r for r in runs if r["method"] == m and r[key] > 0]
-            if not rs:
-                continue
-            pts = [(r["wall_time_s"], r[key]) for r in rs]
-            front = _pareto(pts)
-            color = _colour(i)
-            marker = "s" if m.startswith("solve_ivp") else "o"
-            curves.append(Curve([p[0] for p in pts], [p[1] for p in pts], None, marker,
-                                {"color": color, "ms": 3, "alpha": 0.5}))
-            curves.append(Curve([pts[j][0] for j in front], [pts[j][1] for j in front], m, "-" + marker,
-                                {"color": color, "ms": 4}))
-        panels.append(Panel(curves, "wall time [s]", f"relative error: {key}", f"{problem.name}: {key}",
-                            "log", "log"))
-    path = save_panels(out_dir / "work_precision.png", panels, width=7.5, height=5.5)
-    _label_points(path, runs, keys, methods)
+    path = _plot(out_dir / "work_precision.png", runs, keys, methods, problem.name)
     summary = {"runs": runs, "csv": str(out_dir / "work_precision.csv"), "figure": str(path)}
     for key in keys:
         for target in (1e-2, 1e-3, 1e-4):
@@ -138,8 +120,9 @@ def _colour(i):
     return plt.cm.tab20(i % 20)
 
 
-def _label_points(path, runs, keys, methods):
-    """Redraw with each Pareto point labelled by its N and dt (or rtol)."""
+def _plot(path, runs, keys, methods, title):
+    """Every run as a faint marker, each method's Pareto front as a line, the front's
+    points labelled by N and dt (or rtol)."""
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(keys), figsize=(7.5 * len(keys), 5.5), squeeze=False)
@@ -164,11 +147,8 @@ def _label_points(path, runs, keys, methods):
         ax.set_yscale("log")
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel(f"relative error: {key}")
-        ax.set_title(f"work-precision: {key} (lines: Pareto front of each method)")
+        ax.set_title(f"{title} work-precision: {key} (lines: Pareto front of each method)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=6)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".part.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
+    return save_figure(fig, path, dpi=120)
