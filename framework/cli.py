@@ -151,8 +151,44 @@ def _load_integrators():
     from . import solvers  # noqa: F401 - registers the Newmark presets
 
 
+def run_to_tolerance(problem, tol, alpha_open) -> dict:
+    """``--set tol=...``: choose N (and dt, and alpha where it was left open) to meet ``tol``."""
+    from .tolerance import solve_to_tolerance
+
+    out = solve_to_tolerance(problem, tol, alpha="auto" if alpha_open else None)
+    p, result = out.problem, out.result
+    summary = jsonable(out.summary)
+    exact, reduced = (jsonable(r) for r in p.references(result))
+    errors = jsonable(p.errors(summary, exact, reduced)) if exact is not None else {}
+    record = {
+        "problem": p.name, "params": jsonable(p.params()), "result": summary, "exact": exact,
+        "reduced": reduced, "error": errors,
+        "tolerance": {"tol": tol, "n_points_used": out.n_points_used, "dt_used": out.dt_used,
+                      "alpha_used": out.alpha_used, "error_estimate": out.estimate,
+                      "observed_order": out.observed_order, "true_error": errors or None,
+                      "levels": jsonable(out.levels)},
+        "solver": jsonable({**p.solver_summary(result), "wall_time_s": out.wall_time_s}),
+    }
+    _finite(record)
+    return record
+
+
 def cmd_run(args):
-    problem = make_problem(args.problem, parse_settings(args.set))
+    settings = parse_settings(args.set)
+    tol = settings.pop("tol", None)
+    problem = make_problem(args.problem, settings)
+    if tol is not None:
+        from .validation import positive
+
+        record = run_to_tolerance(problem, positive("tol", tol), alpha_open="alpha" not in settings)
+        if args.json:
+            print(json.dumps(record, allow_nan=False))
+        elif not args.quiet:
+            _print_human(record)
+            t = record["tolerance"]
+            print(f"  tolerance {t['tol']:g}: n_points {t['n_points_used']}, dt {t['dt_used']}, "
+                  f"alpha {t['alpha_used']:g}, estimated error {max(t['error_estimate'].values()):.2e}")
+        return 0
     out = Path(args.out) if args.out else Path("cosserat-out")
     callbacks = []
     if args.vtu or args.plot or args.out:

@@ -68,6 +68,12 @@ class RotatingCircle(DynamicStringProblem):
     spin0: float = attrs.field(default=3.0, validator=attrs_validator(real))
 
     study_errors = ("stretch_vs_exact",)
+    tolerance_quantities = ("stretch",)
+    tolerance_alphas = (1.0, 2.0)
+
+    def nominal_order(self) -> float:
+        """Order in N of the breathing error: f = 1 + (2 - alpha) beta^2/12 + O(beta^4) (NOTES)."""
+        return 4.0 if self.alpha == 2.0 else 2.0
 
     def study_methods(self) -> dict:
         """Work-precision sweep: implicit Newmark (and HHT) for alpha = 1, 2, 3, and the

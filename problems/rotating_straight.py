@@ -121,8 +121,20 @@ class RotatingStraight(StringProblem):
     n_points: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
     gamma: float = attrs.field(default=10.0, validator=attrs_validator(real, low=0.0))
     load_steps: int = attrs.field(default=0, validator=attrs_validator(integer, low=0))
+    mesh: tuple | None = attrs.field(default=None)
 
     study_errors = ("tip_displacement", "root_tension")
+    tolerance_quantities = ("tip_displacement", "root_tension")
+    tolerance_alphas = (1.0, 1.5, 2.0)
+
+    def __attrs_post_init__(self):
+        if self.mesh is not None:
+            m = np.asarray(self.mesh, dtype=float) if np.ndim(self.mesh) == 1 else None
+            if m is None or m.size < 2 or m[0] != 0.0 or m[-1] != 1.0 or np.any(np.diff(m) <= 0):
+                raise InputError("mesh", self.mesh, "increasing node positions as fractions of the length, "
+                                 "from 0 to 1")
+            object.__setattr__(self, "mesh", tuple(float(v) for v in m))
+            object.__setattr__(self, "n_points", len(m) - 1)
 
     def study_methods(self) -> dict:
         return {f"alpha={a:g}": {"alpha": a} for a in (0.0, 1.0, 1.5, 2.0, 3.0)}
@@ -138,7 +150,8 @@ class RotatingStraight(StringProblem):
     def build(self) -> Model:
         N = self.n_points
         X = np.zeros((N + 1, self.dim))
-        X[:, 0] = np.linspace(0.0, self.length, N + 1)  # eqn (23)
+        s = np.linspace(0.0, 1.0, N + 1) if self.mesh is None else np.asarray(self.mesh)
+        X[:, 0] = self.length * s  # eqn (23) for a uniform mesh; graded meshes are allowed
         string = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
                                 material=self.law())
         return Model(X, [string], constraints=[Fixed([0])], loads=[RotatingFrame(self.omega)])
@@ -183,7 +196,9 @@ class RotatingStraight(StringProblem):
     def exact(self, xi=None) -> dict:
         """Appendix C by shooting (any law); ``xi`` defaults to the nodes of :meth:`build`."""
         L = self.length
-        xi = np.linspace(0.0, L, self.n_points + 1) if xi is None else np.asarray(xi, dtype=float)
+        if xi is None:
+            xi = L * (np.linspace(0.0, 1.0, self.n_points + 1) if self.mesh is None else np.asarray(self.mesh))
+        xi = np.asarray(xi, dtype=float)
         law = self.law()
         a0, r, a = exact_by_shooting(self.gamma, law, xi / L)
         tension = self.P * law(a)

@@ -1,0 +1,57 @@
+"""Tolerance-driven solves: the estimate (never the exact solution) chooses N, dt and alpha;
+checked here against the exact solutions."""
+import json
+
+import numpy as np
+import pytest
+
+from framework.cli import main
+from framework.tolerance import solve_to_tolerance
+from problems import RotatingCircle, RotatingStraight
+
+
+def check(out, true, tol):
+    for key, est in out.estimate.items():
+        assert true[key] <= tol, (key, true[key], tol)
+        assert true[key] / 3 <= est <= 3 * true[key], (key, est, true[key])
+
+
+@pytest.mark.parametrize("gamma", [1.0, 10.0])
+@pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
+def test_straight_string_meets_the_tolerance(gamma, tol):
+    problem = RotatingStraight(gamma=gamma)
+    out = solve_to_tolerance(problem, tol)
+    check(out, out.problem.errors(out.summary, out.problem.exact()), tol)
+    assert out.alpha_used in problem.tolerance_alphas
+
+
+@pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
+def test_ring_meets_the_tolerance_and_picks_alpha_2(tol):
+    out = solve_to_tolerance(RotatingCircle(), tol)
+    exact, reduced = out.problem.references(out.result)
+    true = out.problem.errors(out.summary, exact, reduced)["stretch_vs_exact"]
+    check(out, {"stretch": true}, tol)
+    assert out.alpha_used == 2.0 and out.dt_used is not None
+
+
+def test_fixed_alpha_is_kept():
+    out = solve_to_tolerance(RotatingStraight(gamma=1.0, alpha=0.0), 1e-3, alpha=None)
+    assert out.alpha_used == 0.0
+
+
+def test_cli_tolerance_record(capsys):
+    assert main(["run", "rotating-straight", "--set", "gamma=1", "--set", "tol=1e-3", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    t = rec["tolerance"]
+    assert {"n_points_used", "dt_used", "error_estimate", "true_error", "alpha_used"} <= set(t)
+    assert max(t["true_error"].values()) <= 1e-3
+    assert main(["run", "rotating-straight", "--set", "tol=-1"]) == 2
+
+
+def test_non_uniform_mesh_converges_to_exact():
+    errs = []
+    for n in (8, 16, 32):
+        s = np.linspace(0.0, 1.0, n + 1) ** 0.8  # finer towards the free end
+        p = RotatingStraight(gamma=3.0, mesh=tuple(s))
+        errs.append(p.errors(p.summary(p.solve()), p.exact())["root_tension"])
+    assert errs[2] < errs[1] < errs[0] and errs[1] / errs[2] > 3.5
