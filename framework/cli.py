@@ -151,11 +151,11 @@ def _load_integrators():
     from . import solvers  # noqa: F401 - registers the Newmark presets
 
 
-def run_to_tolerance(problem, tol, alpha_open) -> dict:
+def run_to_tolerance(problem, tol, alpha_open, graded=False) -> dict:
     """``--set tol=...``: choose N (and dt, and alpha where it was left open) to meet ``tol``."""
     from .tolerance import solve_to_tolerance
 
-    out = solve_to_tolerance(problem, tol, alpha="auto" if alpha_open else None)
+    out = solve_to_tolerance(problem, tol, alpha="auto" if alpha_open else None, graded=graded)
     p, result = out.problem, out.result
     summary = jsonable(out.summary)
     exact, reduced = (jsonable(r) for r in p.references(result))
@@ -164,7 +164,8 @@ def run_to_tolerance(problem, tol, alpha_open) -> dict:
         "problem": p.name, "params": jsonable(p.params()), "result": summary, "exact": exact,
         "reduced": reduced, "error": errors,
         "tolerance": {"tol": tol, "n_points_used": out.n_points_used, "dt_used": out.dt_used,
-                      "alpha_used": out.alpha_used, "error_estimate": out.estimate,
+                      "alpha_used": out.alpha_used, "grading": getattr(p, "grading", None),
+                      "error_estimate": out.estimate,
                       "observed_order": out.observed_order, "true_error": errors or None,
                       "levels": jsonable(out.levels)},
         "solver": jsonable({**p.solver_summary(result), "wall_time_s": out.wall_time_s}),
@@ -176,11 +177,15 @@ def run_to_tolerance(problem, tol, alpha_open) -> dict:
 def cmd_run(args):
     settings = parse_settings(args.set)
     tol = settings.pop("tol", None)
+    graded = settings.pop("graded", False)
     problem = make_problem(args.problem, settings)
+    if graded is not False and tol is None:
+        raise InputError("graded", graded, "graded=True together with tol=...")
     if tol is not None:
-        from .validation import positive
+        from .validation import boolean, positive
 
-        record = run_to_tolerance(problem, positive("tol", tol), alpha_open="alpha" not in settings)
+        record = run_to_tolerance(problem, positive("tol", tol), alpha_open="alpha" not in settings,
+                                  graded=boolean("graded", graded))
         if args.json:
             print(json.dumps(record, allow_nan=False))
         elif not args.quiet:

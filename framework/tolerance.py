@@ -2,7 +2,8 @@
 
 The error of each quantity of interest is *estimated*, never taken from an exact solution:
 Richardson extrapolation between successive refinements, with the order observed from
-three levels (the problem's nominal order until three exist). Static problems double N;
+the last three levels; an answer is accepted only once the differences shrink steadily at
+a plausible order, so a chance agreement of two coarse levels cannot pass for convergence. Static problems double N;
 dynamic problems first halve dt until the time error is below a quarter of the
 tolerance, then double N. Where the problem leaves
 ``alpha`` open, the candidates it lists are compared on the first levels and the one with
@@ -44,18 +45,23 @@ def _relative(a, b):
 
 
 def _estimates(values, nominal_order, ratio=2.0):
-    """Richardson estimate of the last level's error per key, and the order used."""
-    est, orders = {}, {}
+    """Richardson estimate of the last level's error per key, the order used, and whether the
+    sequence looks asymptotic: the last (up to three) differences shrink steadily and the
+    observed order is plausible (between 0.5 and the nominal order + 2)."""
+    est, orders, asymptotic = {}, {}, True
     for k in values[-1]:
-        d1 = _relative(values[-1][k], values[-2][k])
+        diffs = [_relative(values[i][k], values[i - 1][k]) for i in range(max(1, len(values) - 3), len(values))]
+        d1 = diffs[-1]
         p = nominal_order
-        if len(values) >= 3:
-            d0 = _relative(values[-2][k], values[-3][k])
-            if d0 > 0 and d1 > 0:
-                p = float(np.clip(math.log(d0 / d1) / math.log(ratio), 0.5, 8.0))
+        if len(diffs) >= 2 and diffs[-2] > 0 and d1 > 0:
+            p = math.log(diffs[-2] / d1) / math.log(ratio)
+            asymptotic &= 0.5 <= p <= nominal_order + 2.0 and all(a > b for a, b in zip(diffs, diffs[1:]))
+            p = float(np.clip(p, 0.5, 8.0))
+        else:
+            asymptotic &= d1 == 0.0
         est[k] = d1 / (ratio**p - 1.0)
         orders[k] = p
-    return est, orders
+    return est, orders, asymptotic
 
 
 def _nominal(problem):
@@ -63,10 +69,31 @@ def _nominal(problem):
     return float(problem.nominal_order()) if hasattr(problem, "nominal_order") else 2.0
 
 
-def _static_levels(problem, keys, tol, n0, max_points, log):
-    """Double N until the Richardson estimate <= tol."""
+def grading_from_indicator(problem, n_probe=16) -> float:
+    """The grading of a problem's mesh family from its refinement indicator.
+
+    One probe solve on ``n_probe`` uniform elements gives the indicator per element; the
+    exponential family ``(1 - exp(-g s)) / (1 - exp(-g))`` makes the end elements' sizes
+    differ by ``exp(g)``, so ``g`` is taken as the log of the indicator's ratio between the
+    last and the first interior elements (0 for a flat indicator; at most 8). Doubling N on
+    that family nests the meshes, so Richardson applies unchanged.
+    """
+    probe = problem.with_settings(n_points=n_probe, mesh=None, grading=0.0)
+    ind = probe.indicator(probe.solve())
+    return float(np.clip(math.log(max(ind[-2], 1e-300) / max(ind[1], 1e-300)), 0.0, 8.0))
+
+
+def _static_levels(problem, keys, tol, n0, max_points, log, graded=False):
+    """Double N until the Richardson estimate <= tol (on graded meshes, if asked)."""
     levels, values = [], []
-    p = problem.with_settings(n_points=n0)
+    if graded:
+        problem = problem.with_settings(grading=grading_from_indicator(problem))
+        log(f"  grading from the indicator: {problem.grading:.3g}")
+
+    def at(n):
+        return problem.with_settings(n_points=n)
+
+    p = at(n0)
     while True:
         start = time.perf_counter()
         result = p.solve()
@@ -74,14 +101,14 @@ def _static_levels(problem, keys, tol, n0, max_points, log):
         values.append(_values(summary, keys))
         levels.append({"n_points": p.n_points, "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders = _estimates(values, _nominal(problem))
+            est, orders, asymptotic = _estimates(values, _nominal(problem))
             levels[-1]["estimate"] = max(est.values())
             log(f"  N={p.n_points:<6d} estimated error {max(est.values()):.2e}")
-            if max(est.values()) <= tol:
+            if len(values) >= 3 and asymptotic and max(est.values()) <= tol:
                 return p, result, summary, est, orders, levels
         if p.n_points * 2 > max_points:
             raise ConvergenceError(f"tolerance {tol:g} not met with up to {max_points} points")
-        p = p.with_settings(n_points=p.n_points * 2)
+        p = at(p.n_points * 2)
 
 
 def _time_converged(problem, keys, tol, log):
@@ -94,7 +121,7 @@ def _time_converged(problem, keys, tol, log):
         summary = p.summary(result)
         values.append(_values(summary, keys))
         if len(values) >= 2:
-            est, _ = _estimates(values[-2:], 2.0)
+            est = _estimates(values[-2:], 2.0)[0]
             if max(est.values()) <= tol:
                 return p, result, summary, max(est.values())
         dt /= 2.0
@@ -112,18 +139,18 @@ def _dynamic_levels(problem, keys, tol, n0, max_points, log):
         levels.append({"n_points": n, "dt": p.dt, "time_estimate": time_est,
                        "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders = _estimates(values, _nominal(problem))
+            est, orders, asymptotic = _estimates(values, _nominal(problem))
             total = {k: v + time_est for k, v in est.items()}
             levels[-1]["estimate"] = max(total.values())
             log(f"  N={n:<5d} dt={p.dt:.3g}  estimated error {max(total.values()):.2e}")
-            if max(total.values()) <= tol:
+            if len(values) >= 3 and asymptotic and max(total.values()) <= tol:
                 return p, result, summary, total, orders, levels
         if n * 2 > max_points:
             raise ConvergenceError(f"tolerance {tol:g} not met with up to {max_points} points")
         n *= 2
 
 
-def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_points=2048,
+def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_points=2048, graded=False,
                        log=lambda msg: None) -> ToleranceResult:
     """The cheapest refinement (within the sequence tried) whose estimated error is <= ``tol``.
 
@@ -136,6 +163,9 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
     alpha : "auto" or float or None
         "auto": choose among ``problem.tolerance_alphas``; a number fixes it; None keeps
         the problem's own.
+    graded : bool
+        Static problems with ``indicator`` and ``grading``: refine on a graded mesh family whose
+        grading comes from the indicator (see :func:`grading_from_indicator`).
     """
     tol = positive("tol", tol)
     keys = tuple(keys or getattr(problem, "tolerance_quantities", ()))
@@ -162,7 +192,10 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
     if dynamic:
         p, result, summary, est, orders, levels = _dynamic_levels(problem, keys, tol, n0, max_points, log)
     else:
-        p, result, summary, est, orders, levels = _static_levels(problem, keys, tol, n0, max_points, log)
+        if graded and not (hasattr(problem, "indicator") and "grading" in problem.fields()):
+            raise InputError("graded", True, f"a problem with an indicator and a grading ({problem.name} has none)")
+        p, result, summary, est, orders, levels = _static_levels(problem, keys, tol, n0, max_points, log,
+                                                                 graded=graded)
     return ToleranceResult(problem=p, result=result, summary=summary, n_points_used=p.n_points,
                            dt_used=getattr(p, "dt", None), estimate=est, observed_order=orders, levels=levels,
                            alpha_used=float(p.alpha), wall_time_s=time.perf_counter() - start)

@@ -122,6 +122,7 @@ class RotatingStraight(StringProblem):
     gamma: float = attrs.field(default=10.0, validator=attrs_validator(real, low=0.0))
     load_steps: int = attrs.field(default=0, validator=attrs_validator(integer, low=0))
     mesh: tuple | None = attrs.field(default=None)
+    grading: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0, high=20.0))
 
     study_errors = ("tip_displacement", "root_tension")
     tolerance_quantities = ("tip_displacement", "root_tension")
@@ -135,6 +136,25 @@ class RotatingStraight(StringProblem):
                                  "from 0 to 1")
             object.__setattr__(self, "mesh", tuple(float(v) for v in m))
             object.__setattr__(self, "n_points", len(m) - 1)
+
+    def indicator(self, result) -> np.ndarray:
+        """Per element: the stretch jump to its neighbours, large in the free-end layer."""
+        a = np.asarray(result.model.groups[0].stretch(result.x))
+        jump = np.abs(np.diff(a))
+        out = np.zeros_like(a)
+        out[:-1] += jump
+        out[1:] += jump
+        return out
+
+    def node_fractions(self) -> np.ndarray:
+        """Reference node positions as fractions of the length: ``mesh`` if given, else
+        ``(1 - exp(-g s)) / (1 - exp(-g))`` on a uniform ``s`` (g = ``grading``; 0 is uniform),
+        finer towards the free end, where the stretch layer is; doubling N nests the meshes."""
+        if self.mesh is not None:
+            return np.asarray(self.mesh)
+        s = np.linspace(0.0, 1.0, self.n_points + 1)
+        g = self.grading
+        return s if g == 0.0 else -np.expm1(-g * s) / -math.expm1(-g)
 
     def study_methods(self) -> dict:
         return {f"alpha={a:g}": {"alpha": a} for a in (0.0, 1.0, 1.5, 2.0, 3.0)}
@@ -150,8 +170,7 @@ class RotatingStraight(StringProblem):
     def build(self) -> Model:
         N = self.n_points
         X = np.zeros((N + 1, self.dim))
-        s = np.linspace(0.0, 1.0, N + 1) if self.mesh is None else np.asarray(self.mesh)
-        X[:, 0] = self.length * s  # eqn (23) for a uniform mesh; graded meshes are allowed
+        X[:, 0] = self.length * self.node_fractions()  # eqn (23) when uniform
         string = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
                                 material=self.law())
         return Model(X, [string], constraints=[Fixed([0])], loads=[RotatingFrame(self.omega)])
@@ -197,7 +216,7 @@ class RotatingStraight(StringProblem):
         """Appendix C by shooting (any law); ``xi`` defaults to the nodes of :meth:`build`."""
         L = self.length
         if xi is None:
-            xi = L * (np.linspace(0.0, 1.0, self.n_points + 1) if self.mesh is None else np.asarray(self.mesh))
+            xi = L * self.node_fractions()
         xi = np.asarray(xi, dtype=float)
         law = self.law()
         a0, r, a = exact_by_shooting(self.gamma, law, xi / L)

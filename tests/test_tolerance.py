@@ -55,3 +55,26 @@ def test_non_uniform_mesh_converges_to_exact():
         p = RotatingStraight(gamma=3.0, mesh=tuple(s))
         errs.append(p.errors(p.summary(p.solve()), p.exact())["root_tension"])
     assert errs[2] < errs[1] < errs[0] and errs[1] / errs[2] > 3.5
+
+
+@pytest.mark.parametrize("tol", [1e-3, 1e-4])
+def test_graded_mesh_needs_several_times_fewer_points_for_the_free_end(tol):
+    """gamma = 10: the steep stretch layer at the free end. The grading comes from the
+    stretch-jump indicator of one probe solve; the tip displacement then meets the tolerance
+    with at least 4 times fewer points than on uniform meshes."""
+    problem = RotatingStraight(gamma=10.0, alpha=1.0)
+    keys = ("tip_displacement",)
+    uniform = solve_to_tolerance(problem, tol, keys=keys, alpha=None, max_points=4096)
+    graded = solve_to_tolerance(problem, tol, keys=keys, alpha=None, graded=True, max_points=4096)
+    for out in (uniform, graded):
+        check(out, out.problem.errors(out.summary, out.problem.exact()), tol)
+    assert graded.problem.grading > 1.0
+    assert uniform.n_points_used / graded.n_points_used >= 4
+
+
+def test_graded_mesh_helps_both_quantities_too():
+    problem = RotatingStraight(gamma=10.0, alpha=1.0)
+    uniform = solve_to_tolerance(problem, 1e-4, alpha=None)
+    graded = solve_to_tolerance(problem, 1e-4, alpha=None, graded=True)
+    check(graded, graded.problem.errors(graded.summary, graded.problem.exact()), 1e-4)
+    assert uniform.n_points_used / graded.n_points_used >= 2
