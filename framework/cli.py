@@ -170,6 +170,17 @@ def run_to_tolerance(problem, tol, alpha_open, graded=False) -> dict:
                       "levels": jsonable(out.levels)},
         "solver": jsonable({**p.solver_summary(result), "wall_time_s": out.wall_time_s}),
     }
+    keys = getattr(p, "tolerance_quantities", ())
+    if alpha_open and len(keys) > 1:  # director inertia chosen for each quantity on its own
+        per = {}
+        for key in keys:
+            one = solve_to_tolerance(problem, tol, keys=(key,), alpha="auto", graded=graded)
+            ex, red = one.problem.references(one.result)
+            true = one.problem.errors(one.summary, ex, red) if ex is not None else {}
+            per[key] = {"alpha_used": one.alpha_used, "n_points_used": one.n_points_used,
+                        "dt_used": one.dt_used, "error_estimate": one.estimate[key],
+                        "true_error": true.get(key)}
+        record["tolerance"]["per_quantity"] = jsonable(per)
     _finite(record)
     return record
 
@@ -179,6 +190,11 @@ def cmd_run(args):
     tol = settings.pop("tol", None)
     graded = settings.pop("graded", False)
     problem = make_problem(args.problem, settings)
+    note = None
+    if "dim" not in settings and hasattr(problem, "planar_variant"):
+        problem, note = problem.planar_variant()  # model no more than the scene needs
+        if note and not (args.quiet or args.json):
+            print(f"note: {note}")
     if graded is not False and tol is None:
         raise InputError("graded", graded, "graded=True together with tol=...")
     if tol is not None:
@@ -186,6 +202,7 @@ def cmd_run(args):
 
         record = run_to_tolerance(problem, positive("tol", tol), alpha_open="alpha" not in settings,
                                   graded=boolean("graded", graded))
+        record["notes"] = [note] if note else []
         if args.json:
             print(json.dumps(record, allow_nan=False))
         elif not args.quiet:
@@ -206,6 +223,7 @@ def cmd_run(args):
                                   label=problem.name + (" t" if hasattr(problem, "t_end") else " load")))
     try:
         record, result = run_problem(problem, callbacks)
+        record["notes"] = [note] if note else []
     finally:
         for cb in callbacks:
             if isinstance(cb, Progress):

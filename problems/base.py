@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import attrs
+import numpy as np
 
 from framework import registry
 from framework.errors import InputError
 from framework.material import Material
+from framework.planar import planar_axis
 from framework.problem import Problem
 from framework.solvers import NewtonOptions, check_integrator, integrator
 from framework.validation import attrs_validator, boolean, integer, positive, real
@@ -52,6 +54,25 @@ class StringProblem(Problem):
     rho0: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     material: object = attrs.field(default="quadratic", validator=_material)
     dim: int = attrs.field(default=3, validator=_dim)
+
+    def planar_variant(self):
+        """``(problem, note)``: the same problem in 2-D when the 3-D scene lies in a plane
+        (checked on the built model: positions, velocities, supports and loads), else
+        ``(self, None)``. The 2-D model is accepted only if it is the 3-D one with that
+        axis dropped."""
+        if self.dim != 3:
+            return self, None
+        model = self.build()
+        k = planar_axis(model)
+        if k is None:
+            return self, None
+        flat = attrs.evolve(self, dim=2)
+        keep = [i for i in range(3) if i != k]
+        m2 = flat.build()
+        if not (np.array_equal(m2.X, model.X[:, keep]) and np.array_equal(m2.x0, model.x0[:, keep])):
+            return self, None
+        return flat, (f"the scene lies in a plane (no {'xyz'[k]} component anywhere): solved in 2-D; "
+                      "set dim=3 to keep it 3-D")
 
     def law(self) -> Material:
         """The material instance (``material`` may be a registered name)."""

@@ -67,6 +67,8 @@ class RotatingCircle(DynamicStringProblem):
     stretch_rate0: float = attrs.field(default=0.0, validator=attrs_validator(real))
     spin0: float = attrs.field(default=3.0, validator=attrs_validator(real))
 
+    representation: str = attrs.field(default="full")
+
     study_errors = ("stretch_vs_exact",)
     tolerance_quantities = ("stretch",)
     tolerance_alphas = (1.0, 2.0)
@@ -87,6 +89,9 @@ class RotatingCircle(DynamicStringProblem):
         return [{"n_points": n, "dt": dt} for n in (4, 8, 16, 32) for dt in (4e-3, 2e-3, 1e-3, 5e-4)]
 
     def __attrs_post_init__(self):
+        if self.representation not in ("full", "reduced"):
+            raise InputError("representation", self.representation,
+                             "full (the generic 3-D equations) or reduced (the symmetry-reduced ODE 35a, b)")
         if self.alpha == 0 and self.n_points % 2 == 0:
             raise InputError("alpha", self.alpha,
                              f"alpha > 0, or an odd n_points: with alpha = 0 the zig-zag mode of a ring of "
@@ -123,6 +128,45 @@ class RotatingCircle(DynamicStringProblem):
         ring = CosseratString(chain_connectivity(N, closed=True), P=self.P, rho0=self.rho0,
                               alpha=self.alpha, material=self.law(), D=D)
         return Model(X, [ring], x0=x0, v0=v0, xi=D * np.arange(N))
+
+    def solve(self, model=None, callbacks=()):
+        """The generic run, or with ``representation="reduced"`` the symmetry-reduced model:
+        (35a, b) for a(t) and theta(t), every node then placed on the circle (eqn 28) and
+        the energies and momenta evaluated by the same assembler as a full run."""
+        if self.representation == "full":
+            return super().solve(model, callbacks)
+        import time as _time
+
+        from framework.results import trajectory_from_states
+
+        model = self.build() if model is None else model
+        start = _time.perf_counter()
+        t = self.record_times()
+        f = float(f_factor(self.n_points, self.alpha))
+        b3 = self.stretch0**2 * self.spin0
+        law = self.law()
+
+        def rhs(_, y):
+            return [y[1], b3**2 / y[0] ** 3 - self.omega0_sq * f * law(np.array([y[0]]))[0], b3 / y[0] ** 2]
+
+        sol = solve_ivp(rhs, (0.0, float(t[-1])), [self.stretch0, self.stretch_rate0, 0.0], method="DOP853",
+                        rtol=1e-12, atol=1e-14, t_eval=t)
+        a, a_dot, theta = sol.y
+        N, D = self.n_points, self.length / self.n_points
+        c = D / (2.0 * math.sin(math.pi / N))  # radius per unit stretch, eqn (29a)
+        phi = theta[:, None] + 2.0 * math.pi * np.arange(N)[None, :] / N
+        er = np.zeros((len(t), N, self.dim))
+        et = np.zeros_like(er)
+        er[..., 0], er[..., 1] = np.cos(phi), np.sin(phi)
+        et[..., 0], et[..., 1] = -np.sin(phi), np.cos(phi)
+        r, r_dot = c * a[:, None, None], c * a_dot[:, None, None]
+        theta_dot = (b3 / a**2)[:, None, None]
+        a_ddot = np.array([rhs(0.0, y)[1] for y in sol.y.T])[:, None, None]
+        x = r * er
+        v = r_dot * er + r * theta_dot * et
+        acc = (c * a_ddot - r * theta_dot**2) * er  # the tangential part vanishes (35b)
+        return trajectory_from_states(model, t, x, v, acc, scheme="reduced (35a, b)", dt=float("nan"),
+                                      wall_time_s=_time.perf_counter() - start)
 
     def record_times(self) -> np.ndarray:
         """The times a run records (as :class:`~framework.solvers.Newmark` does)."""

@@ -78,3 +78,12 @@ def test_graded_mesh_helps_both_quantities_too():
     graded = solve_to_tolerance(problem, 1e-4, alpha=None, graded=True)
     check(graded, graded.problem.errors(graded.summary, graded.problem.exact()), 1e-4)
     assert uniform.n_points_used / graded.n_points_used >= 2
+
+
+def test_cli_chooses_alpha_per_quantity(capsys):
+    assert main(["run", "rotating-straight", "--set", "tol=1e-3", "--json"]) == 0
+    per = json.loads(capsys.readouterr().out)["tolerance"]["per_quantity"]
+    assert set(per) == {"tip_displacement", "root_tension"}
+    for key, rec in per.items():
+        assert rec["true_error"] <= 1e-3 and rec["alpha_used"] in RotatingStraight.tolerance_alphas
+    assert per["root_tension"]["alpha_used"] == 2.0  # the contact-force-like quantity prefers alpha = 2
