@@ -33,7 +33,6 @@ from .linalg import factorize
 from .loads import NodalForce
 from .model import Model
 from .semidiscrete import solve_with_scipy
-from .solvers.newmark import Newmark
 
 
 def _median_time(fn, repeats):
@@ -104,7 +103,6 @@ def chain_cases(sizes, repeats, log):
                           ratio_to_baseline=None))
         log(f"  chain N={n_points:>8d}: {us:7.3f} us/point/iteration ({asm.storage}), "
             f"baseline {base / n_points * 1e6:7.3f}, ratio {ours / base:.3f}")
-        del model, x, asm
         gc.collect()
     big = [(n, t) for n, t in timings if n >= min(10**4, max(sizes))]
     exponent = float(np.polyfit(np.log([n for n, _ in big]), np.log([t for _, t in big]), 1)[0]) if len(big) > 1 else None
@@ -120,8 +118,6 @@ def peak_memory_newton(n_points):
     newton_iteration(model, x, asm)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    del model, x, asm
-    gc.collect()
     return peak
 
 

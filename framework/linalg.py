@@ -5,7 +5,6 @@ storage); or a scipy sparse matrix. :func:`factorize` picks the solver that fits
 """
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 import scipy.linalg

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 
-import attrs
 import numpy as np
 
 from ..errors import ConvergenceError, InputError

@@ -13,7 +13,6 @@ import csv
 import time
 from pathlib import Path
 
-import numpy as np
 
 from ..plotting import save_figure
 from ..semidiscrete import solve_with_scipy
