@@ -280,7 +280,7 @@ def cmd_bench(args):
 
 
 def cmd_study(args):
-    from .studies import stability, work_precision
+    from .studies import convergence, stability, work_precision
 
     problem = make_problem(args.problem, parse_settings(args.set))
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
@@ -288,7 +288,8 @@ def cmd_study(args):
     try:
         if args.kind == "stability" and "integrator" not in problem.fields():
             raise InputError("problem", args.problem, "a dynamic problem (one with an integrator) for the stability study")
-        summary = (work_precision if args.kind == "work-precision" else stability)(problem, out, log=log)
+        study = {"convergence": convergence, "work-precision": work_precision, "stability": stability}[args.kind]
+        summary = study(problem, out, log=log)
     except OSError as exc:
         raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
     record = jsonable({"study": args.kind, "problem": problem.name, "params": problem.params(), **summary})
@@ -321,7 +322,7 @@ def build_parser():
     paper.add_argument("--quiet", action="store_true")
     paper.set_defaults(func=cmd_paper)
     study = sub.add_parser("study", help="studies over N, dt, alpha and integrators against exact solutions")
-    study.add_argument("kind", choices=["work-precision", "stability"], help="which study")
+    study.add_argument("kind", choices=["convergence", "work-precision", "stability"], help="which study")
     study.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
     study.add_argument("--set", action="append", metavar="KEY=VALUE", help="base parameters (repeatable)")
     study.add_argument("--out", help="output directory (default cosserat-out/study-KIND-PROBLEM)")

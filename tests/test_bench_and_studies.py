@@ -67,3 +67,16 @@ def test_work_precision_study_records_honest_errors(tmp_path):
         assert float(row["tip_displacement"]) == pytest.approx(direct["tip_displacement"], rel=1e-9)
         assert float(row["wall_time_s"]) > 0
     assert summary["cheapest_root_tension_below_0.01"]["method"] in ("alpha=1", "alpha=2")
+
+
+def test_convergence_study_orders(tmp_path):
+    from framework.studies import convergence
+
+    summary = convergence(SmallStraight(gamma=1.0), tmp_path, log=lambda m: None, sizes=(8, 16, 32))
+    assert (tmp_path / "convergence.png").exists() and (tmp_path / "convergence.csv").exists()
+    for name, order in summary["observed_orders"].items():
+        assert order == pytest.approx(2.0, abs=0.1), name
+    direct = RotatingStraight(gamma=1.0, n_points=16, alpha=2.0)
+    err = direct.errors(direct.summary(direct.solve()), direct.exact())["root_tension"]
+    row = [r for r in summary["runs"] if r["method"] == "alpha=2" and r["n_points"] == 16][0]
+    assert row["root_tension"] == pytest.approx(err, rel=1e-9)

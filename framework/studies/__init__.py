@@ -1,5 +1,6 @@
-"""Studies generic over problems that provide ``exact()``: work-precision and stability"""
+"""Studies generic over problems that provide ``exact()``: convergence, work-precision and stability"""
+from .convergence import convergence
 from .stability import stability
 from .work_precision import work_precision
 
-__all__ = ["work_precision", "stability"]
+__all__ = ["convergence", "work_precision", "stability"]
