@@ -200,6 +200,10 @@ def cmd_run(args):
     if tol is not None:
         from .validation import boolean, positive
 
+        if args.vtu or args.plot or args.out:
+            raise InputError("tol", tol, "no --vtu, --plot or --out with it: run the chosen n_points and dt "
+                             "(in the JSON) again to write files")
+
         record = run_to_tolerance(problem, positive("tol", tol), alpha_open="alpha" not in settings,
                                   graded=boolean("graded", graded))
         record["notes"] = [note] if note else []

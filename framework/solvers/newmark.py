@@ -102,8 +102,9 @@ class Newmark(Solver):
     force : bool
         Run an explicit scheme above its critical step anyway.
     damping : float
-        Mass-proportional viscous damping ``c``: a force ``-c M v`` (implicit schemes;
-        used for dynamic relaxation to a static state).
+        Mass-proportional viscous damping ``c``: a force ``-c M v`` on the free dofs
+        (implicit schemes; used for dynamic relaxation to a static state, where supports
+        are fixed; the mass coupling to moving supports is not damped).
     energy_growth : float or None
         For a conservative model (no loads, no prescribed motion), stop with
         :class:`StabilityError` when the total energy exceeds its initial value by this
