@@ -39,7 +39,7 @@ class NewtonOptions:
 class NewtonResult:
     """What :func:`newton` did: solution, status and counters."""
 
-    x: np.ndarray
+    x: np.ndarray | None  # None in the histories that solvers keep
     converged: bool
     iterations: int
     residual_norms: tuple

@@ -1,6 +1,7 @@
 """Static equilibrium by Newton's method with adaptive load stepping."""
 from __future__ import annotations
 
+import attrs
 import numpy as np
 
 from ..errors import ConvergenceError
@@ -98,9 +99,10 @@ class StaticSolver(Solver):
 
             res = newton(fun, jac, self._predict(target), self.newton_options, scale=scale)
             self.counters.absorb(res)
-            self._newton_results.append(res)
+            # keep the record, not the solution vector nor the factorisation (large models)
+            self._newton_results.append(attrs.evolve(res, x=None, factorization=None))
             if res.converged:
-                self._path.append((target, res.x))
+                self._path = [*self._path[-1:], (target, res.x)]  # the secant predictor needs two
                 self.x = m.expand(res.x, m.prescribed(self.t)[0])
                 self.load_factor = target
                 self._factors.append(target)
