@@ -78,7 +78,8 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
     options : NewtonOptions
     scale : float or callable
         Force scale of the residual for the relative tolerance; a callable
-        ``scale(x)`` is re-evaluated at each accepted iterate.
+        ``scale(x)`` is re-evaluated at each accepted iterate, right after ``fun(x)``
+        (so it may read quantities ``fun`` cached).
     factorization : Factorization, optional
         With ``options.reuse_jacobian``, a factorised tangent to start from (e.g. the
         previous time step's); it is replaced as soon as it contracts too slowly.
@@ -90,8 +91,8 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
         ``factorization`` holds the last tangent used, for reuse.
     """
     opts = options
-    scale_of = scale if callable(scale) else None
-    tol = opts.atol + opts.rtol * (scale_of(x0) if scale_of else scale)
+    scale_of = scale if callable(scale) else None  # evaluated after fun at the same point
+    tol = opts.atol + opts.rtol * (0.0 if scale_of else scale)
     x = np.array(x0, dtype=float)
     x_size = float(np.abs(x).max(initial=0.0))  # the scale of x for the step test
     n_fev = n_jev = n_factor = n_back = n_reg = 0
@@ -108,6 +109,8 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
         n_fev = 1
         return result(False, 0, f"initial state outside the domain: {exc}")
     n_fev += 1
+    if scale_of is not None:
+        tol = opts.atol + opts.rtol * scale_of(x)
     norm = float(np.abs(r).max()) if r.size else 0.0
     norms.append(norm)
     if not math.isfinite(norm):
