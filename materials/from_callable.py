@@ -60,7 +60,7 @@ class FromCallable(Material):
             return np.asarray(self.energy_fn(a), dtype=float)
         half = 0.5 * (a - 1.0)
         s = 1.0 + half[..., None] * (_GAUSS_T + 1.0)
-        return half * (self._g(s) @ _GAUSS_W) if a.ndim else float(half * (self._g(s) @ _GAUSS_W))
+        return half * (self._g(s) @ _GAUSS_W)
 
 
 def from_callable(g, dg=None, energy=None, label="from_callable") -> FromCallable:
