@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.element_group import ElementGroup
-from framework.errors import DomainError, InputError
-from framework.material import Material
-
-
+from ..framework.core import registry
+from ..framework.core.element_group import ElementGroup
+from ..framework.core.errors import DomainError, InputError
+from ..materials.base import Material
 
 
 class CosseratString(ElementGroup):
@@ -26,8 +25,8 @@ class CosseratString(ElementGroup):
         Stiffness, units of force: ``T = P g*(a)`` (eqn A9).
     rho0 : float or ndarray, shape (n_elems,)
         Mass per unit reference length.
-    material : Material
-        The law ``g*``.
+    material : Material or str
+        The law ``g*``, or the name of a registered one (``"linear"``).
     alpha : float or ndarray, shape (n_elems,)
         Director-inertia coefficient, any real >= 0 (eqn 16): 0 and 1 are the
         paper's choices, 3 gives lumped mass, 2 the fourth-order breathing ring.
@@ -47,10 +46,13 @@ class CosseratString(ElementGroup):
         self.alpha = self._field("alpha", alpha, lambda v: v >= 0,
                                  "a finite number >= 0 (alpha < 0 makes the mass indefinite)")
         self._D_given = None if D is None else self._field("D", D, lambda v: v > 0, "lengths > 0")
+        if isinstance(material, str):
+            material = registry.materials.get(material)()
         if not isinstance(material, Material):
-            raise InputError("material", material, "a Material instance (see materials/)")
+            raise InputError("material", material, "a Material instance or a registered material name")
         self.material = material
         self.D = self._D_given
+        self._local = None
 
     def _field(self, name, value, ok, expected):
         n = self.n_elems
@@ -134,7 +136,7 @@ class CosseratString(ElementGroup):
         f, K = out if out is not None else (np.empty((n, 2, dim)), np.empty((n, 2 * dim, 2 * dim)))
         k = np.multiply(e, T[:, None], out=f[:, 1])  # k_I = T e (eqns 7, 26)
         np.negative(k, out=f[:, 0])
-        # dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)  (NOTES, tangent)
+        # dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e): the derivative of eqn (26) in d
         geo = T / length
         Kd = e[:, :, None] * e[:, None, :]
         Kd *= (self.P * dg / self.D - geo)[:, None, None]
@@ -151,13 +153,19 @@ class CosseratString(ElementGroup):
 
     def _local_mass(self):
         """``m_I/12 [[3+alpha, 3-alpha], [3-alpha, 3+alpha]]``, shape (n_elems, 2, 2), eqn (19)."""
-        if getattr(self, "_local", None) is None:
+        if self._local is None:
             c = self.m / 12.0
             local = np.empty((self.n_elems, 2, 2))
             local[:, 0, 0] = local[:, 1, 1] = c * (3.0 + self.alpha)
             local[:, 0, 1] = local[:, 1, 0] = c * (3.0 - self.alpha)
             self._local = local
         return self._local
+
+    def singular_mass_note(self):
+        if np.any(self.alpha == 0):
+            return ("with alpha = 0 the zig-zag mode of each Cosserat point carries none; a free chain or a "
+                    "closed ring with an even number of points is singular. Use alpha > 0")
+        return ""
 
     def mass(self):
         """The local mass Kronecker'd with ``I_dim``, shape (n_elems, 2 dim, 2 dim)."""

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.element_group import ElementGroup
-from framework.errors import InputError
+from ..framework.core.element_group import ElementGroup
+from ..framework.core.errors import InputError
 
 
 class PointMass(ElementGroup):

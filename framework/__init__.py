@@ -1,21 +1,30 @@
 """cosserat-strings: the generic core (it knows nothing of strings).
 
-The path is ``problem -> Model -> Assembler -> solver -> result -> output``.
+The path is ``problem -> Model -> Assembler -> solver -> result -> output``. The
+sub-packages are the layers, each importing only those below it:
+
+- ``core``: model, assembly, element groups, loads, constraints, linear algebra,
+  errors, validation and the registries;
+- ``services``: result records, ParaView output, plots, progress;
+- ``solvers``: Newton, the static solver, the time integrators (plug-ins);
+- ``meta``: the problem contract and its capabilities, tolerance-driven solves,
+  planar detection, modal analysis, the semi-discrete export, studies, the command line.
 """
-from .assembly import Assembler
-from .constraints import Fixed, Prescribed, chain_connectivity
-from .element_group import ElementGroup
-from .errors import ConvergenceError, CosseratError, DomainError, InputError, SolverError, StabilityError
-from .loads import BodyForce, Gravity, Load, NodalForce, RotatingFrame
-from .material import Material
-from .model import Model
-from .results import Counters, State, StaticResult, Trajectory
-from .solvers import Newmark, NewmarkScheme, NewtonOptions, StaticSolver, newton
+from .core import (Assembled, Assembler, BodyForce, Constraint, ConvergenceError, CosseratError, DomainError,
+                   ElementGroup, Fixed, Gravity, InputError, Load, Model, NodalForce, Prescribed, RotatingFrame,
+                   SolverError, StabilityError, chain_connectivity)
+from .core import registry
+from .services import Counters, State, StaticResult, Trajectory
+from .solvers import (AdaptiveNewmark, AverageAcceleration, CentralDifference, EnergyMomentum, HHTAlpha,
+                      LinearAcceleration, Newmark, NewmarkScheme, NewtonOptions, StaticSolver, TimeIntegrator,
+                      create_integrator, newton)
 
 __all__ = [
-    "Assembler", "Fixed", "Prescribed", "chain_connectivity", "ElementGroup", "ConvergenceError",
-    "CosseratError", "DomainError", "InputError", "SolverError", "StabilityError", "BodyForce",
-    "Gravity", "Load", "NodalForce", "RotatingFrame", "Material", "Model", "Counters", "State",
-    "StaticResult", "Trajectory", "Newmark", "NewmarkScheme", "NewtonOptions", "StaticSolver", "newton",
+    "Assembled", "Assembler", "BodyForce", "Constraint", "ConvergenceError", "CosseratError", "DomainError",
+    "ElementGroup", "Fixed", "Gravity", "InputError", "Load", "Model", "NodalForce", "Prescribed",
+    "RotatingFrame", "SolverError", "StabilityError", "chain_connectivity", "Counters", "State",
+    "StaticResult", "Trajectory", "AdaptiveNewmark", "AverageAcceleration", "CentralDifference",
+    "EnergyMomentum", "HHTAlpha", "LinearAcceleration", "Newmark", "NewmarkScheme", "NewtonOptions",
+    "StaticSolver", "TimeIntegrator", "create_integrator", "newton", "registry",
 ]
-__version__ = "0.1.0"
+__version__ = "0.2.0"

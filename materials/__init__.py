@@ -1,5 +1,5 @@
 """Constitutive laws ``g*(a)`` of the string (``T = P g*(a)``, eqn A9)."""
-from framework.material import Material
+from .base import Material
 
 from .from_callable import FromCallable, from_callable
 from .laws import Linear, Logarithmic, Quadratic
@@ -16,6 +16,6 @@ def get(name_or_material):
     """A material instance from a registered name (``"linear"``) or an instance."""
     if isinstance(name_or_material, Material):
         return name_or_material
-    from framework import registry
+    from ..framework.core import registry
 
     return registry.materials.get(name_or_material)()

@@ -6,8 +6,8 @@ from typing import Callable
 import attrs
 import numpy as np
 
-from framework.errors import InputError
-from framework.material import Material
+from ..framework.core.errors import InputError
+from .base import Material
 
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(20)
 _COMPLEX_STEP = 1e-30

@@ -4,7 +4,7 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from framework.material import Material
+from .base import Material
 
 
 @attrs.frozen

@@ -8,8 +8,8 @@ import attrs
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from framework.errors import InputError
-from framework.material import Material
+from ..framework.core.errors import InputError
+from .base import Material
 
 
 def _as_table(name, value):

@@ -4,8 +4,8 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from framework.errors import InputError
-from framework.material import Material
+from ..framework.core.errors import InputError
+from .base import Material
 
 
 @attrs.frozen

@@ -1,16 +1,18 @@
 """Parameters shared by the string problems, validated at the boundary."""
 from __future__ import annotations
 
+import functools
+
 import attrs
 import numpy as np
 
-from framework import registry
-from framework.errors import InputError
-from framework.material import Material
-from framework.planar import planar_axis
-from framework.problem import Problem
-from framework.solvers import NewtonOptions, check_integrator, integrator
-from framework.validation import attrs_validator, boolean, integer, positive, real
+from ..framework.core import registry
+from ..framework.core.errors import InputError
+from ..framework.core.validation import attrs_validator, boolean, integer, positive, real
+from ..framework.meta.planar import planar_axis
+from ..framework.meta.problem import Dynamic, Problem
+from ..framework.solvers import create_integrator, integrator_class
+from ..materials.base import Material
 
 
 def _material(instance, attribute, value):
@@ -21,7 +23,7 @@ def _material(instance, attribute, value):
 
 
 def _integrator(instance, attribute, value):
-    check_integrator(value)  # raises InputError naming the valid choices
+    integrator_class(value)  # raises InputError naming the valid choices
 
 
 def material_field(default):
@@ -55,34 +57,41 @@ class StringProblem(Problem):
     material: object = attrs.field(default="quadratic", validator=_material)
     dim: int = attrs.field(default=3, validator=_dim)
 
-    def planar_variant(self):
-        """``(problem, note)``: the same problem in 2-D when the 3-D scene lies in a plane
+    #: The accuracy knob of every string problem: director inertia (eqn 16).
+    knob = "alpha"
+
+    def planar_variant(self, model=None):
+        """``(problem, model, note)``: the same problem in 2-D when the 3-D scene lies in a plane
         (checked on the built model: positions, velocities, supports and loads), else
-        ``(self, None)``. The 2-D model is accepted only if it is the 3-D one with that
-        axis dropped."""
+        ``(self, model, None)``. The 2-D model is accepted only if it is the 3-D one with
+        that axis dropped; each model is built once."""
+        model = self.build() if model is None else model
         if self.dim != 3:
-            return self, None
-        model = self.build()
+            return self, model, None
         k = planar_axis(model)
         if k is None:
-            return self, None
+            return self, model, None
         flat = attrs.evolve(self, dim=2)
         keep = [i for i in range(3) if i != k]
         m2 = flat.build()
         if not (np.array_equal(m2.X, model.X[:, keep]) and np.array_equal(m2.x0, model.x0[:, keep])):
-            return self, None
-        return flat, (f"the scene lies in a plane (no {'xyz'[k]} component anywhere): solved in 2-D; "
-                      "set dim=3 to keep it 3-D")
+            return self, model, None
+        return flat, m2, (f"the scene lies in a plane (no {'xyz'[k]} component anywhere): solved in 2-D; "
+                          "set dim=3 to keep it 3-D")
 
-    def law(self) -> Material:
-        """The material instance (``material`` may be a registered name)."""
+    @functools.cached_property
+    def _law(self) -> Material:
         if isinstance(self.material, Material):
             return self.material
         return registry.materials.get(self.material)()
 
+    def law(self) -> Material:
+        """The material instance (``material`` may be a registered name), resolved once."""
+        return self._law
+
 
 @attrs.frozen
-class DynamicStringProblem(StringProblem):
+class DynamicStringProblem(StringProblem, Dynamic):
     """A string problem integrated in time: the integrator and its options as parameters."""
 
     integrator: str = integrator_field()
@@ -93,16 +102,9 @@ class DynamicStringProblem(StringProblem):
     adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
 
-    def time_step(self):
-        """The step to run with (``dt``; None lets an explicit scheme take 0.9 dt_crit)."""
-        return self.dt
-
     def solve(self, model=None, callbacks=()):
         model = self.build() if model is None else model
-        options = {"force": self.force}
+        options = dict(dt=self.time_step(model), t_end=self.t_end, record_every=self.record_every, force=self.force)
         if self.adaptive:
             options.update(adaptive=True, rtol=self.rtol)
-        if self.integrator != "energy-momentum":
-            options["newton"] = NewtonOptions(reuse_jacobian=True)
-        return integrator(model, self.integrator, dt=self.time_step(), t_end=self.t_end,
-                          record_every=self.record_every, **options).solve(callbacks)
+        return create_integrator(model, self.integrator, **options).solve(callbacks)

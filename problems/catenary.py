@@ -15,11 +15,12 @@ import attrs
 import numpy as np
 from scipy.optimize import brentq
 
-from elements.cosserat_string import CosseratString
-from framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
-from framework.errors import ConvergenceError, InputError, SolverError
-from framework.solvers.relaxation import dynamic_relaxation
-from framework.validation import attrs_validator, integer, positive
+from ..elements.cosserat_string import CosseratString
+from ..framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
+from ..framework.core.errors import ConvergenceError, InputError, SolverError
+from ..framework.solvers import dynamic_relaxation
+from ..framework.core.validation import attrs_validator, integer, positive
+from ..framework.meta.problem import Refinable, Studyable
 
 from .base import StringProblem, material_field
 
@@ -76,7 +77,7 @@ def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
 
 
 @attrs.frozen
-class Catenary(StringProblem):
+class Catenary(StringProblem, Refinable, Studyable):
     """String hanging between supports at equal height under gravity (Irvine's elastic catenary)."""
 
     name = "catenary"
@@ -91,6 +92,8 @@ class Catenary(StringProblem):
     strategy: str = attrs.field(default="auto")
 
     study_errors = ("sag", "horizontal_tension")
+    quantities = ("sag", "horizontal_tension")
+    knob_values = (1.0, 2.0)
 
     def __attrs_post_init__(self):
         if self.strategy not in STRATEGIES:
@@ -129,40 +132,39 @@ class Catenary(StringProblem):
         guess[:, -1] = np.interp(s, arc, z)
         return guess
 
-    def build(self, x0=None) -> Model:
+    def build(self) -> Model:
         N = self.n_points
         X = self._straight()
         g = np.zeros(self.dim)
         g[-1] = -self.gravity
         string = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
                                 material=self.law(), D=self.length / N)
-        return Model(X, [string], constraints=[Fixed([0, -1])], loads=[Gravity(g)], x0=x0,
+        return Model(X, [string], constraints=[Fixed([0, -1])], loads=[Gravity(g)],
                      xi=np.linspace(0.0, self.length, N + 1))
 
-    def _relax(self, callbacks=()):
+    def _relax(self, model, callbacks=()):
         omega = math.sqrt(self.gravity / self.length)  # pendulum-like sway of the hanging string
-        return dynamic_relaxation(self.build(), dt=0.01 / omega, damping=2.0 * omega, t_max=400.0 / omega)
+        return dynamic_relaxation(model, dt=0.01 / omega, damping=2.0 * omega, t_max=400.0 / omega,
+                                  callbacks=callbacks)
 
     def solve(self, model=None, callbacks=()):
+        """Solve by ``strategy`` on one model; every strategy passes the callbacks on."""
+        model = self.build() if model is None else model
         strategy = self.strategy
-        if strategy == "newton":
-            return StaticSolver(model or self.build(), load_steps=1).solve(callbacks)
-        if strategy == "load-stepping":
-            return StaticSolver(model or self.build(), load_steps=20).solve(callbacks)
+        if strategy in ("newton", "load-stepping"):
+            return StaticSolver(model, load_steps=1 if strategy == "newton" else 20).solve(callbacks)
         if strategy == "dynamic-relaxation":
-            return self._relax()
-        guess = StaticSolver(self.build(x0=self.tensioned_guess()), load_steps=1)
+            return self._relax(model, callbacks)
+        guess = StaticSolver(model.with_state(x0=self.tensioned_guess()), strategy="tensioned-guess")
         if strategy == "tensioned-guess":
-            guess.strategy = "tensioned-guess"
             return guess.solve(callbacks)
         try:  # auto: the tensioned guess, and dynamic relaxation if that fails or is flagged
-            guess.strategy = "tensioned-guess"
             result = guess.solve(callbacks)
             if not result.flags:
-                return result
+                return attrs.evolve(result, model=model)
         except SolverError:
             pass
-        return self._relax()
+        return self._relax(model, callbacks)
 
     def summary(self, result) -> dict:
         x, cf = result.x, result.contact_forces[0]

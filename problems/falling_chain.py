@@ -13,9 +13,10 @@ import math
 import attrs
 import numpy as np
 
-from elements.cosserat_string import CosseratString
-from framework import Fixed, Gravity, Model, chain_connectivity
-from framework.validation import attrs_validator, integer, positive
+from ..elements.cosserat_string import CosseratString
+from ..framework import Fixed, Gravity, Model, chain_connectivity
+from ..framework.core.validation import attrs_validator, integer, positive
+from ..framework.meta.problem import Refinable, redefined
 
 from .base import DynamicStringProblem, dt_field, integrator_field, material_field
 
@@ -27,7 +28,7 @@ def calkin_march_speed(x, length, g):
 
 
 @attrs.frozen
-class FallingChain(DynamicStringProblem):
+class FallingChain(DynamicStringProblem, Refinable):
     """Folded chain, one end fixed, the other released (Calkin & March): tip speed vs fall."""
 
     name = "falling-chain"
@@ -35,7 +36,7 @@ class FallingChain(DynamicStringProblem):
 
     material: object = material_field("linear")
     P: float = attrs.field(default=2000.0, validator=attrs_validator(positive))
-    dim: int = attrs.field(default=2)
+    dim: int = redefined(DynamicStringProblem, "dim", 2)
     n_points: int = attrs.field(default=60, validator=attrs_validator(integer, low=4))
     gap: float = attrs.field(default=0.02, validator=attrs_validator(positive))
     gravity: float = attrs.field(default=9.81, validator=attrs_validator(positive))
@@ -43,6 +44,8 @@ class FallingChain(DynamicStringProblem):
     dt: float | None = dt_field(2e-4)
     t_end: float = attrs.field(default=0.4, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
+
+    quantities = ("tip_speed",)
 
     def build(self) -> Model:
         N, L, r = self.n_points, self.length, 0.5 * self.gap

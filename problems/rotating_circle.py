@@ -14,12 +14,15 @@ import attrs
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from elements.cosserat_string import CosseratString
-from framework import Model, chain_connectivity
-from framework.stability import critical_time_step
-from framework.errors import InputError
-from framework.validation import attrs_validator, integer, positive, real
+from ..elements.cosserat_string import CosseratString
+from ..framework import Model, chain_connectivity
+from ..framework.solvers import critical_time_step
+from ..framework.core.errors import InputError
+from ..framework.core.validation import attrs_validator, integer, positive, real
+from ..framework.meta.problem import Refinable, Studyable
+from ..framework.services.results import trajectory_from_states
 
+from ..framework.solvers import integrator_class
 from .base import DynamicStringProblem
 
 
@@ -56,7 +59,7 @@ def breathing_ode(t, law, omega0_sq, stretch0, stretch_rate0, spin0, f=1.0, rtol
 
 
 @attrs.frozen
-class RotatingCircle(DynamicStringProblem):
+class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
     """Closed circular string spinning and breathing (paper, Appendix B): 3-D Newmark dynamics."""
 
     name = "rotating-circle"
@@ -70,12 +73,20 @@ class RotatingCircle(DynamicStringProblem):
     representation: str = attrs.field(default="full")
 
     study_errors = ("stretch_vs_exact",)
-    tolerance_quantities = ("stretch",)
-    tolerance_alphas = (1.0, 2.0)
+    quantities = ("stretch",)
+    knob_values = (1.0, 2.0)
 
     def nominal_order(self) -> float:
-        """Order in N of the breathing error: f = 1 + (2 - alpha) beta^2/12 + O(beta^4) (NOTES)."""
+        """Order in N of the breathing error: ``f = 1 + (2 - alpha) beta^2/12 + O(beta^4)``
+        (the expansion of eqn 31b), so alpha = 2 is fourth order."""
         return 4.0 if self.alpha == 2.0 else 2.0
+
+    def stability_variants(self) -> dict:
+        return {f"alpha={a:g}": {"alpha": a} for a in (0.5, 1.0, 2.0, 3.0)}
+
+    def large_amplitude(self, level: float):
+        """The ring breathing between stretch ``level`` and its turning point, spinning at ``level``."""
+        return self.with_settings(stretch0=level, spin0=level, alpha=1.0)
 
     def study_methods(self) -> dict:
         """Work-precision sweep: implicit Newmark (and HHT) for alpha = 1, 2, 3, and the
@@ -99,12 +110,12 @@ class RotatingCircle(DynamicStringProblem):
         if self.dt is not None and self.dt > self.t_end:
             raise InputError("dt", self.dt, f"a step no longer than t_end = {self.t_end:g}")
 
-    def time_step(self) -> float:
-        """``dt``, or its default: 1e-3 for implicit integrators, 0.9 dt_crit for central difference."""
+    def time_step(self, model=None) -> float:
+        """``dt``, or its default: 1e-3 for implicit integrators, 0.9 dt_crit for explicit ones."""
         if self.dt is not None:
             return self.dt
-        if self.integrator == "central-difference":
-            return 0.9 * critical_time_step(self.build())
+        if integrator_class(self.integrator)[0].explicit:
+            return 0.9 * critical_time_step(self.build() if model is None else model)
         return 1e-3
 
     @property
@@ -137,8 +148,6 @@ class RotatingCircle(DynamicStringProblem):
             return super().solve(model, callbacks)
         import time as _time
 
-        from framework.results import trajectory_from_states
-
         model = self.build() if model is None else model
         start = _time.perf_counter()
         t = self.record_times()
@@ -167,14 +176,6 @@ class RotatingCircle(DynamicStringProblem):
         acc = (c * a_ddot - r * theta_dot**2) * er  # the tangential part vanishes (35b)
         return trajectory_from_states(model, t, x, v, acc, scheme="reduced (35a, b)", dt=float("nan"),
                                       wall_time_s=_time.perf_counter() - start)
-
-    def record_times(self) -> np.ndarray:
-        """The times a run records (as :class:`~framework.solvers.Newmark` does)."""
-        dt = self.time_step()
-        n = math.ceil(self.t_end / dt - 1e-9)
-        k = np.arange(n + 1)
-        keep = (k % self.record_every == 0) | (k == n)
-        return np.minimum(k[keep] * dt, self.t_end)
 
     def summary(self, result) -> dict:
         ring = result.model.groups[0]

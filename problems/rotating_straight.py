@@ -16,12 +16,13 @@ from scipy.optimize import brentq
 from scipy.special import beta as beta_fn
 from scipy.special import betainc, betaincinv
 
-from elements.cosserat_string import CosseratString
-from framework import Fixed, Model, RotatingFrame, StaticSolver, chain_connectivity
-from framework.errors import ConvergenceError, InputError
-from framework.solvers import NewtonOptions
-from framework.validation import attrs_validator, integer, real
-from materials.laws import Quadratic
+from ..elements.cosserat_string import CosseratString
+from ..framework import Fixed, Model, RotatingFrame, StaticSolver, chain_connectivity
+from ..framework.core.errors import ConvergenceError, InputError
+from ..framework.solvers import NewtonOptions
+from ..framework.core.validation import attrs_validator, integer, real
+from ..framework.meta.problem import Graded, Refinable, Studyable
+from ..materials.laws import Quadratic
 
 from .base import StringProblem
 
@@ -112,7 +113,7 @@ def exact_by_quadrature(gamma: float, s=None):
 
 
 @attrs.frozen
-class RotatingStraight(StringProblem):
+class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
     """Straight string spinning about a fixed end (paper, Appendix C): static in the co-rotating frame."""
 
     name = "rotating-straight"
@@ -125,8 +126,8 @@ class RotatingStraight(StringProblem):
     grading: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0, high=20.0))
 
     study_errors = ("tip_displacement", "root_tension")
-    tolerance_quantities = ("tip_displacement", "root_tension")
-    tolerance_alphas = (1.0, 1.5, 2.0)
+    quantities = ("tip_displacement", "root_tension")
+    knob_values = (1.0, 1.5, 2.0)
 
     def __attrs_post_init__(self):
         if self.mesh is not None:
@@ -155,6 +156,10 @@ class RotatingStraight(StringProblem):
         s = np.linspace(0.0, 1.0, self.n_points + 1)
         g = self.grading
         return s if g == 0.0 else -np.expm1(-g * s) / -math.expm1(-g)
+
+    def with_grading(self, grading: float):
+        """The exponential mesh family at ``grading`` (an explicit ``mesh`` is dropped)."""
+        return self.with_settings(mesh=None, grading=grading)
 
     def study_methods(self) -> dict:
         return {f"alpha={a:g}": {"alpha": a} for a in (0.0, 1.0, 1.5, 2.0, 3.0)}

@@ -1,7 +1,7 @@
 """A pre-stretched straight string fixed at both ends: vibration modes and waves.
 
 Reference length ``length`` (L0) stretched to ``stretch0 * L0`` between the supports, with
-tension ``T0 = P g*(a0)``. Exact small-amplitude frequencies (NOTES):
+tension ``T0 = P g*(a0)``. Exact small-amplitude frequencies:
 transverse ``omega_n = (n pi / L0) sqrt(T0 / (rho0 a0))`` and longitudinal
 ``omega_n = (n pi / L0) sqrt(P g*'(a0) / rho0)``. A dynamic run starts from the first
 mode's shape (``mode``, amplitude ``amplitude``) at rest: ``u(t) = A cos(omega_1 t)``.
@@ -13,17 +13,19 @@ import math
 import attrs
 import numpy as np
 
-from elements.cosserat_string import CosseratString
-from framework import Fixed, Model, chain_connectivity
-from framework.errors import InputError
-from framework.modal import modes
-from framework.validation import attrs_validator, integer, positive, real
+from ..elements.cosserat_string import CosseratString
+from ..framework import Fixed, Model, chain_connectivity
+from ..framework.core.errors import InputError
+from ..framework.meta.modal import modes
+from ..framework.core.validation import attrs_validator, integer, positive, real
+from ..framework.meta.problem import Refinable, Studyable
+from ..framework.solvers import integrator_class
 
 from .base import DynamicStringProblem, material_field
 
 
 @attrs.frozen
-class TautString(DynamicStringProblem):
+class TautString(DynamicStringProblem, Refinable, Studyable):
     """Pre-stretched string between fixed supports: modes, and a first-mode vibration in time."""
 
     name = "taut-string"
@@ -37,6 +39,14 @@ class TautString(DynamicStringProblem):
     pluck_at: float = attrs.field(default=0.3, validator=attrs_validator(real, low=0.0, high=1.0))
     amplitude: float = attrs.field(default=1e-3, validator=attrs_validator(real))
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
+
+    quantities = ("frequencies", "midpoint_displacement")
+    knob_values = (1.0, 2.0)
+    study_errors = ("first_frequency", "max_frequency")
+
+    def nominal_order(self) -> float:
+        """Frequencies converge at order 4 for alpha = 2, order 2 otherwise."""
+        return 4.0 if self.alpha == 2.0 else 2.0
 
     def __attrs_post_init__(self):
         if self.mode not in ("transverse", "longitudinal"):
@@ -110,10 +120,10 @@ class TautString(DynamicStringProblem):
                 out.append(w)
         return np.asarray(out[:k])
 
-    def time_step(self):
+    def time_step(self, model=None):
         if self.dt is not None:
             return self.dt
-        if self.integrator == "central-difference":
+        if integrator_class(self.integrator)[0].explicit:
             return None
         return 2.0 * math.pi / self.exact_frequencies(1)[0] / 200.0
 

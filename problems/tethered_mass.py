@@ -15,16 +15,17 @@ import attrs
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from elements.cosserat_string import CosseratString
-from elements.point_mass import PointMass
-from framework import Fixed, Gravity, Model, chain_connectivity
-from framework.validation import attrs_validator, integer, positive, real
+from ..elements.cosserat_string import CosseratString
+from ..elements.point_mass import PointMass
+from ..framework import Fixed, Gravity, Model, chain_connectivity
+from ..framework.core.validation import attrs_validator, integer, positive, real
+from ..framework.meta.problem import Refinable
 
 from .base import DynamicStringProblem, dt_field, material_field
 
 
 @attrs.frozen
-class TetheredMass(DynamicStringProblem):
+class TetheredMass(DynamicStringProblem, Refinable):
     """A point mass swinging on an elastic string under gravity (elastic pendulum)."""
 
     name = "tethered-mass"
@@ -40,6 +41,8 @@ class TetheredMass(DynamicStringProblem):
     stretch0: float = attrs.field(default=1.05, validator=attrs_validator(positive))
     dt: float | None = dt_field(1e-3)
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
+
+    quantities = ("tip_x", "tip_z")
 
     def _direction(self):
         e = np.zeros(self.dim)

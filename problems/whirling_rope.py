@@ -17,17 +17,18 @@ import numpy as np
 from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
-from elements.cosserat_string import CosseratString
-from framework import Fixed, Model, RotatingFrame, StaticSolver, chain_connectivity
-from framework.errors import ConvergenceError
-from framework.validation import attrs_validator, integer, positive
+from ..elements.cosserat_string import CosseratString
+from ..framework import Fixed, Model, RotatingFrame, StaticSolver, chain_connectivity
+from ..framework.core.errors import ConvergenceError
+from ..framework.core.validation import attrs_validator, integer, positive
+from ..framework.meta.problem import Refinable, Studyable
 
 from .base import StringProblem, material_field
 from .catenary import _stretch_of_tension
 
 
 @attrs.frozen
-class WhirlingRope(StringProblem):
+class WhirlingRope(StringProblem, Refinable, Studyable):
     """Skipping rope: both ends on the spin axis, steady rotation (co-rotating static solve)."""
 
     name = "whirling-rope"
@@ -41,6 +42,8 @@ class WhirlingRope(StringProblem):
     n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
 
     study_errors = ("midspan_radius", "midspan_tension")
+    quantities = ("midspan_radius", "midspan_tension")
+    knob_values = (1.0, 2.0)
 
     def _guess(self):
         """A half sine in the e1-e2 plane, 0.1 % longer than the rope (so it starts in tension)."""
@@ -70,9 +73,7 @@ class WhirlingRope(StringProblem):
                      x0=self._guess(), xi=np.linspace(0.0, self.length, N + 1))
 
     def solve(self, model=None, callbacks=()):
-        solver = StaticSolver(model or self.build(), load_steps=1)
-        solver.strategy = "tensioned-guess"
-        return solver.solve(callbacks)
+        return StaticSolver(self.build() if model is None else model, strategy="tensioned-guess").solve(callbacks)
 
     def summary(self, result) -> dict:
         x, cf = result.x, result.contact_forces[0]

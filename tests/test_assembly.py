@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-import materials
+from cosserat_strings import materials
 from conftest import fd_derivative
-from elements import CosseratString, PointMass
-from framework import (Assembler, BodyForce, Fixed, Gravity, Model, NodalForce, RotatingFrame,
+from cosserat_strings.elements import CosseratString, PointMass
+from cosserat_strings.framework import (Assembler, BodyForce, Fixed, Gravity, Model, NodalForce, RotatingFrame,
                        chain_connectivity)
-from framework.errors import InputError
+from cosserat_strings.framework.core.errors import InputError
 
 
 def chain_model(n=6, dim=3, closed=False, alpha=1.0, constraints=(), loads=(), extra=()):
@@ -22,7 +22,7 @@ def test_stiffness_is_derivative_of_assembled_force(rng):
     m = chain_model(constraints=[Fixed([0])], extra=[PointMass([3], m=0.2)])
     asm = Assembler(m)
     x = m.X * 1.1 + 0.03 * rng.normal(size=m.X.shape)
-    _, K = asm.internal_force_and_stiffness(x)
+    K = asm.internal_force_and_stiffness(x).stiffness
 
     def f_free(q):
         return asm.internal_force(m.expand(q, x.reshape(-1)[m.fixed]))[m.free]
@@ -35,7 +35,7 @@ def test_ring_assembly_closes(rng):
     m = chain_model(n=5, closed=True)
     asm = Assembler(m)
     x = m.X + 0.05 * rng.normal(size=m.X.shape)
-    _, K = asm.internal_force_and_stiffness(x)
+    K = asm.internal_force_and_stiffness(x).stiffness
     np.testing.assert_allclose(asm.csr(K).toarray(), fd_derivative(lambda q: asm.internal_force(q.reshape(x.shape)),
                                                                   x.ravel()), rtol=1e-6, atol=1e-7)
     # a closed ring has as many elements as nodes, and the internal forces balance

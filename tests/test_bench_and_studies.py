@@ -6,12 +6,12 @@ import attrs
 import numpy as np
 import pytest
 
-from framework import Assembler
-from framework.bench import baseline_iteration, newton_iteration, tensioned_chain
-from framework.cli import main
-from framework.semidiscrete import solve_with_scipy
-from framework.studies import work_precision
-from problems import RotatingCircle, RotatingStraight
+from cosserat_strings.framework import Assembler
+from cosserat_strings.problems.reports.bench import baseline_iteration, newton_iteration, tensioned_chain
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.framework.meta.semidiscrete import solve_with_scipy
+from cosserat_strings.framework.meta.studies import work_precision
+from cosserat_strings.problems import RotatingCircle, RotatingStraight
 
 
 @pytest.mark.parametrize("n_points", [50, 300])
@@ -70,7 +70,7 @@ def test_work_precision_study_records_honest_errors(tmp_path):
 
 
 def test_convergence_study_orders(tmp_path):
-    from framework.studies import convergence
+    from cosserat_strings.framework.meta.studies import convergence
 
     summary = convergence(SmallStraight(gamma=1.0), tmp_path, log=lambda m: None, sizes=(8, 16, 32))
     assert (tmp_path / "convergence.png").exists() and (tmp_path / "convergence.csv").exists()

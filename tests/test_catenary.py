@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import materials
+from cosserat_strings import materials
 from conftest import observed_order
-from framework.cli import main
-from framework.errors import ConvergenceError
-from problems import Catenary
-from problems.catenary import catenary_exact
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.framework.core.errors import ConvergenceError
+from cosserat_strings.problems import Catenary
+from cosserat_strings.problems.catenary import catenary_exact
 
 
 def test_irvine_closed_form_equals_quadrature():

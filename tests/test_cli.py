@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from framework.cli import main, parse_value
+from cosserat_strings.framework.meta.cli import main, parse_value
 
 
 def run(capsys, *argv):
@@ -96,7 +96,7 @@ def test_user_problem_file(capsys, tmp_path):
     f = tmp_path / "mine.py"
     f.write_text(
         "import attrs\n"
-        "from problems import RotatingStraight\n"
+        "from cosserat_strings.problems import RotatingStraight\n"
         "@attrs.frozen\n"
         "class Faster(RotatingStraight):\n"
         "    '''The straight string, spun harder by default.'''\n"
@@ -108,6 +108,6 @@ def test_user_problem_file(capsys, tmp_path):
 
 
 def test_console_script_has_no_traceback():
-    proc = subprocess.run([sys.executable, "-m", "framework.cli", "run", "rotating-straight", "--set",
+    proc = subprocess.run([sys.executable, "-m", "cosserat_strings.framework.meta.cli", "run", "rotating-straight", "--set",
                            "n_points=0"], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and "n_points" in proc.stderr

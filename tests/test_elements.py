@@ -4,11 +4,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import materials
+from cosserat_strings import materials
 from conftest import fd_derivative, random_rotation
-from elements import CosseratString, PointMass
-from framework import chain_connectivity, registry
-from framework.errors import DomainError, InputError
+from cosserat_strings.elements import CosseratString, PointMass
+from cosserat_strings.framework import chain_connectivity, registry
+from cosserat_strings.framework.core.errors import DomainError, InputError
 
 LAWS = [materials.Quadratic(), materials.Linear(), materials.Logarithmic(),
         materials.from_callable(lambda a: np.sinh(a - 1.0))]
@@ -108,7 +108,7 @@ def test_vanishing_director_names_the_element():
 
 @pytest.mark.parametrize("kwargs, param", [
     (dict(P=-1.0), "P"), (dict(rho0=0.0), "rho0"), (dict(alpha=-0.5), "alpha"),
-    (dict(P=np.nan), "P"), (dict(material="quadratic"), "material"),
+    (dict(P=np.nan), "P"), (dict(material="steel"), "material"), (dict(material=3.0), "material"),
 ])
 def test_bad_parameters_are_refused(kwargs, param):
     base = dict(P=1.0, rho0=1.0, alpha=1.0, material=materials.Quadratic())
@@ -116,6 +116,11 @@ def test_bad_parameters_are_refused(kwargs, param):
     with pytest.raises(InputError) as info:
         CosseratString(chain_connectivity(3), **base)
     assert info.value.param == param
+
+
+def test_material_by_registered_name():
+    g = CosseratString(chain_connectivity(3), P=1.0, rho0=1.0, material="linear")
+    assert isinstance(g.material, materials.Linear)
 
 
 def test_point_mass_is_inertia_only():

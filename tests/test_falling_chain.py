@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from framework.errors import ConvergenceError
-from problems import FallingChain
-from problems.falling_chain import calkin_march_speed
+from cosserat_strings.framework.core.errors import ConvergenceError
+from cosserat_strings.problems import FallingChain
+from cosserat_strings.problems.falling_chain import calkin_march_speed
 
 
 def test_speed_formula_from_energy_conservation():
@@ -32,8 +32,9 @@ def test_fixed_implicit_steps_fail_at_the_whip_and_adaptive_steps_get_through():
         FallingChain(integrator="average-acceleration", dt=1e-3).solve()
     assert info.value.time > 0.3  # late in the fall, where the end whips
     p = FallingChain(integrator="average-acceleration", dt=1e-3)
-    from framework.solvers import AdaptiveNewmark
+    from cosserat_strings.framework import create_integrator
 
-    traj = AdaptiveNewmark(p.build(), dt=1e-3, t_end=p.t_end, rtol=1e-3, record_every=5).solve()
+    traj = create_integrator(p.build(), "average-acceleration", adaptive=True, dt=1e-3, t_end=p.t_end, rtol=1e-3,
+                             record_every=5).solve()
     exact, _ = p.references(traj)
     assert traj.rejected and p.errors(p.summary(traj), exact)["tip_speed"] < 0.06

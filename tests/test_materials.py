@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-import materials
-from framework import registry
-from framework.errors import InputError
+from cosserat_strings import materials
+from cosserat_strings.framework import registry
+from cosserat_strings.framework.core.errors import InputError
 
 A = np.linspace(0.6, 3.0, 9)
 

@@ -10,10 +10,10 @@ import meshio
 import numpy as np
 import pytest
 
-from framework import Assembler
-from framework.cli import main
-from framework.output import VTUWriter
-from problems import RotatingCircle, RotatingStraight
+from cosserat_strings.framework import Assembler
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.framework.services.output import VTUWriter
+from cosserat_strings.problems import RotatingCircle, RotatingStraight
 
 
 def pvd_entries(path):
@@ -49,7 +49,7 @@ def test_ring_round_trip_every_field(tmp_path):
     ring = traj.model.groups[0]
     for k, (_, name) in enumerate(entries):
         mesh = meshio.read(tmp_path / name)
-        x, v, a = traj.x[k], traj.v[k], traj.a[k]
+        x, v, a = traj.x[k], traj.v[k], traj.acc[k]
         np.testing.assert_allclose(mesh.points, x, rtol=1e-15)
         np.testing.assert_allclose(mesh.point_data["displacement"], x - traj.model.X, atol=1e-15)
         np.testing.assert_allclose(mesh.point_data["velocity"], v, rtol=1e-15)
@@ -97,7 +97,7 @@ def test_time_interval_recording(tmp_path):
 
 def test_killed_run_leaves_a_valid_series(tmp_path):
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "framework.cli", "run", "rotating-circle", "--vtu", "--out", str(out),
+    cmd = [sys.executable, "-m", "cosserat_strings.framework.meta.cli", "run", "rotating-circle", "--vtu", "--out", str(out),
            "--quiet", "--set", "n_points=64", "--set", "t_end=2.0", "--set", "dt=0.005"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.time() + 60
@@ -127,7 +127,7 @@ def test_unwritable_directory_exits_2(tmp_path, capsys):
 def test_disk_full_exits_3_and_keeps_the_series_valid(tmp_path, capsys, monkeypatch):
     import errno
 
-    import framework.output as output
+    import cosserat_strings.framework.services.output as output
 
     real_write, calls = output.meshio.write, {"n": 0}
 
@@ -159,6 +159,6 @@ def test_plot_writes_figures(tmp_path, capsys):
 
 
 def test_progress_is_silent_off_a_terminal(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "framework.cli", "run", "rotating-circle", "--set", "t_end=0.05",
+    proc = subprocess.run([sys.executable, "-m", "cosserat_strings.framework.meta.cli", "run", "rotating-circle", "--set", "t_end=0.05",
                            "--set", "dt=0.01"], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == ""

@@ -1,7 +1,7 @@
 """The main job: `cosserat paper` writes its report, figures and tables."""
 import csv
 
-from framework.cli import main
+from cosserat_strings.framework.meta.cli import main
 
 
 def test_paper_reproduction(tmp_path, capsys):

@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from framework.cli import main
-from framework.planar import planar_axis
-from problems import Catenary, RotatingCircle, RotatingStraight, TetheredMass, WhirlingRope
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.framework.meta.planar import planar_axis
+from cosserat_strings.problems import Catenary, RotatingCircle, RotatingStraight, TetheredMass, WhirlingRope
 
 
 @pytest.mark.parametrize("problem, axis", [(RotatingCircle(), 2), (RotatingStraight(), 2), (Catenary(), 1),
@@ -18,11 +18,12 @@ def test_planar_axis(problem, axis):
 
 def test_planar_variant_gives_the_same_answer_in_2d():
     p3 = RotatingStraight(n_points=6, gamma=3.0)
-    p2, note = p3.planar_variant()
-    assert p2.dim == 2 and "2-D" in note
-    s3, s2 = p3.summary(p3.solve()), p2.summary(p2.solve())
+    p2, m2, note = p3.planar_variant()
+    assert p2.dim == 2 and m2.dim == 2 and "2-D" in note
+    s3, s2 = p3.summary(p3.solve()), p2.summary(p2.solve(m2))
     assert s2["tip_displacement"] == pytest.approx(s3["tip_displacement"], rel=1e-11)
-    assert WhirlingRope().planar_variant() == (WhirlingRope(), None)
+    rope, model, note = WhirlingRope().planar_variant()
+    assert rope == WhirlingRope() and model.dim == 3 and note is None
 
 
 def test_cli_runs_planar_scenes_in_2d_unless_dim_is_fixed(capsys):

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from framework.cli import main
+from cosserat_strings.framework.meta.cli import main
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 
@@ -45,7 +45,7 @@ def test_readme_tutorial_runs_from_the_command_line(tmp_path, monkeypatch, capsy
 
 
 def test_tabulated_format_in_the_readme_is_the_real_one(tmp_path):
-    import materials
+    from cosserat_strings import materials
 
     assert "stretch,force" in README
     f = tmp_path / "rope.csv"

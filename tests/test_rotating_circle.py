@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from conftest import observed_order
-from framework import Assembler
-from problems import RotatingCircle
-from problems.rotating_circle import f_factor, h_factor
+from cosserat_strings.framework import Assembler
+from cosserat_strings.problems import RotatingCircle
+from cosserat_strings.problems.rotating_circle import f_factor, h_factor
 
 
 def stretch_error(p, ref):
@@ -106,7 +106,7 @@ def test_contact_forces_are_tangential_with_factor_h(alpha):
     res = p.solve()
     asm = Assembler(res.model)
     ring = res.model.groups[0]
-    for x, acc in zip(res.x, res.a):
+    for x, acc in zip(res.x, res.acc):
         n = asm.contact_forces(x, acc, 0.0)[0]
         a = ring.stretch(x)
         expected = p.P * 0.5 * (a**2 - 1) * h_factor(N, alpha)

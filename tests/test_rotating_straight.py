@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import materials
+from cosserat_strings import materials
 from conftest import observed_order
-from problems import RotatingStraight
-from problems.rotating_straight import exact_by_quadrature, exact_by_shooting
+from cosserat_strings.problems import RotatingStraight
+from cosserat_strings.problems.rotating_straight import exact_by_quadrature, exact_by_shooting
 
 
 @pytest.mark.parametrize("gamma, tol", [(0.1, 1e-10), (1.0, 1e-10), (10.0, 1e-10), (25.0, 1e-9)])
@@ -144,7 +144,7 @@ def test_linear_law_against_its_closed_form():
 
 
 def test_too_soft_a_law_has_no_steady_state():
-    from framework.errors import SolverError
+    from cosserat_strings.framework.core.errors import SolverError
 
     with pytest.raises(SolverError, match="no steady state"):
         RotatingStraight(gamma=1.0, material="logarithmic").exact()

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from framework import Assembler, Newmark
-from framework.errors import InputError, StabilityError
-from framework.solvers import EnergyMomentum
-from framework.stability import critical_time_step
-from problems import RotatingCircle
+from cosserat_strings.framework import Assembler, CentralDifference
+from cosserat_strings.framework.core.errors import InputError, StabilityError
+from cosserat_strings.framework.solvers import EnergyMomentum
+from cosserat_strings.framework.solvers import critical_time_step
+from cosserat_strings.problems import RotatingCircle
 
 
 def exact_critical_step(model):
@@ -37,14 +37,14 @@ def test_central_difference_above_the_limit_fails_within_the_run():
     model = RotatingCircle(n_points=8, alpha=3.0).build()
     dt = 1.5 * exact_critical_step(model)
     with pytest.raises(StabilityError) as info:
-        Newmark(model, dt=dt, t_end=200 * dt, scheme="central-difference", force=True).solve()
+        CentralDifference(model, dt=dt, t_end=200 * dt, force=True).solve()
     assert info.value.time is not None and info.value.step is not None and info.value.time < 200 * dt
 
 
 def test_central_difference_below_the_limit_stays_bounded():
     model = RotatingCircle(n_points=8, alpha=3.0).build()
     dt = 0.8 * exact_critical_step(model)
-    traj = Newmark(model, dt=dt, t_end=10_000 * dt, scheme="central-difference", record_every=100).solve()
+    traj = CentralDifference(model, dt=dt, t_end=10_000 * dt, record_every=100).solve()
     E = traj.total_energy
     assert traj.counters.n_steps == 10_000
     assert np.max(np.abs(E - E[0])) / E[0] < 0.05
@@ -53,8 +53,8 @@ def test_central_difference_below_the_limit_stays_bounded():
 def test_explicit_step_above_the_limit_is_refused_and_the_default_is_stable():
     model = RotatingCircle(n_points=8, alpha=1.0).build()
     with pytest.raises(InputError, match="dt_crit"):
-        Newmark(model, dt=1.0, t_end=10.0, scheme="central-difference")
-    solver = Newmark(model, dt=None, t_end=1.0, scheme="central-difference")
+        CentralDifference(model, dt=1.0, t_end=10.0)
+    solver = CentralDifference(model, dt=None, t_end=1.0)
     assert solver.dt == pytest.approx(0.9 * solver.dt_crit)
 
 
@@ -157,7 +157,7 @@ def test_algorithmic_tangent_matches_finite_differences(rng):
 
 
 def test_stability_study_pieces():
-    from framework.studies.stability import exact_critical_step, largest_stable_step
+    from cosserat_strings.framework.meta.studies.stability_map import exact_critical_step, largest_stable_step
 
     base = RotatingCircle(n_points=8, alpha=3.0, t_end=10.0, record_every=10**6, force=True)
     crit = exact_critical_step(base.build())
@@ -168,7 +168,7 @@ def test_stability_study_pieces():
 
 
 def test_stability_study_needs_a_dynamic_problem(capsys, tmp_path):
-    from framework.cli import main
+    from cosserat_strings.framework.meta.cli import main
 
     assert main(["study", "stability", "rotating-straight", "--out", str(tmp_path)]) == 2
     assert "dynamic" in capsys.readouterr().err

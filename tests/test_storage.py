@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from framework import Assembler, Newmark, StaticSolver
-from problems import RotatingCircle, RotatingStraight
+from cosserat_strings.framework import Assembler, AverageAcceleration, StaticSolver
+from cosserat_strings.problems import RotatingCircle, RotatingStraight
 
 STORAGES = ["dense", "banded", "sparse"]
 
@@ -41,6 +41,6 @@ def test_same_static_answer(storage):
 def test_same_dynamic_answer(storage):
     p = RotatingCircle(n_points=70, t_end=0.01, dt=1e-3)
     model = p.build()
-    ref = Newmark(model, dt=p.dt, t_end=p.t_end, storage="dense").solve()
-    run = Newmark(model, dt=p.dt, t_end=p.t_end, storage=storage).solve()
+    ref = AverageAcceleration(model, dt=p.dt, t_end=p.t_end, storage="dense").solve()
+    run = AverageAcceleration(model, dt=p.dt, t_end=p.t_end, storage=storage).solve()
     np.testing.assert_allclose(run.x, ref.x, rtol=1e-12, atol=1e-14)

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from conftest import observed_order
-from framework import Newmark
-from framework.stability import critical_time_step
-from problems import TautString
+from cosserat_strings.framework import AverageAcceleration
+from cosserat_strings.framework.solvers import critical_time_step
+from cosserat_strings.problems import TautString
 
 
 @pytest.mark.parametrize("mode", ["transverse", "longitudinal"])
@@ -42,7 +42,7 @@ def test_average_acceleration_at_ten_times_the_critical_step_conserves_energy():
     """The linear (longitudinal, linear-law) string: unconditionally stable and energy-exact."""
     p = TautString(n_points=16, mode="longitudinal")
     dt = 10.0 * critical_time_step(p.build())
-    traj = Newmark(p.build(), dt=dt, t_end=400 * dt, scheme="average-acceleration").solve()
+    traj = AverageAcceleration(p.build(), dt=dt, t_end=400 * dt).solve()
     E = traj.total_energy
     assert traj.counters.n_steps == 400
     assert np.max(np.abs(E - E[0])) / E[0] < 1e-10

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from conftest import observed_order
-from problems import TetheredMass
+from cosserat_strings.problems import TetheredMass
 
 
 def test_newmark_converges_to_the_pendulum_ode_at_second_order():

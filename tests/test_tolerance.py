@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from framework.cli import main
-from framework.tolerance import solve_to_tolerance
-from problems import RotatingCircle, RotatingStraight
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.framework.meta.tolerance import solve_to_tolerance
+from cosserat_strings.problems import RotatingCircle, RotatingStraight
 
 
 def check(out, true, tol):
@@ -22,7 +22,7 @@ def test_straight_string_meets_the_tolerance(gamma, tol):
     problem = RotatingStraight(gamma=gamma)
     out = solve_to_tolerance(problem, tol)
     check(out, out.problem.errors(out.summary, out.problem.exact()), tol)
-    assert out.alpha_used in problem.tolerance_alphas
+    assert out.alpha_used in problem.knob_values
 
 
 @pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
@@ -85,5 +85,5 @@ def test_cli_chooses_alpha_per_quantity(capsys):
     per = json.loads(capsys.readouterr().out)["tolerance"]["per_quantity"]
     assert set(per) == {"tip_displacement", "root_tension"}
     for key, rec in per.items():
-        assert rec["true_error"] <= 1e-3 and rec["alpha_used"] in RotatingStraight.tolerance_alphas
+        assert rec["true_error"] <= 1e-3 and rec["alpha_used"] in RotatingStraight.knob_values
     assert per["root_tension"]["alpha_used"] == 2.0  # the contact-force-like quantity prefers alpha = 2

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from conftest import observed_order
-from problems import WhirlingRope
+from cosserat_strings.problems import WhirlingRope
 
 
 def test_converges_to_the_boundary_value_solution_at_second_order():

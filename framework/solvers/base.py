@@ -1,10 +1,12 @@
 """The solver contract, after SciPy's ``OdeSolver``.
 
-1. ``__init__(model, ...)`` validates its options and builds the assembler; it
-   does no work on the equations.
-2. The base class owns the state (``t``, ``x``, ``v``, ``a``: full nodal arrays of
+1. ``__init__(model, **options)`` validates its options and takes the model's
+   assembled system (:meth:`Model.assembler`); it does no work on the equations.
+   :meth:`Solver.create` is the checked entry point: an option the class does not
+   take is refused with :class:`InputError` listing the valid ones.
+2. The base class owns the state (``t``, ``x``, ``v``, ``acc``: full nodal arrays of
    shape (n_nodes, dim)), the ``status`` (``"ready"``, ``"running"``,
-   ``"finished"``, ``"failed"``) and the :class:`~framework.results.Counters`.
+   ``"finished"``, ``"failed"``) and the :class:`~cosserat_strings.framework.services.results.Counters`.
 3. Subclasses implement ``_start()`` (initial state), ``_step_impl()`` (one load
    or time step, updating the state and counters), ``done`` and ``_result()``.
 4. ``step()`` advances one step; any :class:`SolverError` from inside is located
@@ -14,34 +16,93 @@
    after the start and after each accepted step (and ``callback.close(model, t,
    state)`` at the end, where a callback has it), and returns the result record.
    Output and monitoring live in callbacks, never in a solver.
+6. A solver reaches the element groups only through the assembler: ``internal_force``,
+   ``internal_force_and_stiffness``, ``mass``/``mass_times``/``mass_norm``,
+   ``external_force``/``external_tangent``, ``algorithmic_force``/``algorithmic_tangent``
+   (integrators that need a discrete gradient) and ``diagnostics``.
+
+Time integrators (:class:`TimeIntegrator`) add:
+
+7. options ``dt``, ``t_end``, ``record_every``, ``force`` and ``energy_growth``; step
+   ``k`` ends at ``min(k dt, t_end)``, so a run lands exactly on ``t_end``;
+8. class attributes ``name`` (the registry key, e.g. ``average-acceleration``),
+   ``description``, ``order`` (of accuracy in ``dt``), ``explicit`` and
+   ``conserves_energy``; a subclass with a ``name`` registers itself in
+   ``registry.integrators`` (third-party ones also through the ``cosserat.integrators``
+   entry-point group);
+9. a consistent initial acceleration ``M acc0 = f_ext - f_int``, and a
+   :class:`~cosserat_strings.framework.services.results.Trajectory` of the recorded states.
 """
 from __future__ import annotations
 
+import inspect
 import math
 import time
+from typing import ClassVar
 
 import numpy as np
 
-from ..assembly import Assembler
-from ..errors import SolverError, StabilityError
-from ..results import Counters, State
+from ..core import registry
+from ..core.constraints import Prescribed
+from ..core.errors import InputError, SolverError, StabilityError
+from ..core.linalg import SingularMatrixError, factorize
+from ..core.validation import integer, positive, real
+from ..services.results import Counters, State, Trajectory
+from .critical_step import critical_time_step
 from .newton import NewtonOptions
 
 
 class Solver:
-    """Base class of the static and dynamic solvers (see the module docstring)."""
+    """Base class of the static and dynamic solvers (see the module docstring).
 
-    name = ""
+    Parameters
+    ----------
+    model : Model
+    newton : NewtonOptions, optional
+    storage : {"dense", "banded", "sparse"}, optional
+        Matrix storage of the model's assembler; chosen from the sparsity pattern by default.
+    """
 
-    def __init__(self, model, newton: NewtonOptions | None = None, storage: str | None = None):
+    name: ClassVar[str] = ""
+    #: Options whose value a subclass fixes (refused by :meth:`create`).
+    fixed_options: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, model, *, newton: NewtonOptions | None = None, storage: str | None = None):
         self.model = model
-        self.asm = Assembler(model, storage)
-        self.newton_options = newton if newton is not None else NewtonOptions()
+        self.asm = model.assembler(storage)
+        self.newton_options = newton if newton is not None else self.default_newton()
         self.counters = Counters()
         self.status = "ready"
         self.t = 0.0
         self.step_index = 0
-        self.x = self.v = self.a = None
+        self.x = self.v = self.acc = None
+
+    @staticmethod
+    def default_newton() -> NewtonOptions:
+        return NewtonOptions()
+
+    # -- checked construction ------------------------------------------------------------
+    @classmethod
+    def option_names(cls) -> list[str]:
+        """Every keyword option of the constructor, along the class hierarchy."""
+        names = []
+        for klass in cls.__mro__:
+            init = klass.__dict__.get("__init__")
+            if init is None:
+                continue
+            for p in inspect.signature(init).parameters.values():
+                if p.kind is p.KEYWORD_ONLY and p.name not in names:
+                    names.append(p.name)
+        return [n for n in names if n not in cls.fixed_options]
+
+    @classmethod
+    def create(cls, model, **options):
+        """Construct after checking every option name; unknown ones are refused."""
+        valid = cls.option_names()
+        for key, value in options.items():
+            if key not in valid:
+                raise InputError(key, value, f"an option of {cls.name or cls.__name__}: one of {', '.join(valid)}")
+        return cls(model, **options)
 
     # -- the contract --------------------------------------------------------------
     def _start(self) -> None:
@@ -84,7 +145,7 @@ class Solver:
             self.status = "finished"
 
     def state(self) -> State:
-        return State(self.x, self.v, self.a, self.step_index,
+        return State(self.x, self.v, self.acc, self.step_index,
                      newton_iterations=self.counters.newton_iterations)
 
     def solve(self, callbacks=()):
@@ -97,8 +158,9 @@ class Solver:
             self._notify(callbacks)
         self.status = "finished"
         for cb in callbacks:
-            if hasattr(cb, "close"):
-                cb.close(self.model, self.output_time(), self.state())
+            close = getattr(cb, "close", None)  # optional part of the callback protocol
+            if close is not None:
+                close(self.model, self.output_time(), self.state())
         return self._result(time.perf_counter() - start)
 
     def output_time(self) -> float:
@@ -116,13 +178,187 @@ class Solver:
         """Hook for subclasses that keep their own history."""
 
     def _check_state(self) -> None:
-        # one reduction: any NaN or inf in x or v makes the sum non-finite (a follows x)
-        x, v, a = self.x, self.v, self.a
-        total = (float(x.sum()) if x is not None else 0.0) + (float(v.sum()) if v is not None else 0.0) \
-            + (float(a.sum()) if a is not None else 0.0)
+        # one reduction: any NaN or inf in the state makes the sum non-finite
+        arrays = {"x": self.x, "v": self.v, "acc": self.acc}
+        total = sum(float(arr.sum()) for arr in arrays.values() if arr is not None)
         if not math.isfinite(total):
-            for name in ("x", "v", "a"):
-                arr = getattr(self, name)
+            for name, arr in arrays.items():
                 if arr is not None and not np.all(np.isfinite(arr)):
                     node = int(np.argwhere(~np.isfinite(arr))[0][0])
                     raise StabilityError(f"non-finite {name} at node {node}")
+
+
+class Recorder:
+    """The recorded states of a run, in arrays that grow by doubling (no per-step allocation)."""
+
+    def __init__(self, shape, capacity: int):
+        self.t = np.empty(max(capacity, 2))
+        self.states = np.empty((3, max(capacity, 2)) + tuple(shape))
+        self.n = 0
+
+    def add(self, t, x, v, acc) -> None:
+        if self.n and self.t[self.n - 1] == t:
+            return
+        if self.n == len(self.t):
+            self.t = np.concatenate([self.t, np.empty_like(self.t)])
+            self.states = np.concatenate([self.states, np.empty_like(self.states)], axis=1)
+        self.t[self.n] = t
+        self.states[0, self.n], self.states[1, self.n], self.states[2, self.n] = x, v, acc
+        self.n += 1
+
+    def arrays(self):
+        """``t (n,)`` and ``x, v, acc (n, n_nodes, dim)``."""
+        n = self.n
+        return self.t[:n].copy(), self.states[0, :n], self.states[1, :n], self.states[2, :n]
+
+
+class TimeIntegrator(Solver):
+    """Base class of time integrators of ``M acc + f_int(x) = f_ext(x, t)`` from 0 to ``t_end``.
+
+    Parameters
+    ----------
+    model : Model
+        Initial state ``model.x0``, ``model.v0``; the initial acceleration is
+        consistent: ``M acc0 = f_ext(x0) - f_int(x0)``.
+    dt : float or None
+        Time step (the last step is shortened to land on ``t_end``). An explicit
+        integrator takes ``0.9 dt_crit`` for None and refuses a step above ``dt_crit``
+        (:class:`InputError`) unless ``force=True``.
+    t_end : float
+    record_every : int
+        Keep every k-th step in the trajectory (the first and last always).
+    force : bool
+        Run an explicit integrator above its critical step anyway.
+    energy_growth : float or None
+        For a conservative model (no loads, no prescribed motion), stop with
+        :class:`StabilityError` when the total energy exceeds its initial value by this
+        fraction (checked every step of an explicit scheme, every 16 of an implicit one);
+        None disables the check.
+    newton, storage
+        As :class:`Solver`.
+    """
+
+    description: ClassVar[str] = ""
+    #: Order of accuracy in dt (the contract test observes it).
+    order: ClassVar[int] = 2
+    explicit: ClassVar[bool] = False
+    #: Whether energy (and angular momentum) of a conservative model is kept to round-off.
+    conserves_energy: ClassVar[bool] = False
+    #: The option a spec ``"name:value"`` sets (e.g. ``hht-alpha:-0.3``), if any, and the
+    #: values the stability study tries.
+    argument: ClassVar[str | None] = None
+    study_arguments: ClassVar[tuple[float, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        # building blocks that need more than options (a scheme record) say registered = False
+        if cls.__dict__.get("name") and cls.__dict__.get("registered", True):
+            registry.integrators.register(cls.name, cls)
+
+    def __init__(self, model, *, dt: float | None, t_end: float, record_every: int = 1, force: bool = False,
+                 energy_growth: float | None = 0.1, **options):
+        super().__init__(model, **options)
+        self.t_end = positive("t_end", t_end)
+        self.dt_crit = critical_time_step(model) if self.is_explicit() else None
+        if dt is None:
+            if not self.is_explicit():
+                raise InputError("dt", dt, f"a time step > 0 for the implicit integrator {self.label()}")
+            dt = 0.9 * self.dt_crit
+        self.dt = positive("dt", dt)
+        if self.is_explicit() and self.dt > self.dt_crit and not force:
+            raise InputError("dt", self.dt, f"dt <= dt_crit = {self.dt_crit:.4g} for {self.label()} "
+                             f"(2/omega_max of the linearised system at t = 0; dt/dt_crit = "
+                             f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
+        self.record_every = integer("record_every", record_every, low=1)
+        self.energy_growth = None if energy_growth is None else real("energy_growth", energy_growth, low=0.0)
+        self._conservative = not model.loads and not any(isinstance(c, Prescribed) for c in model.constraints)
+        self._mass_lu = None
+        self._E0 = None
+        self.recorder = None
+
+    def is_explicit(self) -> bool:
+        return self.explicit
+
+    def label(self) -> str:
+        """The name the trajectory records (an integrator with parameters may say more)."""
+        return self.name or type(self).__name__
+
+    # -- shared pieces of every time integrator ---------------------------------------------
+    def mass_factor(self):
+        """The factorised free-dof mass matrix, computed once."""
+        if self._mass_lu is None:
+            try:
+                self._mass_lu = factorize(self.asm.as_matrix(self.asm.mass()))
+            except SingularMatrixError:
+                notes = "; ".join(n for n in (g.singular_mass_note() for g in self.model.groups) if n)
+                raise StabilityError(
+                    "singular mass matrix: some free motion has no inertia"
+                    + (f" ({notes})" if notes else "") + ". Give that motion inertia, or constrain it") from None
+        return self._mass_lu
+
+    def coupling(self, acc_fixed):
+        """``(M acc)_free`` of the prescribed accelerations alone (zero without constraints)."""
+        m = self.model
+        if not len(acc_fixed) or not np.any(acc_fixed):
+            return 0.0
+        return m.free_part(self.asm.mass_times(m.expand(np.zeros(m.n_free), acc_fixed)))
+
+    def acceleration(self, x, t, acc_fixed):
+        """Free accelerations from the balance ``M acc = f_ext - f_int`` at ``x`` (full (n_nodes, dim))."""
+        m, asm = self.model, self.asm
+        rhs = m.free_part(asm.external_force(x, t) - asm.internal_force(x)) - self.coupling(acc_fixed)
+        self.counters.n_fev += 1
+        self.counters.n_solve += 1
+        return self.mass_factor().solve(rhs)
+
+    def _start(self):
+        m = self.model
+        xp, vp, ap = m.prescribed(0.0)
+        self.t = 0.0
+        self.x = m.expand(m.free_part(m.x0).copy(), xp)
+        self.v = m.expand(m.free_part(m.v0).copy(), vp)
+        self.acc = m.expand(self.acceleration(self.x, 0.0, ap), ap)
+        self.recorder = Recorder(self.x.shape, self.n_steps // self.record_every + 2)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps to ``t_end``; step k ends at ``min(k dt, t_end)`` (no drift in t)."""
+        return math.ceil(self.t_end / self.dt - 1e-9)
+
+    @property
+    def done(self):
+        return self.step_index >= self.n_steps
+
+    def next_time(self) -> float:
+        return min((self.step_index + 1) * self.dt, self.t_end)
+
+    def check_energy(self):
+        """Stop an unstable run of a conservative model (see ``energy_growth``)."""
+        every = 1 if self.is_explicit() else 16  # an explicit blow-up is fast
+        if self.energy_growth is None or not self._conservative or (self.step_index + 1) % every:
+            return
+        x, v = self.x, self.v
+        if not (np.isfinite(x.sum()) and np.isfinite(v.sum())):
+            return  # reported, with its node, by the state check
+        E = self.asm.strain_energy(x) + self.asm.kinetic_energy(v)
+        if self._E0 is None:
+            self._E0 = self.asm.strain_energy(self.model.x0) + self.asm.kinetic_energy(self.model.v0)
+        if E > self._E0 * (1.0 + self.energy_growth) + 1e-300:
+            hint = (f" (dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})" if self.dt_crit
+                    else f" (dt = {self.dt:.4g})")
+            raise StabilityError(f"total energy grew from {self._E0:.6g} to {E:.6g} "
+                                 f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{hint}",
+                                 energy=E, initial_energy=self._E0)
+
+    # -- record ---------------------------------------------------------------------------
+    def _record(self):
+        if self.step_index % self.record_every == 0 or self.done:
+            self.recorder.add(self.t, self.x, self.v, self.acc)
+
+    def _result(self, wall_time_s, **extra):
+        t, x, v, acc = self.recorder.arrays()
+        diag = self.asm.diagnostics(x, v)  # all recorded states at once
+        return Trajectory(model=self.model, scheme=self.label(), dt=self.dt, t=t, x=x, v=v, acc=acc,
+                          strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
+                          linear_momentum=diag["linear_momentum"], angular_momentum=diag["angular_momentum"],
+                          counters=self.counters, wall_time_s=wall_time_s, **extra)

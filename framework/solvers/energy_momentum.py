@@ -1,49 +1,50 @@
-"""An energy-momentum conserving integrator (Simo and Tarnow, 1992) for hyperelastic strings.
+"""An energy-momentum conserving integrator (Simo and Tarnow, 1992) for hyperelastic models.
 
 Midpoint kinematics ``x1 - x0 = dt (v0 + v1)/2`` and the balance
 ``M (v1 - v0)/dt + f_alg(x0, x1) = f_ext(t_mid)``, where ``f_alg`` is each element's
 discrete gradient (``ElementGroup.algorithmic_force``): each step's work equals its
-energy change exactly, and ``f_alg`` parallel to the mid director keeps angular momentum.
-For conservative problems both are kept to round-off, at any step size.
+energy change exactly, and an ``f_alg`` parallel to the mid director keeps angular
+momentum. For conservative problems both are kept to round-off, at any step size.
 """
 from __future__ import annotations
 
-import attrs
 import numpy as np
 
-from .. import registry
-from ..errors import ConvergenceError, InputError
-from .newmark import Newmark, NewmarkScheme
-from .newton import NewtonOptions, newton
-
-SCHEME = NewmarkScheme("energy-momentum", 0.25, 0.5, 0.0,
-                       "Simo-Tarnow energy-momentum scheme: energy and angular momentum kept to round-off")
-registry.integrators.register("energy-momentum", SCHEME)
+from ..core.errors import InputError
+from .base import TimeIntegrator
+from .implicit import roundoff_options, solve_step, step_force_scale
+from .newton import NewtonOptions
 
 
-class EnergyMomentum(Newmark):
-    """Energy-momentum time integration; options as :class:`Newmark` (``scheme`` is fixed).
+class EnergyMomentum(TimeIntegrator):
+    """Energy-momentum time integration; options as
+    :class:`~cosserat_strings.framework.solvers.base.TimeIntegrator`.
 
     Newton is iterated to the round-off floor (``rtol = 1e-14`` by default), since the
     energy error of a step equals its final residual times its displacement.
     """
 
     name = "energy-momentum"
+    description = "Simo-Tarnow energy-momentum scheme: energy and angular momentum kept to round-off"
+    conserves_energy = True
 
-    def __init__(self, model, *, dt, t_end, newton: NewtonOptions | None = None, **kwargs):
-        kwargs.pop("scheme", None)
-        opts = newton if newton is not None else NewtonOptions(rtol=1e-14, reuse_jacobian=True)
-        super().__init__(model, dt=dt, t_end=t_end, scheme=SCHEME, newton=opts, **kwargs)
+    def __init__(self, model, **options):
+        super().__init__(model, **options)
         for g in model.groups:
             try:
                 g.algorithmic_force(model.x0, model.x0)
             except NotImplementedError:
-                raise InputError("integrator", "energy-momentum",
+                raise InputError("integrator", self.name,
                                  f"element groups with an algorithmic force ({g.name} has none)") from None
+        self._tangent = None
+
+    @staticmethod
+    def default_newton() -> NewtonOptions:
+        return NewtonOptions(rtol=1e-14, reuse_jacobian=True)
 
     def _step_impl(self):
         m, asm = self.model, self.asm
-        t1 = min((self.step_index + 1) * self.dt, self.t_end)
+        t1 = self.next_time()
         dt = t1 - self.t
         t_mid = 0.5 * (self.t + t1)
         xp, vp, ap = m.prescribed(t1)
@@ -51,7 +52,6 @@ class EnergyMomentum(Newmark):
         q0, v0 = m.free_part(x0).copy(), m.free_part(v0_full).copy()
         loaded = bool(m.loads)
         c = 2.0 / (dt * dt)
-        M = self._mass_matrix()
 
         def velocity(q):
             return m.expand(2.0 * (q - q0) / dt - v0, vp)
@@ -66,31 +66,21 @@ class EnergyMomentum(Newmark):
 
         def jac(q):
             x1 = m.expand(q, xp)
-            K = asm.matrix([g.algorithmic_tangent(x0, x1) for g in m.groups])
+            K = asm.algorithmic_tangent(x0, x1)
             if loaded:
                 Kext = asm.external_tangent(0.5 * (x0 + x1), t_mid)
                 if Kext is not None:
                     K = K - 0.5 * Kext
             return asm.as_matrix(c * asm.mass() + K, symmetric=False)  # the discrete gradient's tangent is not symmetric
 
-        if self._lumped is None:
-            self._lumped = float((np.abs(M) @ np.ones(m.n_free)).max(initial=0.0)) if isinstance(M, np.ndarray) \
-                else float((abs(asm.csr(asm.mass())) @ np.ones(m.n_free)).max(initial=0.0))
         f_scale = float(np.abs(m.free_part(asm.internal_force(x0))).max(initial=0.0))
-        scale = max(f_scale, self._lumped * float(np.abs(v0).max(initial=0.0)) / dt, 1e-300)
-        same_dt = self._jacobian_dt is not None and abs(self._jacobian_dt - dt) <= 1e-9 * dt
-        guess = q0 + dt * v0 + 0.5 * dt * dt * m.free_part(self.a)
-        # round-off floor of the residual: the inertia term carries eps |x| c M
-        floor = np.finfo(float).eps * c * self._lumped * float(np.abs(q0).max(initial=0.0))
-        options = self.newton_options if self.newton_options.atol >= floor else attrs.evolve(
-            self.newton_options, atol=floor)
-        res = newton(fun, jac, guess, options, scale=scale, factorization=self._jacobian if same_dt else None)
-        self.counters.absorb(res)
-        if not res.converged:
-            raise ConvergenceError(f"Newton did not converge in the time step ({res.message})", time=t1, dt=dt)
-        self._jacobian, self._jacobian_dt = res.factorization, dt
-        self.x = m.expand(res.x, xp)
-        self.v = velocity(res.x)
-        self.a = m.expand(self._acceleration(self.x, t1, ap), ap)  # consistent, for output only
+        scale = step_force_scale(f_scale, 0.0, asm.mass_norm(), v0, dt)
+        guess = q0 + dt * v0 + 0.5 * dt * dt * m.free_part(self.acc)
+        # the energy error of a step is its final residual times its displacement: iterate to 1 eps
+        options = roundoff_options(self.newton_options, c, asm.mass_norm(), q0, factor=1.0)
+        q, self._tangent = solve_step(fun, jac, guess, options, scale, self._tangent, dt, self.counters, t1)
+        self.x = m.expand(q, xp)
+        self.v = velocity(q)
+        self.acc = m.expand(self.acceleration(self.x, t1, ap), ap)  # consistent, for output only
         self.t = t1
-        self._check_energy()
+        self.check_energy()

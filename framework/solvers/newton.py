@@ -7,9 +7,9 @@ from typing import Callable
 import attrs
 import numpy as np
 
-from ..errors import DomainError
-from ..linalg import SingularMatrixError, add_to_diagonal, diagonal, factorize
-from ..validation import attrs_validator, integer, positive, real
+from ..core.errors import DomainError
+from ..core.linalg import SingularMatrixError, add_to_diagonal, diagonal, factorize
+from ..core.validation import attrs_validator, integer, positive, real
 
 
 @attrs.frozen
@@ -46,6 +46,7 @@ class NewtonResult:
     n_fev: int
     n_jev: int
     n_factor: int
+    n_solve: int
     n_backtracks: int
     n_regularized: int
     message: str
@@ -95,12 +96,12 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
     tol = opts.atol + opts.rtol * (0.0 if scale_of else scale)
     x = np.array(x0, dtype=float)
     x_size = float(np.abs(x).max(initial=0.0))  # the scale of x for the step test
-    n_fev = n_jev = n_factor = n_back = n_reg = 0
+    n_fev = n_jev = n_factor = n_solve = n_back = n_reg = 0
     fac = factorization if opts.reuse_jacobian else None
     fresh = False
 
     def result(ok, it, message):
-        return NewtonResult(x, ok, it, tuple(norms), n_fev, n_jev, n_factor, n_back, n_reg, message, fac)
+        return NewtonResult(x, ok, it, tuple(norms), n_fev, n_jev, n_factor, n_solve, n_back, n_reg, message, fac)
 
     norms = []
     try:
@@ -137,6 +138,7 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
             n_factor += 1
             fresh = True
         dx = -fac.solve(r)
+        n_solve += 1
         if not np.isfinite(dx.sum()):
             if not fresh:
                 fac = None

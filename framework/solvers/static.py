@@ -4,10 +4,10 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from ..errors import ConvergenceError
-from ..linalg import positive_semidefinite
-from ..results import State, StaticResult
-from ..validation import integer, real
+from ..core.errors import ConvergenceError
+from ..core.linalg import positive_semidefinite
+from ..core.validation import integer, real
+from ..services.results import State, StaticResult
 from .base import Solver
 from .newton import NewtonOptions, newton
 
@@ -26,6 +26,9 @@ class StaticSolver(Solver):
         :class:`ConvergenceError` names the load factor reached.
     t : float
         Time at which constraints are evaluated.
+    strategy : str
+        How the start was chosen, for the record (``"newton"``, ``"tensioned-guess"``, ...);
+        default ``"newton"`` for one load step, ``"load-stepping"`` otherwise.
     storage : {"dense", "banded", "sparse"}, optional
         Matrix storage; chosen from the sparsity pattern by default.
 
@@ -37,14 +40,14 @@ class StaticSolver(Solver):
 
     name = "static"
 
-    def __init__(self, model, *, load_steps: int = 1, newton: NewtonOptions | None = None,
-                 min_increment: float = 1e-6, t: float = 0.0, storage: str | None = None):
-        super().__init__(model, newton, storage)
+    def __init__(self, model, *, load_steps: int = 1, min_increment: float = 1e-6, t: float = 0.0,
+                 strategy: str | None = None, **options):
+        super().__init__(model, **options)
         self.load_steps = integer("load_steps", load_steps, low=1)
         self.min_increment = real("min_increment", min_increment, low=0.0, low_open=True)
         self.t = real("t", t)
         self.load_factor = 0.0
-        self.strategy = "newton" if load_steps == 1 else "load-stepping"
+        self.strategy = strategy or ("newton" if load_steps == 1 else "load-stepping")
         self._newton_results = []
         self._factors = []
 
@@ -53,7 +56,7 @@ class StaticSolver(Solver):
         xp, _, _ = m.prescribed(self.t)
         self.x = m.expand(m.free_part(m.x0), xp)
         self.v = np.zeros_like(self.x)
-        self.a = np.zeros_like(self.x)
+        self.acc = np.zeros_like(self.x)
         self._increment = 1.0 / self.load_steps
         self._path = [(0.0, m.free_part(self.x))]
 
@@ -62,14 +65,17 @@ class StaticSolver(Solver):
         return self.load_factor >= 1.0
 
     def _system(self, lam):
+        """Residual and tangent at load factor ``lam``, and the largest element force met at
+        the last residual (the scale of its round-off: large chains need it)."""
         m, asm = self.model, self.asm
         xp = m.prescribed(self.t)[0]
-        cache = {}
+        cache = {"scale": 0.0}
 
         def fun(q):
             x = m.expand(q, xp)
-            f_int, K = asm.internal_force_and_stiffness(x)
+            f_int, K, scale = asm.internal_force_and_stiffness(x)
             cache["q"], cache["K"], cache["x"] = q, K, x
+            cache["scale"] = max(cache["scale"], scale)
             return (f_int - lam * asm.external_force(x, self.t))[m.free]
 
         def jac(q):
@@ -79,7 +85,7 @@ class StaticSolver(Solver):
             Kext = asm.external_tangent(cache["x"], self.t)
             return asm.as_matrix(K if Kext is None else K - lam * Kext)
 
-        return fun, jac
+        return fun, jac, cache
 
     def _scale(self, lam):
         f = self.asm.internal_force(self.x)[self.model.free]
@@ -91,11 +97,11 @@ class StaticSolver(Solver):
         m = self.model
         while True:
             target = min(1.0, self.load_factor + self._increment)
-            fun, jac = self._system(target)
+            fun, jac, cache = self._system(target)
             base = self._scale(target)
 
-            def scale(q, base=base):  # grows with the element forces met on the way
-                return max(base, self.asm.element_force_scale)
+            def scale(q, base=base, cache=cache):  # grows with the element forces met on the way
+                return max(base, cache["scale"])
 
             res = newton(fun, jac, self._predict(target), self.newton_options, scale=scale)
             self.counters.absorb(res)
@@ -142,7 +148,7 @@ class StaticSolver(Solver):
     def check_state(self, x) -> tuple:
         """Warnings about an equilibrium: compressed string elements, an indefinite tangent."""
         flags = [msg for g in self.model.groups for msg in g.check(x)]
-        fun, jac = self._system(1.0)
+        fun, jac, _ = self._system(1.0)
         fun(self.model.free_part(x))
         J = jac(self.model.free_part(x))
         if self.model.n_free and self.asm.symmetric and positive_semidefinite(J) is False:

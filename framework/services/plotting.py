@@ -10,6 +10,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .results import Trajectory  # noqa: E402
+
 
 @attrs.frozen
 class Curve:
@@ -122,7 +124,7 @@ def plot_result(result, directory, name, exact=None) -> list:
     for dynamic runs energy and angular momentum against time. Returns the paths."""
     directory = Path(directory)
     model = result.model
-    dynamic = hasattr(result, "t")
+    dynamic = isinstance(result, Trajectory)
     paths = []
     if dynamic:
         picks = np.unique(np.linspace(0, len(result.t) - 1, 5).round().astype(int))

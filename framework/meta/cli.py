@@ -15,12 +15,15 @@ import math
 import sys
 from pathlib import Path
 
-from . import registry
-from .errors import InputError, SolverError
-from .output import OutputError, VTUWriter, ensure_writable
-from .plotting import plot_result
-from .progress import Progress
-from .problem import Problem, jsonable
+from ..core import registry
+from ..core.errors import InputError, SolverError
+from ..core.validation import boolean, positive
+from ..services.output import OutputError, VTUWriter, ensure_writable
+from ..services.plotting import plot_result
+from ..services.progress import Progress
+from ..services.results import Trajectory
+from .problem import Dynamic, Problem, Refinable, jsonable, require
+from .tolerance import per_quantity, solve_to_tolerance
 
 
 class _Parser(argparse.ArgumentParser):
@@ -97,9 +100,9 @@ def _finite(obj, where="result"):
             _finite(v, where)
 
 
-def run_problem(problem, callbacks=()):
+def run_problem(problem, callbacks=(), model=None):
     """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``."""
-    result = problem.solve(callbacks=callbacks)
+    result = problem.solve(model, callbacks=callbacks)
     summary = jsonable(problem.summary(result))
     exact, reduced = (jsonable(r) for r in problem.references(result))
     record = {
@@ -111,7 +114,7 @@ def run_problem(problem, callbacks=()):
         "error": jsonable(problem.errors(summary, exact, reduced)),
         "solver": jsonable(problem.solver_summary(result)),
     }
-    if getattr(result, "accepted_dt", None) is not None:
+    if isinstance(result, Trajectory) and result.accepted_dt is not None:
         record["solver"]["accepted_dt"] = jsonable(result.accepted_dt)
         record["solver"]["rejected_steps"] = [{"t": t, "dt": dt, "reason": why} for t, dt, why in result.rejected]
     _finite(record)
@@ -137,9 +140,7 @@ def _print_human(record, out=None):
 
 def cmd_list(args):
     sections = [("problems", registry.problems), ("elements", registry.elements),
-                ("materials", registry.materials)]
-    _load_integrators()
-    sections.append(("integrators", registry.integrators))
+                ("materials", registry.materials), ("integrators", registry.integrators)]
     for title, reg in sections:
         print(f"{title}:")
         for name, obj in reg.items():
@@ -147,15 +148,9 @@ def cmd_list(args):
     return 0
 
 
-def _load_integrators():
-    from . import solvers  # noqa: F401 - registers the Newmark presets
-
-
-def run_to_tolerance(problem, tol, alpha_open, graded=False) -> dict:
-    """``--set tol=...``: choose N (and dt, and alpha where it was left open) to meet ``tol``."""
-    from .tolerance import solve_to_tolerance
-
-    out = solve_to_tolerance(problem, tol, alpha="auto" if alpha_open else None, graded=graded)
+def run_to_tolerance(problem, tol, knob_open, graded=False) -> dict:
+    """``--set tol=...``: choose N (and dt, and the accuracy knob where it was left open) to meet ``tol``."""
+    out = solve_to_tolerance(problem, tol, alpha="auto" if knob_open else None, graded=graded)
     p, result = out.problem, out.result
     summary = jsonable(out.summary)
     exact, reduced = (jsonable(r) for r in p.references(result))
@@ -164,23 +159,14 @@ def run_to_tolerance(problem, tol, alpha_open, graded=False) -> dict:
         "problem": p.name, "params": jsonable(p.params()), "result": summary, "exact": exact,
         "reduced": reduced, "error": errors,
         "tolerance": {"tol": tol, "n_points_used": out.n_points_used, "dt_used": out.dt_used,
-                      "alpha_used": out.alpha_used, "grading": getattr(p, "grading", None),
+                      "alpha_used": out.alpha_used, "grading": p.params().get("grading"),
                       "error_estimate": out.estimate,
                       "observed_order": out.observed_order, "true_error": errors or None,
                       "levels": jsonable(out.levels)},
         "solver": jsonable({**p.solver_summary(result), "wall_time_s": out.wall_time_s}),
     }
-    keys = getattr(p, "tolerance_quantities", ())
-    if alpha_open and len(keys) > 1:  # director inertia chosen for each quantity on its own
-        per = {}
-        for key in keys:
-            one = solve_to_tolerance(problem, tol, keys=(key,), alpha="auto", graded=graded)
-            ex, red = one.problem.references(one.result)
-            true = one.problem.errors(one.summary, ex, red) if ex is not None else {}
-            per[key] = {"alpha_used": one.alpha_used, "n_points_used": one.n_points_used,
-                        "dt_used": one.dt_used, "error_estimate": one.estimate[key],
-                        "true_error": true.get(key)}
-        record["tolerance"]["per_quantity"] = jsonable(per)
+    if knob_open and problem.knob is not None and len(problem.quantities) > 1:
+        record["tolerance"]["per_quantity"] = jsonable(per_quantity(problem, tol, graded=graded))
     _finite(record)
     return record
 
@@ -190,21 +176,19 @@ def cmd_run(args):
     tol = settings.pop("tol", None)
     graded = settings.pop("graded", False)
     problem = make_problem(args.problem, settings)
-    note = None
-    if "dim" not in settings and hasattr(problem, "planar_variant"):
-        problem, note = problem.planar_variant()  # model no more than the scene needs
+    model, note = None, None
+    if "dim" not in settings:
+        problem, model, note = problem.planar_variant()  # model no more than the scene needs
         if note and not (args.quiet or args.json):
             print(f"note: {note}")
     if graded is not False and tol is None:
         raise InputError("graded", graded, "graded=True together with tol=...")
     if tol is not None:
-        from .validation import boolean, positive
-
         if args.vtu or args.plot or args.out:
             raise InputError("tol", tol, "no --vtu, --plot or --out with it: run the chosen n_points and dt "
                              "(in the JSON) again to write files")
-
-        record = run_to_tolerance(problem, positive("tol", tol), alpha_open="alpha" not in settings,
+        require(problem, Refinable, "tol=")
+        record = run_to_tolerance(problem, positive("tol", tol), knob_open=problem.knob not in settings,
                                   graded=boolean("graded", graded))
         record["notes"] = [note] if note else []
         if args.json:
@@ -219,14 +203,15 @@ def cmd_run(args):
     callbacks = []
     if args.vtu or args.plot or args.out:
         ensure_writable(out)
+    dynamic = isinstance(problem, Dynamic)
     if args.vtu:
-        callbacks.append(VTUWriter(out, problem.name, every=getattr(problem, "record_every", 1),
+        callbacks.append(VTUWriter(out, problem.name, every=problem.record_every if dynamic else 1,
                                    interval=args.vtu_interval))
     if not (args.quiet or args.json) and sys.stdout.isatty():
-        callbacks.append(Progress(getattr(problem, "t_end", 1.0), enabled=True,
-                                  label=problem.name + (" t" if hasattr(problem, "t_end") else " load")))
+        callbacks.append(Progress(problem.t_end if dynamic else 1.0, enabled=True,
+                                  label=problem.name + (" t" if dynamic else " load")))
     try:
-        record, result = run_problem(problem, callbacks)
+        record, result = run_problem(problem, callbacks, model)
         record["notes"] = [note] if note else []
     finally:
         for cb in callbacks:
@@ -273,8 +258,7 @@ def cmd_paper(args):
 
 
 def cmd_bench(args):
-    from .bench import run_bench
-
+    run_bench = registry.reports.get("bench")
     sizes = tuple(10**k for k in range(2, args.max_exponent + 1))
     log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
     record = jsonable(run_bench(sizes=sizes, repeats=args.repeats, log=log))
@@ -290,8 +274,6 @@ def cmd_study(args):
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
     log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
     try:
-        if args.kind == "stability" and "integrator" not in problem.fields():
-            raise InputError("problem", args.problem, "a dynamic problem (one with an integrator) for the stability study")
         study = {"convergence": convergence, "work-precision": work_precision, "stability": stability}[args.kind]
         summary = study(problem, out, log=log)
     except OSError as exc:

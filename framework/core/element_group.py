@@ -27,7 +27,10 @@ class ElementGroup:
     -----
     Subclasses implement :meth:`internal_force`, :meth:`stiffness`, :meth:`mass`
     and :meth:`energy`, and may override :meth:`force_and_stiffness` to share work.
-    Sign convention: ``internal_force`` is the gradient of the strain energy with
+    Groups that support energy-momentum integration add :meth:`algorithmic_force`
+    and :meth:`algorithmic_tangent`. Solvers reach these methods only through the
+    :class:`~cosserat_strings.framework.core.assembly.Assembler`. Sign convention:
+    ``internal_force`` is the gradient of the strain energy with
     respect to the nodal positions, so that equilibrium reads ``f_int = f_ext`` and
     motion ``M acc + f_int = f_ext``.
     """
@@ -101,6 +104,10 @@ class ElementGroup:
         Shape (n_elems, n_nodes_e, dim). Groups that provide none cannot use that integrator."""
         raise NotImplementedError(f"{self.name or type(self).__name__} has no algorithmic force")
 
+    def algorithmic_tangent(self, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
+        """``d algorithmic_force / d x1``, shape (n_elems, n_dofs_e, n_dofs_e); need not be symmetric."""
+        raise NotImplementedError(f"{self.name or type(self).__name__} has no algorithmic tangent")
+
     def energy(self, x: np.ndarray) -> np.ndarray:
         """Strain energy per element, shape (..., n_elems) for x of shape (..., n_nodes, dim)."""
         raise NotImplementedError
@@ -124,10 +131,14 @@ class ElementGroup:
     def contact_forces(self, x, acc, f_ext_e) -> np.ndarray:
         """Forces the neighbours and supports exert on each element's nodes.
 
-        From the balance of each element: ``n = M_e acc_e + f_int_e - f_ext_e``
-        (for the string this is eqn 18), shape (n_elems, n_nodes_e, dim).
+        From the balance of each element: ``n = M_e acc_e + f_int_e - f_ext_e``,
+        shape (n_elems, n_nodes_e, dim).
         """
         return self.mass_times(acc) + self.internal_force(x) - f_ext_e
+
+    def singular_mass_note(self) -> str:
+        """Why this group's element masses may be singular, and the remedy (for error messages)."""
+        return ""
 
     def check(self, x: np.ndarray) -> list[str]:
         """Physical warnings about a converged state (empty when it is sound)."""

@@ -1,11 +1,10 @@
 """Work-precision study: error against the exact solution vs wall time, one curve per method.
 
-Generic over problems that provide ``exact()`` and ``errors()``. A problem may define
-``study_errors`` (the error keys to chart), ``study_methods()`` (label -> settings) and
-``study_refinements()`` (a list of settings such as ``{"n_points": 8, "dt": 1e-3}``);
-otherwise defaults are built from its fields. Dynamic problems (those with an
-``integrator`` field) are also integrated by scipy's ``solve_ivp`` on the same
-semi-discrete equations, refined by its tolerance.
+Generic over :class:`Studyable` problems: ``study_errors`` (the error keys to chart),
+``study_methods()`` (label -> settings) and ``study_refinements()`` (a list of settings
+such as ``{"n_points": 8, "dt": 1e-3}``). :class:`Dynamic` and :class:`Refinable`
+problems are also integrated by scipy's ``solve_ivp`` on the same semi-discrete
+equations, refined by its tolerance.
 """
 from __future__ import annotations
 
@@ -13,9 +12,10 @@ import csv
 import time
 from pathlib import Path
 
-
-from ..plotting import save_figure
+from ...services.plotting import save_figure
+from ..problem import Dynamic, Refinable
 from ..semidiscrete import solve_with_scipy
+from .convergence import study_keys
 
 SCIPY_METHODS = ("RK45", "DOP853", "Radau")
 
@@ -32,18 +32,6 @@ def _timed(fn, min_time=0.3, repeats=3):
     return best, out
 
 
-def _methods(problem):
-    if hasattr(problem, "study_methods"):
-        return problem.study_methods()
-    return {f"alpha={a:g}": {"alpha": a} for a in (0.0, 1.0, 2.0, 3.0)}
-
-
-def _refinements(problem):
-    if hasattr(problem, "study_refinements"):
-        return problem.study_refinements()
-    return [{"n_points": n} for n in (2, 4, 8, 16, 32, 64)]
-
-
 def _pareto(points):
     """Indices of the runs no other run beats in both cost and error."""
     order = sorted(range(len(points)), key=lambda i: points[i][0])
@@ -58,36 +46,34 @@ def _pareto(points):
 def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e-8, 1e-10)) -> dict:
     """Run the sweep, write ``work_precision.csv`` and ``work_precision.png``; returns a summary."""
     out_dir = Path(out_dir)
-    keys = list(getattr(problem, "study_errors", ()))
+    keys = study_keys(problem)
     runs = []
-    exact_cache = {}
 
     def errors_of(p, result):
-        key = (p.n_points, getattr(p, "dt", None), getattr(p, "t_end", None))
-        ex = exact_cache.get(key) or exact_cache.setdefault(key, p.exact())
-        return p.errors(p.summary(result), ex, None)
+        return p.errors(p.summary(result), p.references(result)[0], None)
 
-    for label, settings in _methods(problem).items():
-        for ref in _refinements(problem):
+    methods = problem.study_methods()
+    refinements = problem.study_refinements()
+    for label, settings in methods.items():
+        for ref in refinements:
             p = problem.with_settings(**{**settings, **ref})
             wall, result = _timed(p.solve)
             err = errors_of(p, result)
-            keys = keys or [k for k in err if "drift" not in k and "reduced" not in k]
             runs.append({"method": label, **ref, "wall_time_s": wall, **{k: err[k] for k in keys}})
             log(f"  {label:<34s} " + " ".join(f"{k}={v:g}" for k, v in ref.items())
                 + f"  {wall:8.4f} s  " + " ".join(f"{k} {err[k]:.2e}" for k in keys))
-    if "integrator" in problem.fields():
-        ns = sorted({r["n_points"] for r in _refinements(problem)})
-        alphas = sorted({s.get("alpha", problem.alpha) for s in _methods(problem).values()})
+    if isinstance(problem, Dynamic) and isinstance(problem, Refinable) and problem.knob is not None:
+        ns = sorted({r["n_points"] for r in refinements if "n_points" in r})
+        knobs = sorted({s.get(problem.knob, problem.knob_value()) for s in methods.values()})
         for method in SCIPY_METHODS:
-            for alpha in alphas:
+            for knob in knobs:
                 for n in ns[-2:]:
                     for tol in scipy_tolerances[: (2 if method == "Radau" else None)]:
-                        p = problem.with_settings(alpha=alpha, n_points=n)
+                        p = problem.with_knob(knob).refined(n)
                         wall, result = _timed(lambda p=p, tol=tol: solve_with_scipy(
                             p.build(), p.t_end, method, rtol=tol, atol=tol * 1e-2, t_eval=p.record_times()))
                         err = errors_of(p, result)
-                        label = f"solve_ivp-{method}, alpha={alpha:g}"
+                        label = f"solve_ivp-{method}, {problem.knob}={knob:g}"
                         runs.append({"method": label, "n_points": n, "rtol": tol, "wall_time_s": wall,
                                      **{k: err[k] for k in keys}})
                         log(f"  {label:<34s} n_points={n} rtol={tol:g}  {wall:8.4f} s  "

@@ -1,8 +1,8 @@
 """Convergence study: error against the exact solution as N doubles, with observed orders.
 
-Generic over problems with ``n_points``, ``exact()`` and ``errors()``; the error keys are the
-problem's ``study_errors`` (all of ``errors()`` otherwise) and the methods its
-``study_methods()`` (alpha values by default). Dynamic problems run at a fixed small step.
+Generic over :class:`Studyable` and :class:`Refinable` problems: the error keys are the
+problem's ``study_errors`` and the methods its ``study_methods()``. Methods whose step
+is tied to N (explicit integrators) are left out: the spatial study runs implicit steps.
 """
 from __future__ import annotations
 
@@ -11,25 +11,38 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plotting import Curve, Panel, save_panels
+from ...core.errors import InputError
+from ...services.plotting import Curve, Panel, save_panels
+from ...solvers import integrator_class
+from ..problem import Dynamic, Refinable, Studyable, require
+
+
+def study_keys(problem) -> list:
+    """The error keys a study charts; refused (status 2) when the problem names none."""
+    require(problem, Studyable, "a study")
+    if not problem.study_errors:
+        raise InputError("problem", problem.name, "study_errors naming the keys of errors() to chart")
+    return list(problem.study_errors)
+
+
+def _explicit(problem) -> bool:
+    return isinstance(problem, Dynamic) and integrator_class(problem.integrator)[0].explicit
 
 
 def convergence(problem, out_dir, log=print, sizes=(4, 8, 16, 32, 64)) -> dict:
     out_dir = Path(out_dir)
-    methods = problem.study_methods() if hasattr(problem, "study_methods") else {
-        f"alpha={a:g}": {"alpha": a} for a in (0.0, 1.0, 2.0, 3.0)}
-    keys = list(getattr(problem, "study_errors", ()))
+    require(problem, Refinable, "the convergence study")
+    keys = study_keys(problem)
+    methods = problem.study_methods()
     rows, orders = [], {}
     for label, settings in methods.items():
-        settings = {k: v for k, v in settings.items() if k in problem.fields()}
         for n in sizes:
-            p = problem.with_settings(**settings, n_points=n)
-            if "integrator" in p.fields() and p.integrator == "central-difference":
+            p = problem.with_settings(**settings).refined(n)
+            if _explicit(p):
                 continue  # its step is tied to N; the spatial study uses implicit steps
             result = p.solve()
             exact, reduced = p.references(result)
             err = p.errors(p.summary(result), exact, reduced)
-            keys = keys or [k for k in err if "drift" not in k and "reduced" not in k]
             rows.append({"method": label, "n_points": n, **{k: err[k] for k in keys}})
             log(f"  {label:<30s} N={n:<5d} " + " ".join(f"{k} {err[k]:.3e}" for k in keys))
     for label in methods:

@@ -20,14 +20,17 @@ class Counters:
     n_regularized: int = 0    # singular tangents regularised
 
     def absorb(self, res) -> None:
-        """Add the counts of one :class:`~framework.solvers.newton.NewtonResult`."""
+        """Add the counts of one :class:`~cosserat_strings.framework.solvers.newton.NewtonResult`."""
         self.n_fev += res.n_fev
         self.n_jev += res.n_jev
         self.n_factor += res.n_factor
-        self.n_solve += res.n_factor
+        self.n_solve += res.n_solve
         self.newton_iterations += res.iterations
         self.n_backtracks += res.n_backtracks
         self.n_regularized += res.n_regularized
+
+    def __add__(self, other: "Counters") -> "Counters":
+        return Counters(**{k: v + w for (k, v), w in zip(self.asdict().items(), other.asdict().values())})
 
     def asdict(self) -> dict:
         return attrs.asdict(self)
@@ -39,7 +42,7 @@ class State:
 
     x: np.ndarray
     v: np.ndarray
-    a: np.ndarray
+    acc: np.ndarray
     step: int
     load_factor: float = 1.0
     newton_iterations: int = 0  # so far, all steps together
@@ -85,7 +88,7 @@ class Trajectory:
     t: np.ndarray = attrs.field(repr=False)                # (n_rec,)
     x: np.ndarray = attrs.field(repr=False)                # (n_rec, n_nodes, dim)
     v: np.ndarray = attrs.field(repr=False)                # (n_rec, n_nodes, dim)
-    a: np.ndarray = attrs.field(repr=False)                # (n_rec, n_nodes, dim)
+    acc: np.ndarray = attrs.field(repr=False)              # (n_rec, n_nodes, dim)
     strain_energy: np.ndarray = attrs.field(repr=False)    # (n_rec,)
     kinetic_energy: np.ndarray = attrs.field(repr=False)   # (n_rec,)
     linear_momentum: np.ndarray = attrs.field(repr=False)  # (n_rec, dim)
@@ -104,14 +107,12 @@ class Trajectory:
         return self.x - self.model.X
 
 
-def trajectory_from_states(model, t, x, v, a, *, scheme: str, dt: float, counters=None,
-                           wall_time_s: float = 0.0) -> Trajectory:
-    """A :class:`Trajectory` from recorded states computed elsewhere (e.g. by scipy),
-    with its energies and momenta evaluated by the same assembler as every other run."""
-    from .assembly import Assembler
-
-    diag = Assembler(model).diagnostics(x, v)
-    return Trajectory(model=model, scheme=scheme, dt=dt, t=np.asarray(t), x=x, v=v, a=a,
+def trajectory_from_states(model, t, x, v, acc, *, scheme: str, dt: float, counters=None,
+                           wall_time_s: float = 0.0, **extra) -> Trajectory:
+    """A :class:`Trajectory` from recorded states (shapes (n_rec, n_nodes, dim)), with its
+    energies and momenta evaluated by the model's own assembler, all records at once."""
+    diag = model.assembler().diagnostics(x, v)
+    return Trajectory(model=model, scheme=scheme, dt=dt, t=np.asarray(t), x=x, v=v, acc=acc,
                       strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
                       linear_momentum=diag["linear_momentum"], angular_momentum=diag["angular_momentum"],
-                      counters=counters or Counters(), wall_time_s=wall_time_s)
+                      counters=counters or Counters(), wall_time_s=wall_time_s, **extra)

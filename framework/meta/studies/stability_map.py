@@ -1,13 +1,14 @@
 """Stability study: the largest stable step of each integrator, and energy drift against dt.
 
-For a dynamic problem (fields ``integrator``, ``alpha``, ``dt``, ``t_end``):
+For a :class:`Dynamic`, :class:`Studyable` problem:
 
-1. for each integrator and alpha, the largest ``dt`` that stays stable over the run,
+1. for each registered integrator and each of the problem's ``stability_variants()``
+   (director inertia values for strings), the largest ``dt`` that stays stable over the run,
    found by bisection in ``log dt`` (stable: the run finishes and the total energy never
    exceeds its initial value by 10 %), against ``dt_crit = 2 / omega_max`` from the dense
    eigenproblem of the initial state and from the element bound;
-2. for a large-amplitude version of the problem, the maximum relative energy drift
-   against ``dt`` per integrator, failures marked.
+2. for the problem's ``large_amplitude(level)`` variants, the maximum relative energy
+   drift against ``dt`` per implicit integrator, failures marked.
 """
 from __future__ import annotations
 
@@ -18,21 +19,28 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from ..assembly import Assembler
-from ..errors import SolverError
-from ..plotting import Curve, Panel, save_panels
-from ..stability import critical_time_step
+from ...core import registry
+from ...core.errors import SolverError
+from ...services.plotting import Curve, Panel, save_panels
+from ...solvers import critical_time_step
+from ..problem import Dynamic, require
+from .convergence import study_keys
 
-INTEGRATORS = ("central-difference", "linear-acceleration", "average-acceleration", "hht-alpha:-0.05",
-               "hht-alpha:-0.1", "hht-alpha:-0.3", "energy-momentum")
-ALPHAS = (0.5, 1.0, 2.0, 3.0)
+
+def integrator_specs() -> list:
+    """Every registered integrator, those with an argument at each of their ``study_arguments``."""
+    specs = []
+    for name, cls in registry.integrators.items():
+        args = cls.study_arguments if cls.argument else ()
+        specs += [f"{name}:{a:g}" for a in args] if args else [name]
+    return specs
 
 
 def exact_critical_step(model) -> float:
     """2 / omega_max from the dense generalised eigenproblem at the initial state."""
-    asm = Assembler(model, storage="dense")
-    K = asm.as_matrix(asm.internal_force_and_stiffness(model.x0)[1]).copy()
-    M = asm.as_matrix(asm.mass())
+    asm = model.assembler()
+    K = asm.csr(asm.internal_force_and_stiffness(model.x0).stiffness).toarray()
+    M = asm.csr(asm.mass()).toarray()
     return 2.0 / math.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True).max())
 
 
@@ -66,39 +74,47 @@ def largest_stable_step(problem, lo, hi, iterations=10):
 
 def stability(problem, out_dir, log=print, t_end=10.0, amplitudes=(2.0, 3.0)) -> dict:
     out_dir = Path(out_dir)
+    require(problem, Dynamic, "the stability study")
+    study_keys(problem)
     base = problem.with_settings(t_end=t_end, record_every=10**6, force=True)
+    variants = base.stability_variants()
+    specs = integrator_specs()
     rows = []
-    for alpha in ALPHAS:
-        p_alpha = base.with_settings(alpha=alpha)
-        model = p_alpha.build()
+    for label, settings in variants.items():
+        p_var = base.with_settings(**settings)
+        model = p_var.build()
         crit, bound = exact_critical_step(model), critical_time_step(model)
-        for integ in INTEGRATORS:
-            p = p_alpha.with_settings(integrator=integ)
+        for integ in specs:
+            p = p_var.with_settings(integrator=integ)
             dt_max, capped = largest_stable_step(p, 0.25 * crit, min(t_end / 4.0, 200.0 * crit))
-            rows.append({"integrator": integ, "alpha": alpha, "dt_crit": crit, "dt_crit_bound": bound,
+            rows.append({"integrator": integ, "variant": label, "dt_crit": crit, "dt_crit_bound": bound,
                          "dt_max": dt_max, "ratio": dt_max / crit, "capped": capped})
-            log(f"  alpha={alpha:<4g} {integ:<22s} dt_max/dt_crit = {dt_max / crit:8.3f}"
+            log(f"  {label:<10s} {integ:<22s} dt_max/dt_crit = {dt_max / crit:8.3f}"
                 + ("  (stable up to the largest step tried)" if capped else ""))
     with open(out_dir / "stability_map.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    curves = [Curve(list(ALPHAS), [r["ratio"] for r in rows if r["integrator"] == integ], integ, "o-")
-              for integ in INTEGRATORS]
-    curves.append(Curve(list(ALPHAS), [1.0] * len(ALPHAS), "dt_crit = 2/omega_max", "k--"))
-    curves.append(Curve(list(ALPHAS), [math.sqrt(3.0)] * len(ALPHAS),
+    positions = list(range(len(variants)))
+    curves = [Curve(positions, [r["ratio"] for r in rows if r["integrator"] == integ], integ, "o-")
+              for integ in specs]
+    curves.append(Curve(positions, [1.0] * len(positions), "dt_crit = 2/omega_max", "k--"))
+    curves.append(Curve(positions, [math.sqrt(3.0)] * len(positions),
                         "linear acceleration theory: sqrt(12)/omega_max", "k:"))
     drift_rows = []
     dts = np.geomspace(3e-3, 0.2, 8)
     panels_drift = []
+    implicit = [s for s in specs if not registry.integrators.get(s.split(":")[0]).explicit]
     for amp in amplitudes:
-        p_amp = base.with_settings(stretch0=amp, spin0=2.0 * amp / 2.0, alpha=1.0)
+        p_amp = base.large_amplitude(amp)
+        if p_amp is None:
+            continue
         dcurves = []
-        for integ in ("average-acceleration", "hht-alpha:-0.1", "hht-alpha:-0.3", "energy-momentum"):
+        for integ in implicit:
             xs, ys, fails = [], [], []
             for dt in dts:
                 ok, drift, reason = run_is_stable(p_amp.with_settings(integrator=integ, dt=float(dt)), growth=1e9)
-                drift_rows.append({"stretch0": amp, "integrator": integ, "dt": float(dt),
+                drift_rows.append({"level": amp, "integrator": integ, "dt": float(dt),
                                    "max_rel_energy_drift": drift if ok else None, "failed": "" if ok else reason})
                 (xs if ok else fails).append(float(dt))
                 if ok:
@@ -107,20 +123,22 @@ def stability(problem, out_dir, log=print, t_end=10.0, amplitudes=(2.0, 3.0)) ->
             if fails:
                 dcurves.append(Curve(fails, [1.0] * len(fails), None, "x", {"color": "k"}))
             first = drift_rows[-len(dts)]["max_rel_energy_drift"]
-            log(f"  stretch0={amp:g} {integ:<22s} drift at dt={dts[0]:.0e}: "
+            log(f"  level={amp:g} {integ:<22s} drift at dt={dts[0]:.0e}: "
                 + (f"{first:.2e}" if first is not None else "failed")
                 + (f"; fails for dt >= {min(fails):.3g}" if fails else "")
                 + (f"; largest drift {max(ys):.2e} at dt {xs[int(np.argmax(ys))]:.3g}" if ys else ""))
         panels_drift.append(Panel(dcurves, "dt", "max_t |E - E0| / E0 (x: failed run)",
-                                  f"energy drift, stretch0={amp:g}", "log", "log"))
-    with open(out_dir / "energy_drift.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(drift_rows[0]))
-        w.writeheader()
-        w.writerows(drift_rows)
-    save_panels(out_dir / "stability_map.png", [Panel(curves, "alpha (director inertia)", "dt_max / dt_crit",
-                                                      f"{problem.name}: largest stable step", "linear", "log")],
-                width=7.5, height=5.5)
-    save_panels(out_dir / "energy_drift.png", panels_drift)
-    return {"stability_map": rows, "energy_drift": drift_rows,
-            "csv": [str(out_dir / "stability_map.csv"), str(out_dir / "energy_drift.csv")],
-            "figure": [str(out_dir / "stability_map.png"), str(out_dir / "energy_drift.png")]}
+                                  f"energy drift, large amplitude {amp:g}", "log", "log"))
+    csvs, figures = [str(out_dir / "stability_map.csv")], [str(out_dir / "stability_map.png")]
+    if drift_rows:
+        with open(out_dir / "energy_drift.csv", "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(drift_rows[0]))
+            w.writeheader()
+            w.writerows(drift_rows)
+        save_panels(out_dir / "energy_drift.png", panels_drift)
+        csvs.append(str(out_dir / "energy_drift.csv"))
+        figures.append(str(out_dir / "energy_drift.png"))
+    save_panels(out_dir / "stability_map.png", [Panel(curves, "variant: " + ", ".join(
+        f"{i} = {lab}" for i, lab in enumerate(variants)), "dt_max / dt_crit",
+        f"{problem.name}: largest stable step", "linear", "log")], width=7.5, height=5.5)
+    return {"stability_map": rows, "energy_drift": drift_rows, "csv": csvs, "figure": figures}

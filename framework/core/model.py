@@ -3,11 +3,16 @@
 Declare everything, then the constructor finalizes once: groups are bound to the
 reference nodes, the constrained and free degrees of freedom are numbered, and
 the initial state is checked. Degree of freedom ``node * dim + component``.
+The model owns its assembled system: :meth:`Model.assembler` builds the scatter
+indices once and every solver, callback and post-processor reuses them.
 """
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
+from .assembly import Assembler
 from .constraints import Constraint
 from .element_group import ElementGroup
 from .errors import InputError
@@ -19,7 +24,7 @@ _NO_DOFS = (np.zeros(0), np.zeros(0), np.zeros(0))
 
 
 class Model:
-    """A discretised string (or net) ready for the assembler.
+    """A discretised structure (element groups over shared nodes) ready for the assembler.
 
     Parameters
     ----------
@@ -33,7 +38,10 @@ class Model:
     v0 : array_like, shape (n_nodes, dim), optional
         Initial velocities (default zero).
     xi : array_like, shape (n_nodes,), optional
-        Material coordinate of each node, for plots and output (default: arc length of ``X``).
+        Material coordinate of each node: the arc length of the natural (stress-free)
+        length from the first node, for plots and output. Give it whenever the
+        reference positions ``X`` are not stress-free (a line longer than its span,
+        say); the default is the arc length of ``X``.
     """
 
     def __init__(self, X, groups, constraints=(), loads=(), x0=None, v0=None, xi=None):
@@ -70,6 +78,29 @@ class Model:
         if xi is None:
             xi = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
         self.xi = finite_array("xi", xi, shape=(self.n_nodes,))
+        self._assemblers: dict = {}
+
+    def assembler(self, storage: str | None = None) -> Assembler:
+        """The assembled system of this model, built once per storage and cached.
+
+        ``storage`` (``"dense"``, ``"banded"``, ``"sparse"``) defaults to the choice the
+        sparsity pattern suggests; see :class:`~cosserat_strings.framework.core.assembly.Assembler`.
+        """
+        if storage not in self._assemblers:
+            asm = Assembler(self, storage)
+            self._assemblers[storage] = asm
+            self._assemblers.setdefault(asm.storage, asm)
+        return self._assemblers[storage]
+
+    def with_state(self, x0=None, v0=None) -> "Model":
+        """The same model (groups, constraints, loads and assembled system shared) started
+        from other initial positions and velocities."""
+        other = copy.copy(self)
+        if x0 is not None:
+            other.x0 = finite_array("x0", x0, shape=self.X.shape)
+        if v0 is not None:
+            other.v0 = finite_array("v0", v0, shape=self.X.shape)
+        return other
 
     def _number_dofs(self):
         parts = [np.asarray(c.dofs(self), dtype=np.intp) for c in self.constraints]

@@ -2,9 +2,10 @@
 
 Built-ins and third-party packages declare what they provide as entry points in
 their ``pyproject.toml`` (groups ``cosserat.problems``, ``cosserat.elements``,
-``cosserat.materials``, ``cosserat.reports``); code may also call
-:meth:`Registry.register` directly. The framework imports nothing from the
-packages above it: it finds them here.
+``cosserat.materials``, ``cosserat.integrators``, ``cosserat.reports``); classes
+with a ``name`` also register themselves when they are defined (element groups,
+integrators, problems), and code may call :meth:`Registry.register` directly. The
+framework imports nothing from the packages above it: it finds them here.
 """
 from __future__ import annotations
 
@@ -64,4 +65,4 @@ problems = Registry("problem", "cosserat.problems")
 elements = Registry("element", "cosserat.elements")
 materials = Registry("material", "cosserat.materials")
 reports = Registry("report", "cosserat.reports")
-integrators = Registry("integrator")  # filled by framework.solvers
+integrators = Registry("integrator", "cosserat.integrators")

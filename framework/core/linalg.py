@@ -5,9 +5,7 @@ storage); or a scipy sparse matrix. :func:`factorize` picks the solver that fits
 """
 from __future__ import annotations
 
-
 import numpy as np
-import scipy.linalg
 import scipy.linalg.lapack as lapack
 import scipy.sparse
 import scipy.sparse.linalg
@@ -80,7 +78,7 @@ class Factorization:
         elif scipy.sparse.issparse(A) and n > DENSE_MAX:
             self._sparse(A)
         else:
-            self._dense(A.toarray() if scipy.sparse.issparse(A) or isinstance(A, BandedMatrix) else np.asarray(A))
+            self._dense(A.toarray() if scipy.sparse.issparse(A) else np.asarray(A))
 
     def _dense(self, dense):
         self.kind = "dense-lu"

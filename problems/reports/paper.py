@@ -14,11 +14,10 @@ from pathlib import Path
 import attrs
 import numpy as np
 
-from framework import Newmark
-from framework.plotting import Curve, Panel, save_panels
-
-from .rotating_circle import RotatingCircle, f_factor, h_factor
-from .rotating_straight import RotatingStraight, exact_by_quadrature
+from ...framework import AverageAcceleration
+from ...framework.services.plotting import Curve, Panel, save_panels
+from ..rotating_circle import RotatingCircle, f_factor, h_factor
+from ..rotating_straight import RotatingStraight, exact_by_quadrature
 
 
 def _rel(value, ref):
@@ -74,9 +73,9 @@ def _ring_initial_factors(N, alpha):
     """f and h measured from the generic 3-D ring at t = 0 (consistent acceleration, eqn 18)."""
     p = RotatingCircle(n_points=N, alpha=alpha, spin0=0.0, stretch0=1.5, stretch_rate0=0.0)
     model = p.build()
-    solver = Newmark(model, dt=p.time_step(), t_end=p.t_end)
+    solver = AverageAcceleration(model, dt=p.time_step(model), t_end=p.t_end)
     solver.start()
-    x, acc = solver.x, solver.a
+    x, acc = solver.x, solver.acc
     D, beta = p.length / N, 2 * math.pi / N
     radial = float(acc[0] @ x[0] / np.linalg.norm(x[0]))
     a_ddot = radial * 2 * math.sin(beta / 2) / D

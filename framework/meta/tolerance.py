@@ -3,11 +3,15 @@
 The error of each quantity of interest is *estimated*, never taken from an exact solution:
 Richardson extrapolation between successive refinements, with the order observed from
 the last three levels; an answer is accepted only once the differences shrink steadily at
-a plausible order, so a chance agreement of two coarse levels cannot pass for convergence. Static problems double N;
-dynamic problems first halve dt until the time error is below a quarter of the
-tolerance, then double N. Where the problem leaves
-``alpha`` open, the candidates it lists are compared on the first levels and the one with
-the smallest estimated error is kept (director inertia is an accuracy knob).
+a plausible order, so a chance agreement of two coarse levels cannot pass for convergence.
+Static problems double N; dynamic problems first halve dt until the time error is below
+a quarter of the tolerance, then double N. Where the problem leaves its accuracy knob
+open (director inertia ``alpha`` for strings), the values it lists are compared on the
+first levels and the one with the smallest estimated error is kept.
+
+A problem takes part by declaring the :class:`~cosserat_strings.framework.meta.problem.Refinable`
+capability (and :class:`~cosserat_strings.framework.meta.problem.Dynamic` to refine dt,
+:class:`~cosserat_strings.framework.meta.problem.Graded` for graded meshes).
 """
 from __future__ import annotations
 
@@ -17,8 +21,9 @@ import time
 import attrs
 import numpy as np
 
-from .errors import ConvergenceError, InputError
-from .validation import positive
+from ..core.errors import ConvergenceError, InputError
+from ..core.validation import positive
+from .problem import Dynamic, Graded, Refinable, require
 
 
 @attrs.frozen
@@ -31,7 +36,7 @@ class ToleranceResult:
     estimate: dict
     observed_order: dict
     levels: list = attrs.field(repr=False)
-    alpha_used: float
+    alpha_used: float | None
     wall_time_s: float
 
 
@@ -64,11 +69,6 @@ def _estimates(values, nominal_order, ratio=2.0):
     return est, orders, asymptotic
 
 
-def _nominal(problem):
-    """The order in N the problem's theory predicts (``nominal_order()``; 2 by default)."""
-    return float(problem.nominal_order()) if hasattr(problem, "nominal_order") else 2.0
-
-
 def grading_from_indicator(problem, n_probe=16) -> float:
     """The grading of a problem's mesh family from its refinement indicator.
 
@@ -78,7 +78,7 @@ def grading_from_indicator(problem, n_probe=16) -> float:
     last and the first interior elements (0 for a flat indicator; at most 8). Doubling N on
     that family nests the meshes, so Richardson applies unchanged.
     """
-    probe = problem.with_settings(n_points=n_probe, mesh=None, grading=0.0)
+    probe = problem.with_grading(0.0).refined(n_probe)
     ind = probe.indicator(probe.solve())
     return float(np.clip(math.log(max(ind[-2], 1e-300) / max(ind[1], 1e-300)), 0.0, 8.0))
 
@@ -87,36 +87,32 @@ def _static_levels(problem, keys, tol, n0, max_points, log, graded=False):
     """Double N until the Richardson estimate <= tol (on graded meshes, if asked)."""
     levels, values = [], []
     if graded:
-        problem = problem.with_settings(grading=grading_from_indicator(problem))
-        log(f"  grading from the indicator: {problem.grading:.3g}")
-
-    def at(n):
-        return problem.with_settings(n_points=n)
-
-    p = at(n0)
+        grading = grading_from_indicator(problem)
+        problem = problem.with_grading(grading)
+        log(f"  grading from the indicator: {grading:.3g}")
+    p = problem.refined(n0)
     while True:
         start = time.perf_counter()
         result = p.solve()
         summary = p.summary(result)
         values.append(_values(summary, keys))
-        levels.append({"n_points": p.n_points, "wall_time_s": time.perf_counter() - start})
+        levels.append({"n_points": p.size(), "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders, asymptotic = _estimates(values, _nominal(problem))
+            est, orders, asymptotic = _estimates(values, problem.nominal_order())
             levels[-1]["estimate"] = max(est.values())
-            log(f"  N={p.n_points:<6d} estimated error {max(est.values()):.2e}")
+            log(f"  N={p.size():<6d} estimated error {max(est.values()):.2e}")
             if len(values) >= 3 and asymptotic and max(est.values()) <= tol:
                 return p, result, summary, est, orders, levels
-        if p.n_points * 2 > max_points:
+        if p.size() * 2 > max_points:
             raise ConvergenceError(f"tolerance {tol:g} not met with up to {max_points} points")
-        p = at(p.n_points * 2)
+        p = problem.refined(p.size() * 2)
 
 
 def _time_converged(problem, keys, tol, log):
     """Halve dt at fixed N until the time error estimate (order 2) is below tol."""
     values, dt = [], problem.t_end / 100.0
     while True:
-        record = max(1, round((problem.t_end / 50.0) / dt))
-        p = problem.with_settings(dt=dt, record_every=record)
+        p = problem.with_step(dt, records=50)
         result = p.solve()
         summary = p.summary(result)
         values.append(_values(summary, keys))
@@ -134,15 +130,15 @@ def _dynamic_levels(problem, keys, tol, n0, max_points, log):
     n = n0
     while True:
         start = time.perf_counter()
-        p, result, summary, time_est = _time_converged(problem.with_settings(n_points=n), keys, tol / 4.0, log)
+        p, result, summary, time_est = _time_converged(problem.refined(n), keys, tol / 4.0, log)
         values.append(_values(summary, keys))
-        levels.append({"n_points": n, "dt": p.dt, "time_estimate": time_est,
+        levels.append({"n_points": n, "dt": p.time_step(), "time_estimate": time_est,
                        "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders, asymptotic = _estimates(values, _nominal(problem))
+            est, orders, asymptotic = _estimates(values, problem.nominal_order())
             total = {k: v + time_est for k, v in est.items()}
             levels[-1]["estimate"] = max(total.values())
-            log(f"  N={n:<5d} dt={p.dt:.3g}  estimated error {max(total.values()):.2e}")
+            log(f"  N={n:<5d} dt={p.time_step():.3g}  estimated error {max(total.values()):.2e}")
             if len(values) >= 3 and asymptotic and max(total.values()) <= tol:
                 return p, result, summary, total, orders, levels
         if n * 2 > max_points:
@@ -156,46 +152,61 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
 
     Parameters
     ----------
-    problem : Problem
-        Any problem with ``n_points`` (and, if dynamic, ``dt`` and ``t_end``).
+    problem : Refinable problem
+        Dynamic problems (:class:`Dynamic`) have their time step refined too.
     tol : float
-        Target relative error of every quantity (``problem.tolerance_quantities``).
+        Target relative error of every quantity (``problem.quantities``, or ``keys``).
     alpha : "auto" or float or None
-        "auto": choose among ``problem.tolerance_alphas``; a number fixes it; None keeps
-        the problem's own.
+        The accuracy knob: "auto" chooses among ``problem.knob_values``; a number fixes it;
+        None keeps the problem's own.
     graded : bool
-        Static problems with ``indicator`` and ``grading``: refine on a graded mesh family whose
-        grading comes from the indicator (see :func:`grading_from_indicator`).
+        Refine on the problem's graded mesh family (:class:`Graded`), its grading taken
+        from the indicator (see :func:`grading_from_indicator`).
     """
     tol = positive("tol", tol)
-    keys = tuple(keys or getattr(problem, "tolerance_quantities", ()))
-    if not keys or "n_points" not in problem.fields():
-        raise InputError("tol", tol, "a problem with n_points and tolerance_quantities")
+    require(problem, Refinable, "tol=")
+    keys = tuple(keys or problem.quantities)
+    if not keys:
+        raise InputError("tol", tol, f"a problem with quantities of interest ({problem.name} lists none)")
+    if graded:
+        require(problem, Graded, "graded=True")
     start = time.perf_counter()
-    dynamic = "integrator" in problem.fields()
+    dynamic = isinstance(problem, Dynamic)
+    if dynamic:
+        require(problem, Dynamic, "tol=")
     n0 = n0 or (4 if dynamic else 2)
-    candidates = getattr(problem, "tolerance_alphas", ()) if alpha == "auto" else ()
+    candidates = problem.knob_values if alpha == "auto" and problem.knob is not None else ()
     if alpha not in ("auto", None):
-        problem = problem.with_settings(alpha=float(alpha))
+        problem = problem.with_knob(float(alpha))
     if len(candidates) > 1:
         scores = {}
         for a in candidates:  # compare on two cheap levels (a time-converged pair for dynamics)
-            q = problem.with_settings(alpha=a)
+            q = problem.with_knob(a)
             if dynamic:
-                q = q.with_settings(dt=q.t_end / 200.0, record_every=4)
-            vals = [_values(q.with_settings(n_points=n).summary(q.with_settings(n_points=n).solve()), keys)
-                    for n in (2 * n0, 4 * n0)]
+                q = q.with_step(q.t_end / 200.0, records=50)
+            vals = [_values(q.refined(n).summary(q.refined(n).solve()), keys) for n in (2 * n0, 4 * n0)]
             scores[a] = max(_relative(vals[1][k], vals[0][k]) for k in keys)
         best = min(scores, key=scores.get)
-        log(f"  alpha candidates {scores} -> alpha = {best:g}")
-        problem = problem.with_settings(alpha=best)
+        log(f"  {problem.knob} candidates {scores} -> {problem.knob} = {best:g}")
+        problem = problem.with_knob(best)
     if dynamic:
         p, result, summary, est, orders, levels = _dynamic_levels(problem, keys, tol, n0, max_points, log)
     else:
-        if graded and not (hasattr(problem, "indicator") and "grading" in problem.fields()):
-            raise InputError("graded", True, f"a problem with an indicator and a grading ({problem.name} has none)")
         p, result, summary, est, orders, levels = _static_levels(problem, keys, tol, n0, max_points, log,
                                                                  graded=graded)
-    return ToleranceResult(problem=p, result=result, summary=summary, n_points_used=p.n_points,
-                           dt_used=getattr(p, "dt", None), estimate=est, observed_order=orders, levels=levels,
-                           alpha_used=float(p.alpha), wall_time_s=time.perf_counter() - start)
+    return ToleranceResult(problem=p, result=result, summary=summary, n_points_used=p.size(),
+                           dt_used=p.time_step() if dynamic else None, estimate=est, observed_order=orders,
+                           levels=levels, alpha_used=p.knob_value(), wall_time_s=time.perf_counter() - start)
+
+
+def per_quantity(problem, tol, *, graded=False) -> dict:
+    """The knob chosen for each quantity of interest on its own (``tolerance.per_quantity``):
+    for each, the knob value, N and dt used, the estimate and, where ``exact()`` exists, the true error."""
+    out = {}
+    for key in problem.quantities:
+        one = solve_to_tolerance(problem, tol, keys=(key,), alpha="auto", graded=graded)
+        ex, red = one.problem.references(one.result)
+        true = one.problem.errors(one.summary, ex, red) if ex is not None else {}
+        out[key] = {"alpha_used": one.alpha_used, "n_points_used": one.n_points_used, "dt_used": one.dt_used,
+                    "error_estimate": one.estimate[key], "true_error": true.get(key)}
+    return out

@@ -1,7 +1,9 @@
-"""The material protocol: a dimensionless law ``g*(a)`` in the stretch ``a``.
+"""The material contract: a dimensionless law ``g*(a)`` in the stretch ``a``.
 
-An element multiplies it by its stiffness ``P`` to get the tension, ``T = P g*(a)``
-(eqn A9). A material never sees nodes; it works elementwise on arrays of stretch.
+A string element multiplies it by its stiffness ``P`` to get the tension,
+``T = P g*(a)`` (eqn A9). A material never sees nodes; it works elementwise on arrays
+of stretch. Subclasses with a ``name`` are found through the ``cosserat.materials``
+entry-point group.
 """
 from __future__ import annotations
 

@@ -6,6 +6,8 @@ with one ``bincount`` per group. There is no Python loop over elements or nodes.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.sparse
 
@@ -13,8 +15,18 @@ from . import linalg
 from .loads import Load
 
 
+class Assembled(NamedTuple):
+    """Internal force and tangent from one evaluation, with the scale of the force's round-off."""
+
+    force: np.ndarray        #: ``f_int``, shape (n_dofs,)
+    stiffness: np.ndarray    #: free-dof ``K`` as flat ``data`` (size,): a buffer, overwritten by the next call
+    force_scale: float       #: the largest element force before assembly
+
+
 class Assembler:
-    """Assembles a :class:`~framework.model.Model`.
+    """Assembles a :class:`~cosserat_strings.framework.core.model.Model`; get it from
+    :meth:`Model.assembler <cosserat_strings.framework.core.model.Model.assembler>`,
+    which builds it once.
 
     Vectors are full (``n_dofs``, constrained dofs included) so that reactions and
     contact forces can be read off. Matrices are over the free dofs only, as flat
@@ -81,9 +93,9 @@ class Assembler:
         self._key = None
         self._mass_data = None
         self._work = {}
-        self.element_force_scale = 0.0
-        self.symmetric = (all(getattr(g, "symmetric", False) for g in model.groups)
-                          and all(getattr(ld, "symmetric_tangent", False) for ld in model.loads))
+        self._mass_norm = None
+        self.symmetric = (all(g.symmetric for g in model.groups)
+                          and all(ld.symmetric_tangent for ld in model.loads))
 
     def _flat_index(self, red, index_type):
         n = self.model.n_free
@@ -160,22 +172,27 @@ class Assembler:
                                np.empty((g.n_elems, g.n_dofs_e, g.n_dofs_e)))
         return self._work[key]
 
-    def internal_force_and_stiffness(self, x):
-        """``f_int`` (n_dofs,) and the free-dof stiffness ``K`` as flat ``data`` (size,).
+    def internal_force_and_stiffness(self, x) -> Assembled:
+        """``f_int`` (n_dofs,), the free-dof stiffness ``K`` as flat ``data`` (size,) and the
+        largest element force (the scale of the assembled force's round-off).
 
         The ``K`` array is a buffer of this assembler, overwritten by the next call:
         copy it to keep it.
         """
         pairs = [g.force_and_stiffness(x, out=self._buffers(g)) for g in self.model.groups]
-        # the largest element force before assembly: the scale of the assembled force's round-off
-        self.element_force_scale = max(float(np.abs(p[0]).max(initial=0.0)) for p in pairs)
+        scale = max(float(np.abs(p[0]).max(initial=0.0)) for p in pairs)
         if "K" not in self._work:
             self._work["K"] = np.empty(self.size + 1)
-        return self.vector([p[0] for p in pairs]), self.matrix([p[1] for p in pairs], out=self._work["K"])
+        return Assembled(self.vector([p[0] for p in pairs]),
+                         self.matrix([p[1] for p in pairs], out=self._work["K"]), scale)
 
     def algorithmic_force(self, x0, x1) -> np.ndarray:
         """Discrete gradient of the strain energy between two states, shape (n_dofs,)."""
         return self.vector([g.algorithmic_force(x0, x1) for g in self.model.groups])
+
+    def algorithmic_tangent(self, x0, x1) -> np.ndarray:
+        """``d f_alg / d x1`` over the free dofs as flat data (not symmetric in general)."""
+        return self.matrix([g.algorithmic_tangent(x0, x1) for g in self.model.groups])
 
     def element_external_forces(self, x, t, fictitious=True):
         """Per-group element-level external forces (``None`` where a group has none)."""
@@ -223,10 +240,17 @@ class Assembler:
         return None if all(m is None for m in mats) else self.matrix(mats)
 
     def mass(self) -> np.ndarray:
-        """Free-dof mass matrix as CSR data (nnz,), computed once."""
+        """Free-dof mass matrix as flat ``data`` (size,) in this storage, computed once."""
         if self._mass_data is None:
             self._mass_data = self.matrix([g.mass() for g in self.model.groups])
         return self._mass_data
+
+    def mass_norm(self) -> float:
+        """``max_i sum_j |M_ij|`` over the free dofs (the lumped mass of the heaviest dof)."""
+        if self._mass_norm is None:
+            M = abs(self.csr(self.mass()))
+            self._mass_norm = float((M @ np.ones(self.model.n_free)).max(initial=0.0))
+        return self._mass_norm
 
     def mass_times(self, acc) -> np.ndarray:
         """``M acc`` over all dofs (constrained ones included), shape (n_dofs,)."""
@@ -263,7 +287,7 @@ class Assembler:
         return float(sum(g.energy(x).sum() for g in self.model.groups))
 
     def kinetic_energy(self, v) -> float:
-        """``1/2 v^T M v`` (eqn 10 summed over the Cosserat points)."""
+        """``1/2 v^T M v``."""
         return 0.5 * float(self.mass_times(v) @ v.reshape(-1))
 
     def linear_momentum(self, v) -> np.ndarray:
@@ -275,7 +299,7 @@ class Assembler:
         return self.diagnostics(x, v)["angular_momentum"]
 
     def contact_forces(self, x, acc, t):
-        """Per-group contact forces on each element's nodes (eqn 18 for the string).
+        """Per-group contact forces on each element's nodes (:meth:`ElementGroup.contact_forces`).
 
         Fictitious (frame) loads are left out: their effect is in ``acc``, which must
         be the inertial acceleration.

@@ -26,13 +26,12 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from . import registry
-from .assembly import Assembler
-from .constraints import Fixed, chain_connectivity
-from .linalg import factorize
-from .loads import NodalForce
-from .model import Model
-from .semidiscrete import solve_with_scipy
+from ...elements import CosseratString
+from ...framework import Fixed, Model, NodalForce, chain_connectivity
+from ...framework.core.linalg import factorize
+from ...framework.meta.semidiscrete import solve_with_scipy
+from ...materials import Quadratic
+from ..rotating_circle import RotatingCircle
 
 
 def _median_time(fn, repeats):
@@ -47,11 +46,9 @@ def _median_time(fn, repeats):
 
 def tensioned_chain(n_points: int):
     """A 3-D open chain of ``n_points`` Cosserat points, root fixed, pulled at its tip."""
-    elements = registry.elements.get("cosserat-string")
-    law = registry.materials.get("quadratic")()
     X = np.zeros((n_points + 1, 3))
     X[:, 0] = np.linspace(0.0, 1.0, n_points + 1)
-    group = elements(chain_connectivity(n_points + 1), P=1.0, rho0=1.0, alpha=1.0, material=law)
+    group = CosseratString(chain_connectivity(n_points + 1), P=1.0, rho0=1.0, alpha=1.0, material=Quadratic())
     model = Model(X, [group], constraints=[Fixed([0])], loads=[NodalForce([-1], [0.5, 0.05, 0.02])])
     s = np.arange(n_points + 1) / n_points
     x = X * 1.05
@@ -62,7 +59,7 @@ def tensioned_chain(n_points: int):
 
 def newton_iteration(model, x, asm):
     """One Newton iteration with the framework: residual, tangent, factorise, solve."""
-    f, K = asm.internal_force_and_stiffness(x)
+    f, K, _ = asm.internal_force_and_stiffness(x)
     r = model.free_part(f - asm.external_force(x, 0.0))
     return factorize(asm.as_matrix(K)).solve(r)
 
@@ -88,7 +85,7 @@ def chain_cases(sizes, repeats, log):
     cases, timings = [], []
     for n_points in sizes:
         model, x = tensioned_chain(n_points)
-        asm = Assembler(model)
+        asm = model.assembler()
         newton_iteration(model, x, asm)  # warm-up: buffers and page faults
         reps = repeats if n_points < 10**6 else max(3, repeats // 2)
         ours = _median_time(lambda: newton_iteration(model, x, asm), reps)
@@ -114,8 +111,7 @@ def peak_memory_newton(n_points):
     gc.collect()
     tracemalloc.start()
     model, x = tensioned_chain(n_points)
-    asm = Assembler(model)
-    newton_iteration(model, x, asm)
+    newton_iteration(model, x, model.assembler())
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return peak
@@ -123,17 +119,16 @@ def peak_memory_newton(n_points):
 
 def _critical_step(model):
     """2 / omega_max of the linearised system at the initial state (dense, small models only)."""
-    asm = Assembler(model, storage="dense")
-    K = asm.as_matrix(asm.internal_force_and_stiffness(model.x0)[1]).copy()
-    M = asm.as_matrix(asm.mass())
+    asm = model.assembler()
+    K = asm.csr(asm.internal_force_and_stiffness(model.x0).stiffness).toarray()
+    M = asm.csr(asm.mass()).toarray()
     omega2 = scipy.linalg.eigh(K, M, eigvals_only=True)
     return 2.0 / math.sqrt(max(omega2.max(), 1e-300))
 
 
 def ring_cases(repeats, log, t_end=5.0):
-    Ring = registry.problems.get("rotating-circle")
     cases = []
-    p = Ring(n_points=8, t_end=t_end, dt=1e-3, record_every=50)
+    p = RotatingCircle(n_points=8, t_end=t_end, dt=1e-3, record_every=50)
 
     def error(problem, traj):
         s = problem.summary(traj)

@@ -14,8 +14,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .assembly import Assembler
-from .errors import CosseratError, InputError
+from ..core.errors import CosseratError, InputError
 
 CELL_TYPES = {1: "vertex", 2: "line"}
 
@@ -45,15 +44,14 @@ def ensure_writable(directory) -> Path:
     return path
 
 
-def mesh_of(model, x, v, a, t, asm=None) -> meshio.Mesh:
+def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
     """The meshio mesh of one state: current positions as points, line (and vertex) cells.
 
     Point data ``displacement``, ``velocity``, ``acceleration``; cell data from each
     group's ``cell_data`` (``stretch``, ``tension``, ``director`` for strings) and
     the contact forces on each cell's ends, ``contact_force_1`` and ``contact_force_2``.
     """
-    asm = asm or Assembler(model)
-    contact = asm.contact_forces(x, a, t)
+    contact = model.assembler().contact_forces(x, acc, t)
     blocks, per_block = [], []
     for group, cf in zip(model.groups, contact):
         blocks.append((CELL_TYPES.get(group.n_nodes_e, "line"), group.conn))
@@ -72,7 +70,7 @@ def mesh_of(model, x, v, a, t, asm=None) -> meshio.Mesh:
         cell_data[name] = arrays
     return meshio.Mesh(
         _as3d(x), blocks,
-        point_data={"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(a)},
+        point_data={"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(acc)},
         cell_data=cell_data)
 
 
@@ -108,7 +106,6 @@ class VTUWriter:
         self.name, self.every, self.interval = name, int(every), interval
         self.entries: list[tuple[float, str]] = []
         self.pvd = self.directory / f"{name}.pvd"
-        self._asm = None
         self._last_step = None
         self.bytes_written = 0
 
@@ -129,13 +126,11 @@ class VTUWriter:
             self.write(model, t, state)
 
     def write(self, model, t, state):
-        if self._asm is None or self._asm.model is not model:
-            self._asm = Assembler(model)
         filename = f"{self.name}_{len(self.entries):06d}.vtu"
         target = self.directory / filename
         tmp = self.directory / (filename + ".tmp")
         try:
-            meshio.write(tmp, mesh_of(model, state.x, state.v, state.a, t, self._asm), file_format="vtu")
+            meshio.write(tmp, mesh_of(model, state.x, state.v, state.acc, t), file_format="vtu")
             os.replace(tmp, target)
             self.bytes_written += target.stat().st_size
             self.entries.append((float(t), filename))

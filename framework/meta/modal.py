@@ -5,8 +5,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
 
-from .assembly import Assembler
-from .validation import integer
+from ..core.validation import integer
 
 
 def modes(model, x=None, k: int = 6, t: float = 0.0):
@@ -23,7 +22,7 @@ def modes(model, x=None, k: int = 6, t: float = 0.0):
     """
     k = integer("k", k, low=1, high=max(model.n_free - 1, 1))
     x = model.x0 if x is None else x
-    asm = Assembler(model)
+    asm = model.assembler()
     K = asm.internal_force_and_stiffness(x)[1].copy()
     Kext = asm.external_tangent(x, t)
     if Kext is not None:

@@ -44,6 +44,10 @@ class Load:
         """
         return None
 
+    def in_plane(self, axis: int) -> bool:
+        """Whether this load keeps a scene in the plane normal to coordinate ``axis`` (unknown: no)."""
+        return False
+
 
 class NodalForce(Load):
     """Dead forces at nodes, e.g. an end force, optionally scaled by ``scale(t)``.
@@ -67,6 +71,9 @@ class NodalForce(Load):
         np.add.at(f, np.mod(self.nodes, model.n_nodes), force)
         return f * (1.0 if self.scale is None else float(self.scale(t)))
 
+    def in_plane(self, axis):
+        return bool(np.all(np.asarray(self.force)[..., axis] == 0.0))
+
 
 class BodyForce(Load):
     """A uniform force per unit reference length ``b (dim,)`` on every group that has extent."""
@@ -79,12 +86,15 @@ class BodyForce(Load):
             raise InputError("b", self.b.tolist(), f"a vector of length dim = {group.dim}")
         return group.distributed_load(self.b, t)
 
+    def in_plane(self, axis):
+        return self.b[axis] == 0.0
+
 
 class Gravity(Load):
     """Weight: the mass-proportional load ``M g`` on every group.
 
-    On a string this equals a body force ``rho0 g`` per unit reference length
-    (each element mass row sums to ``m/2`` whatever alpha); on a point mass it is ``m g``.
+    Each group's own mass matrix carries it, so any mass distribution (consistent,
+    lumped or in between) gets its weight right.
     """
 
     def __init__(self, g):
@@ -95,12 +105,15 @@ class Gravity(Load):
             raise InputError("g", self.g.tolist(), f"a vector of length dim = {group.dim}")
         return group.mass_times(np.broadcast_to(self.g, x.shape))
 
+    def in_plane(self, axis):
+        return self.g[axis] == 0.0
+
 
 class RotatingFrame(Load):
     """Steady rotation at rate ``omega`` about ``axis`` through ``origin``.
 
     In the co-rotating frame a steady state is static under the centrifugal load
-    ``omega^2 M x_perp`` built from each group's own (alpha) mass matrix, with
+    ``omega^2 M x_perp`` built from each group's own mass matrix, with
     ``x_perp`` the part of each position normal to the axis. The load depends on
     the configuration, so its tangent ``omega^2 M (I (x) P_perp)`` enters Newton.
     Coriolis forces vanish in a steady state and are not included.
@@ -142,3 +155,10 @@ class RotatingFrame(Load):
         else:
             v = omega * np.cross(self.axis, perp)
         return v, -omega**2 * perp
+
+    def in_plane(self, axis):
+        """Only a spin about the plane's normal keeps the scene in the plane."""
+        normal = np.zeros(len(self.axis))
+        normal[axis] = 1.0
+        return (abs(abs(float(self.axis @ normal)) - 1.0) < 1e-15
+                and (self.origin is None or self.origin[axis] == 0.0))

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .errors import StabilityError
+from ..core.errors import StabilityError
 
 
 def element_frequency_bound(model, x=None) -> float:
@@ -27,8 +27,10 @@ def element_frequency_bound(model, x=None) -> float:
         try:
             L = np.linalg.cholesky(M)
         except np.linalg.LinAlgError:
-            raise StabilityError(f"element masses of {g.name} are singular (alpha = 0?): every explicit "
-                                 "step is unstable for the mode without inertia; use alpha > 0") from None
+            note = g.singular_mass_note()
+            raise StabilityError(f"element masses of {g.name} are singular"
+                                 + (f" ({note})" if note else "")
+                                 + ": every explicit step is unstable for the mode without inertia") from None
         # eigenvalues of L^-1 K L^-T, all elements at once
         A = np.linalg.solve(L, np.linalg.solve(L, K).transpose(0, 2, 1))
         lam = np.linalg.eigvalsh(0.5 * (A + A.transpose(0, 2, 1)))

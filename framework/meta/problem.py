@@ -1,0 +1,243 @@
+"""The problem contract and its capabilities.
+
+A problem is a frozen attrs record of physical parameters with defaults. ``build()``
+returns a :class:`~cosserat_strings.framework.core.model.Model`; ``solve()`` runs the
+right solver on it; ``summary()`` reduces a result to plain numbers and lists;
+``exact()`` returns the exact solution where one is known and ``errors()`` compares.
+Variants are made with :meth:`Problem.with_settings`. Subclasses with a ``name``
+register themselves (entry points make them visible to the command line).
+
+What a problem can take part in is declared by mixing in capabilities; the
+tolerance solver, the studies, the command line and the bench ask a problem only
+through them, and :func:`require` refuses a problem that lacks one, naming what is
+missing:
+
+- :class:`Refinable`: a size parameter (``n_points``) to refine, the quantities of
+  interest that ``tol=`` controls, their nominal order, and an optional accuracy knob
+  (director inertia ``alpha`` for strings) with the values ``tol=`` may choose from;
+- :class:`Dynamic`: integrated in time: ``integrator``, ``dt``, ``t_end``,
+  ``record_every`` and ``force`` fields; the step actually used and the record times;
+- :class:`Graded`: a graded mesh family and a refinement indicator (``graded=True``);
+- :class:`Studyable`: the error keys, methods and refinements of the convergence,
+  work-precision and stability studies, and a large-amplitude variant.
+"""
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import attrs
+import numpy as np
+
+from ..core import registry
+from ..core.errors import InputError
+from ..services.results import StaticResult
+
+
+@attrs.frozen
+class Problem:
+    """Base class of problem definitions."""
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("name"):
+            registry.problems.register(cls.name, cls)
+
+    # -- to be provided by subclasses ------------------------------------------------
+    def build(self):
+        """The :class:`~cosserat_strings.framework.core.model.Model` of this problem."""
+        raise NotImplementedError
+
+    def solve(self, model=None, callbacks=()):
+        """Solve (building the model unless one is given); returns a result record."""
+        raise NotImplementedError
+
+    def exact(self) -> dict | None:
+        """The exact solution as a dict of the same keys as :meth:`summary`, or None."""
+        return None
+
+    def reduced(self) -> dict | None:
+        """A reduced model's answer (e.g. a symmetry-reduced ODE), or None."""
+        return None
+
+    def references(self, result):
+        """``(exact, reduced)`` to compare ``result`` with (default: ``exact()``, ``reduced()``)."""
+        return self.exact(), self.reduced()
+
+    def summary(self, result) -> dict:
+        """The quantities of interest of a result, as plain numbers and lists."""
+        raise NotImplementedError
+
+    def errors(self, summary: dict, exact: dict | None, reduced: dict | None) -> dict:
+        """Named errors of a summary against the exact (and reduced) answers; empty if none."""
+        return {}
+
+    def planar_variant(self, model=None):
+        """``(problem, model, note)``: a cheaper equivalent of this problem where the scene
+        allows one (a 3-D scene that lies in a plane, solved in 2-D), else ``(self, model, None)``."""
+        return self, model, None
+
+    # -- generic --------------------------------------------------------------------------
+    @classmethod
+    def fields(cls) -> list[str]:
+        return [f.name for f in attrs.fields(cls)]
+
+    def params(self) -> dict:
+        out = {}
+        for name, v in attrs.asdict(self, recurse=False).items():
+            out[name] = v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)
+        return out
+
+    def with_settings(self, **settings):
+        """A copy with some fields changed; unknown keys and bad values raise :class:`InputError`."""
+        names = self.fields()
+        for key in settings:
+            if key not in names:
+                raise InputError(key, settings[key], f"a parameter of {self.name}: one of {', '.join(names)}")
+        return attrs.evolve(self, **settings)
+
+    def solver_summary(self, result) -> dict:
+        c = result.counters
+        out = {"wall_time_s": float(result.wall_time_s), "newton_iterations": int(c.newton_iterations)}
+        out.update({k: int(v) for k, v in c.asdict().items() if k != "newton_iterations"})
+        if isinstance(result, StaticResult):
+            out["strategy"] = result.strategy
+            out["flags"] = list(result.flags)
+        return out
+
+
+class Capability:
+    """Base of the capability mixins (see the module docstring)."""
+
+    #: Fields a problem with this capability must have.
+    required_fields: ClassVar[tuple[str, ...]] = ()
+
+
+class Refinable(Capability):
+    """Discretised by a size parameter that can be refined (``tol=``, the studies).
+
+    Class attributes: ``quantities`` (keys of ``summary()`` that ``tol=`` controls),
+    ``knob`` (the name of an accuracy knob field such as ``alpha``, or None) and
+    ``knob_values`` (the values ``tol=`` may choose from when the user leaves it open).
+    """
+
+    required_fields = ("n_points",)
+    quantities: ClassVar[tuple[str, ...]] = ()
+    knob: ClassVar[str | None] = None
+    knob_values: ClassVar[tuple[float, ...]] = ()
+
+    def size(self) -> int:
+        """The size parameter (number of Cosserat points)."""
+        return self.n_points
+
+    def refined(self, size: int):
+        """This problem at another size."""
+        return self.with_settings(n_points=size)
+
+    def nominal_order(self) -> float:
+        """The order in N that the theory predicts for the quantities of interest."""
+        return 2.0
+
+    def knob_value(self):
+        """The current value of the accuracy knob, or None."""
+        return None if self.knob is None else self.params()[self.knob]
+
+    def with_knob(self, value):
+        return self.with_settings(**{self.knob: value})
+
+
+class Dynamic(Capability):
+    """Integrated in time by a registered integrator."""
+
+    required_fields = ("integrator", "dt", "t_end", "record_every", "force")
+
+    def time_step(self, model=None) -> float | None:
+        """The step to run with (``dt``; None lets an explicit integrator choose its own)."""
+        return self.dt
+
+    def with_step(self, dt: float, records: int | None = None):
+        """This problem at step ``dt``, recording about ``records`` states (every step if None)."""
+        every = 1 if records is None else max(1, round((self.t_end / records) / dt))
+        return self.with_settings(dt=dt, record_every=every)
+
+    def record_times(self, model=None) -> np.ndarray:
+        """The times a fixed-step run records: step k ends at ``min(k dt, t_end)``."""
+        dt = self.time_step(model)
+        n = math.ceil(self.t_end / dt - 1e-9)
+        k = np.arange(n + 1)
+        keep = (k % self.record_every == 0) | (k == n)
+        return np.minimum(k[keep] * dt, self.t_end)
+
+
+class Graded(Capability):
+    """A mesh family graded by one parameter, and a refinement indicator (``graded=True``)."""
+
+    required_fields = ("grading",)
+
+    def indicator(self, result) -> np.ndarray:
+        """Per element: where refinement pays (large where the solution is steep)."""
+        raise NotImplementedError
+
+    def with_grading(self, grading: float):
+        return self.with_settings(grading=grading)
+
+
+class Studyable(Capability):
+    """Takes part in the convergence, work-precision and stability studies.
+
+    ``study_errors`` are the keys of ``errors()`` to chart (they need ``exact()``).
+    """
+
+    study_errors: ClassVar[tuple[str, ...]] = ()
+
+    def study_methods(self) -> dict:
+        """Label -> settings of the methods to compare (default: the accuracy knob's values)."""
+        if isinstance(self, Refinable) and self.knob is not None and self.knob_values:
+            return {f"{self.knob}={v:g}": {self.knob: v} for v in self.knob_values}
+        return {"default": {}}
+
+    def study_refinements(self) -> list:
+        """The settings each method is run at, coarse to fine."""
+        return [{"n_points": n} for n in (2, 4, 8, 16, 32, 64)]
+
+    def stability_variants(self) -> dict:
+        """Label -> settings at which the stability study maps the largest stable step."""
+        return self.study_methods()
+
+    def large_amplitude(self, level: float):
+        """A large-amplitude variant for the energy-drift study (``level`` 2, 3, ...), or None."""
+        return None
+
+
+def require(problem, capability: type, purpose: str) -> None:
+    """Refuse (status 2) a problem that lacks ``capability`` or one of its required fields."""
+    if not isinstance(problem, capability):
+        raise InputError("problem", problem.name or type(problem).__name__,
+                         f"a {capability.__name__.lower()} problem for {purpose} (it declares no {capability.__name__} "
+                         f"capability; see the README's problem contract)")
+    missing = [f for f in capability.required_fields if f not in problem.fields()]
+    if missing:
+        raise InputError("problem", problem.name or type(problem).__name__,
+                         f"the {capability.__name__} fields {', '.join(missing)} for {purpose}")
+
+
+def redefined(base: type, name: str, default):
+    """An attrs field that overrides the default of ``base``'s field ``name`` and keeps its
+    validator (a subclass that writes ``dim: int = 2`` would silently drop it)."""
+    return attrs.field(default=default, validator=attrs.fields_dict(base)[name].validator)
+
+
+def jsonable(value):
+    """Convert numpy scalars and arrays (recursively) to plain Python for JSON."""
+    if isinstance(value, dict):
+        return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value

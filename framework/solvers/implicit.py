@@ -1,0 +1,62 @@
+"""Shared machinery of implicit time steps, as plain functions and records.
+
+Every implicit integrator solves one non-linear system per step with :func:`newton`.
+What they share lives here, used by composition:
+
+- :func:`step_force_scale`: Newton's force scale for a step;
+- :func:`roundoff_options`: Newton options whose absolute tolerance is at least the
+  residual's round-off floor from the inertia term;
+- :class:`Tangent`: a factorised tangent kept across steps of the same ``dt``
+  (modified Newton), with :func:`solve_step` to run Newton and keep it.
+"""
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from ..core.errors import ConvergenceError
+from .newton import NewtonOptions, newton
+
+_EPS = np.finfo(float).eps
+
+
+def step_force_scale(f_int_scale: float, f_ext, mass_norm: float, v_free, dt: float) -> float:
+    """The force scale of a step: internal force (its largest entry, ``f_int_scale``) and
+    external force, and the force that would stop the current motion within one step
+    (never zero while anything moves)."""
+    return max(f_int_scale, float(np.abs(f_ext).max(initial=0.0)),
+               mass_norm * float(np.abs(v_free).max(initial=0.0)) / dt, 1e-300)
+
+
+def roundoff_options(options: NewtonOptions, c: float, mass_norm: float, q, factor: float = 4.0) -> NewtonOptions:
+    """``options`` with ``atol`` raised to the round-off floor ``factor eps c |M| |q|`` of a
+    residual whose inertia term is ``c M q`` (``c = 1/(beta dt^2)`` for Newmark, ``2/dt^2``
+    for the midpoint rule). ``factor`` 4 leaves room for the sums of the assembly; an
+    integrator whose conservation rests on the last digits of the residual asks for less."""
+    floor = factor * _EPS * c * mass_norm * max(float(np.abs(q).max(initial=0.0)), 1e-300)
+    return options if options.atol >= floor else attrs.evolve(options, atol=floor)
+
+
+@attrs.frozen
+class Tangent:
+    """A factorised step tangent and the step size it was formed for (it depends on dt)."""
+
+    factorization: object = attrs.field(repr=False)
+    dt: float
+
+    def reusable(self, dt: float):
+        """The factorisation if it was formed for this ``dt``, else None."""
+        return self.factorization if abs(self.dt - dt) <= 1e-9 * dt else None
+
+
+def solve_step(fun, jac, q0, options, scale, tangent: Tangent | None, dt, counters, t1):
+    """Newton on one step; returns the solution and the tangent to keep.
+
+    Raises :class:`ConvergenceError` (with the step's end time and ``dt``) when Newton fails.
+    """
+    reuse = tangent.reusable(dt) if tangent is not None else None
+    res = newton(fun, jac, q0, options, scale=scale, factorization=reuse)
+    counters.absorb(res)
+    if not res.converged:
+        raise ConvergenceError(f"Newton did not converge in the time step ({res.message})", time=t1, dt=dt)
+    return res.x, Tangent(res.factorization, dt)

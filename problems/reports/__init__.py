@@ -1,0 +1,1 @@
+"""Reports above the problems: the paper reproduction and the performance bench."""
