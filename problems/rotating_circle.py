@@ -174,7 +174,7 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
         x = r * er
         v = r_dot * er + r * theta_dot * et
         acc = (c * a_ddot - r * theta_dot**2) * er  # the tangential part vanishes (35b)
-        return trajectory_from_states(model, t, x, v, acc, scheme="reduced (35a, b)", dt=float("nan"),
+        return trajectory_from_states(model, t, (x, v, acc), scheme="reduced (35a, b)", dt=float("nan"),
                                       wall_time_s=_time.perf_counter() - start)
 
     def summary(self, result) -> dict:

@@ -108,9 +108,10 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
         return Model(X, [string], constraints=[Fixed([0, -1])], x0=X + self._shape(),
                      xi=np.linspace(0.0, self.length, N + 1))
 
-    def frequencies(self, k=4, mode=None):
-        """The Cosserat model's ``k`` lowest frequencies of one family (transverse or longitudinal)."""
-        model = self.build()
+    def frequencies(self, k=4, mode=None, model=None):
+        """The Cosserat model's ``k`` lowest frequencies of one family (transverse or longitudinal),
+        about the reference state of ``model`` (built if not given)."""
+        model = self.build() if model is None else model
         omega, shapes = modes(model, model.X, k=min(3 * k + 2, model.n_free - 1))
         longitudinal = (mode or self.mode) == "longitudinal"
         out = []
@@ -132,7 +133,7 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
         mid = self.n_points // 2
         return {"t": result.t.tolist(),
                 "midpoint_displacement": (result.x[:, mid, axis] - result.model.X[mid, axis]).tolist(),
-                "frequencies": self.frequencies().tolist(),
+                "frequencies": self.frequencies(model=result.model).tolist(),
                 "total_energy": result.total_energy.tolist()}
 
     def references(self, result):

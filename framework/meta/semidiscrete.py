@@ -49,5 +49,5 @@ def solve_with_scipy(model, t_end, method="RK45", rtol=1e-6, atol=1e-9, t_eval=N
     v = np.stack([model.expand(w, np.zeros_like(xp)) for w in sol.y[n:].T])
     acc = np.stack([model.expand(rhs(t, y)[n:], np.zeros_like(xp)) for t, y in zip(sol.t, sol.y.T)])
     counters = Counters(n_fev=counter["nfev"], n_steps=int(sol.t.size))
-    return trajectory_from_states(model, sol.t, x, v, acc, scheme=f"solve_ivp-{method}", dt=float("nan"),
+    return trajectory_from_states(model, sol.t, (x, v, acc), scheme=f"solve_ivp-{method}", dt=float("nan"),
                                   counters=counters, wall_time_s=wall)

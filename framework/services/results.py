@@ -107,10 +107,12 @@ class Trajectory:
         return self.x - self.model.X
 
 
-def trajectory_from_states(model, t, x, v, acc, *, scheme: str, dt: float, counters=None,
+def trajectory_from_states(model, t, states, *, scheme: str, dt: float, counters=None,
                            wall_time_s: float = 0.0, **extra) -> Trajectory:
-    """A :class:`Trajectory` from recorded states (shapes (n_rec, n_nodes, dim)), with its
-    energies and momenta evaluated by the model's own assembler, all records at once."""
+    """A :class:`Trajectory` from recorded ``states = (x, v, acc)`` (each of shape
+    (n_rec, n_nodes, dim)), with its energies and momenta evaluated by the model's own
+    assembler, all records at once."""
+    x, v, acc = states
     diag = model.assembler().diagnostics(x, v)
     return Trajectory(model=model, scheme=scheme, dt=dt, t=np.asarray(t), x=x, v=v, acc=acc,
                       strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],

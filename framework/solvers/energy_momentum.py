@@ -78,7 +78,7 @@ class EnergyMomentum(TimeIntegrator):
         guess = q0 + dt * v0 + 0.5 * dt * dt * m.free_part(self.acc)
         # the energy error of a step is its final residual times its displacement: iterate to 1 eps
         options = roundoff_options(self.newton_options, c, asm.mass_norm(), q0, factor=1.0)
-        q, self._tangent = solve_step(fun, jac, guess, options, scale, self._tangent, dt, self.counters, t1)
+        q, self._tangent = solve_step(fun, jac, guess, options, scale, self._tangent, (t1, dt), self.counters)
         self.x = m.expand(q, xp)
         self.v = velocity(q)
         self.acc = m.expand(self.acceleration(self.x, t1, ap), ap)  # consistent, for output only

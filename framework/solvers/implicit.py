@@ -49,11 +49,12 @@ class Tangent:
         return self.factorization if abs(self.dt - dt) <= 1e-9 * dt else None
 
 
-def solve_step(fun, jac, q0, options, scale, tangent: Tangent | None, dt, counters, t1):
-    """Newton on one step; returns the solution and the tangent to keep.
+def solve_step(fun, jac, q0, options, scale, tangent: Tangent | None, step: tuple, counters):
+    """Newton on the step ``step = (t1, dt)``; returns the solution and the tangent to keep.
 
     Raises :class:`ConvergenceError` (with the step's end time and ``dt``) when Newton fails.
     """
+    t1, dt = step
     reuse = tangent.reusable(dt) if tangent is not None else None
     res = newton(fun, jac, q0, options, scale=scale, factorization=reuse)
     counters.absorb(res)

@@ -167,8 +167,8 @@ class Newmark(TimeIntegrator):
         if memory.acc_prev is not None and same_dt:
             a_guess = 2.0 * a_guess - memory.acc_prev
         q0 = x_pred + dt * dt * s.beta * a_guess
-        q, tangent = solve_step(fun, jac, q0, self._options_for(dt, c, q0), scale, memory.tangent, dt,
-                                self.counters, t1)
+        q, tangent = solve_step(fun, jac, q0, self._options_for(dt, c, q0), scale, memory.tangent, (t1, dt),
+                                self.counters)
         if cache.get("q") is not q:
             fun(q)
         f_int = cache["f"].copy()
