@@ -8,10 +8,39 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..framework.core import registry
+from ..framework.core import jit, registry
 from ..framework.core.element_group import ElementGroup
 from ..framework.core.errors import DomainError, InputError
 from ..materials.base import Material
+
+
+_KERNELS = {}
+
+
+def _force_kernel(g):
+    """The compiled assembled internal force of a Cosserat string whose law is the compiled
+    scalar ``g``: ``k_I = P g*(a_I) d_I/|d_I|`` to ``-`` node I and ``+`` node I+1 (eqns 7, 26).
+    The numpy :meth:`CosseratString.internal_force` is its reference."""
+    if g not in _KERNELS:
+        @jit.jit
+        def kernel(x, data, out):
+            c0, c1, inv_D, P = data
+            dim = x.shape[1]
+            for e in range(c0.size):
+                i, j = c0[e], c1[e]
+                l2 = 0.0
+                for k in range(dim):
+                    d = x[j, k] - x[i, k]
+                    l2 += d * d
+                length = np.sqrt(l2)
+                s = P[e] * g(length * inv_D[e]) / length
+                for k in range(dim):
+                    f = s * (x[j, k] - x[i, k])
+                    out[i, k] -= f
+                    out[j, k] += f
+
+        _KERNELS[g] = kernel
+    return _KERNELS[g]
 
 
 class CosseratString(ElementGroup):
@@ -38,6 +67,7 @@ class CosseratString(ElementGroup):
     description = "Rubin's Cosserat point for strings (director d = r_{I+1} - r_I, y11 = alpha/12)"
     n_nodes_e = 2
     symmetric = True  # hyperelastic: K is the Hessian of the strain energy
+    isotropic_mass = True  # eqn (19): the local mass Kronecker'd with the identity
 
     def __init__(self, conn, *, P, rho0, material: Material, alpha=1.0, D=None):
         super().__init__(conn)
@@ -160,6 +190,12 @@ class CosseratString(ElementGroup):
             local[:, 0, 1] = local[:, 1, 0] = c * (3.0 - self.alpha)
             self._local = local
         return self._local
+
+    def compiled_force(self):
+        g = self.material.compiled()
+        if g is None:
+            return None
+        return _force_kernel(g), (self._c0, self._c1, self._inv_D, self.P)
 
     def singular_mass_note(self):
         if np.any(self.alpha == 0):

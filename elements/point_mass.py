@@ -14,6 +14,8 @@ class PointMass(ElementGroup):
     description = "a concentrated mass at a node (inertia, no stiffness)"
     n_nodes_e = 1
     symmetric = True
+    has_internal_force = False
+    isotropic_mass = True
 
     def __init__(self, conn, *, m):
         super().__init__(conn)

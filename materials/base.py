@@ -43,5 +43,10 @@ class Material:
         """Energy per unit ``P`` and reference length: ``integral_1^a g*(s) ds``, shape (n_elems,)."""
         raise NotImplementedError
 
+    def compiled(self):
+        """A compiled scalar ``g*(a)`` (numba) for compiled element kernels, or None (then the
+        elements keep their numpy route). The numpy :meth:`response` is the reference."""
+        return None
+
     def __call__(self, a):
         return self.response(np.asarray(a, dtype=float))[0]

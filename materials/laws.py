@@ -4,7 +4,23 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
+from ..framework.core import jit
 from .base import Material
+
+
+@jit.jit
+def _quadratic(a):
+    return 0.5 * (a * a - 1.0)
+
+
+@jit.jit
+def _linear(a):
+    return a - 1.0
+
+
+@jit.jit
+def _logarithmic(a):
+    return np.log(a)
 
 
 @attrs.frozen
@@ -16,6 +32,9 @@ class Quadratic(Material):
 
     def response(self, a):
         return 0.5 * (a * a - 1.0), np.asarray(a, dtype=float).copy()
+
+    def compiled(self):
+        return _quadratic if jit.available() else None
 
     def energy(self, a):
         return (a**3 - 3.0 * a + 2.0) / 6.0
@@ -31,6 +50,9 @@ class Linear(Material):
     def response(self, a):
         return a - 1.0, np.ones_like(a, dtype=float)
 
+    def compiled(self):
+        return _linear if jit.available() else None
+
     def energy(self, a):
         return 0.5 * (a - 1.0) ** 2
 
@@ -44,6 +66,9 @@ class Logarithmic(Material):
 
     def response(self, a):
         return np.log(a), 1.0 / a
+
+    def compiled(self):
+        return _logarithmic if jit.available() else None
 
     def energy(self, a):
         return a * np.log(a) - a + 1.0

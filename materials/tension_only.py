@@ -5,7 +5,21 @@ import attrs
 import numpy as np
 
 from ..framework.core.errors import InputError
+from ..framework.core import jit
 from .base import Material
+
+_SLACK = {}
+
+
+def _slack(g):
+    """The compiled ``g`` made slack (0 for a < 1), one per inner law."""
+    if g not in _SLACK:
+        @jit.jit
+        def slack(a):
+            return g(a) if a >= 1.0 else 0.0
+
+        _SLACK[g] = slack
+    return _SLACK[g]
 
 
 @attrs.frozen
@@ -32,6 +46,10 @@ class TensionOnly(Material):
 
     def energy(self, a):
         return np.where(a >= 1.0, self.law.energy(np.maximum(a, 1.0)), 0.0)
+
+    def compiled(self):
+        inner = self.law.compiled()
+        return None if inner is None else _slack(inner)
 
 
 def tension_only(law: Material) -> TensionOnly:

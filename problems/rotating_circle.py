@@ -111,11 +111,13 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
             raise InputError("dt", self.dt, f"a step no longer than t_end = {self.t_end:g}")
 
     def time_step(self, model=None) -> float:
-        """``dt``, or its default: 1e-3 for implicit integrators, 0.9 dt_crit for explicit ones."""
+        """``dt``, or its default: 1e-3 for implicit integrators, 0.9 of its own critical step
+        for an explicit one."""
         if self.dt is not None:
             return self.dt
-        if integrator_class(self.integrator)[0].explicit:
-            return 0.9 * critical_time_step(self.build() if model is None else model)
+        cls = integrator_class(self.integrator)[0]
+        if cls.explicit:
+            return 0.9 * cls.stability_factor * critical_time_step(self.build() if model is None else model)
         return 1e-3
 
     @property

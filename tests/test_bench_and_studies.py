@@ -25,15 +25,43 @@ def test_bench_iteration_matches_the_scipy_baseline(n_points):
 
 
 def test_bench_json_contract(capsys):
-    code = main(["bench", "--json", "--repeats", "1", "--max-exponent", "3"])
+    code = main(["bench", "--json", "--repeats", "1", "--max-exponent", "3", "--case", "newton-chain",
+                 "--case", "ring-N8-T5", "--case", "ring-work-precision-1e-4", "--case", "step-N8-explicit"])
     rec = json.loads(capsys.readouterr().out)
     assert code == 0
     keys = {"name", "n_points", "wall_time_s", "us_per_point_per_iteration", "baseline", "ratio_to_baseline"}
     assert rec["cases"] and all(keys <= set(c) for c in rec["cases"])
     names = {c["name"] for c in rec["cases"]}
-    assert {"newton-chain-1000", "baseline-coo-splu-1000"} <= names
+    assert {"newton-chain-1000", "baseline-coo-splu-1000", "ring-work-precision-1e-4", "step-N8-explicit"} <= names
     assert any(n.startswith("ring-N8-T5-solve_ivp-RK45") for n in names)
+    assert "catenary-N1000" not in names  # only the cases asked for
     assert all(c["wall_time_s"] > 0 for c in rec["cases"])
+    wp = next(c for c in rec["cases"] if c["name"] == "ring-work-precision-1e-4")
+    assert {"n_points", "alpha", "dt", "integrator", "representation", "error", "baseline_n_points",
+            "baseline_wall_time_s"} <= set(wp)
+    assert wp["error"] <= 1e-4 and wp["baseline_error"] <= 1e-4
+
+
+def test_the_work_precision_configuration_reruns_through_the_api(capsys):
+    """The bench's configuration, re-run through the Python API, meets its error against an
+    exact solution computed here (B2a by scipy, independently of the bench)."""
+    from scipy.integrate import solve_ivp
+
+    main(["bench", "--json", "--repeats", "1", "--case", "ring-work-precision-1e-4"])
+    wp = json.loads(capsys.readouterr().out)["cases"][0]
+    p = RotatingCircle(n_points=wp["n_points"], alpha=wp["alpha"], dt=wp["dt"], integrator=wp["integrator"],
+                       stretch0=1.2, spin0=1.0, length=2 * np.pi, material="linear", t_end=20.0)
+    traj = p.solve()
+    sol = solve_ivp(lambda t, y: [y[1], 1.2**4 / y[0] ** 3 - (y[0] - 1.0)], (0, 20), [1.2, 0.0], method="DOP853",
+                    rtol=1e-12, atol=1e-14, t_eval=traj.t)
+    a = np.asarray(p.summary(traj)["stretch"])
+    assert np.max(np.abs(a / sol.y[0] - 1.0)) == pytest.approx(wp["error"], rel=1e-3)
+
+
+@pytest.mark.parametrize("argv", [["--case", "nosuch"], ["--repeats", "0"]])
+def test_bench_refuses_bad_arguments(capsys, argv):
+    assert main(["bench", *argv]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
 def test_scipy_route_matches_newmark_on_the_ring():

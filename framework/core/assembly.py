@@ -276,10 +276,9 @@ class Assembler:
             kinetic = kinetic + 0.5 * np.einsum("...ij,...ij->...", ve.reshape(batch + (-1, g.dim)),
                                                 p.reshape(batch + (-1, g.dim)))
             linear = linear + p.sum(axis=(-3, -2))
-            if g.dim == 2:
-                angular[..., 2] += np.sum(xe[..., 0] * p[..., 1] - xe[..., 1] * p[..., 0], axis=(-2, -1))
-            else:
-                angular = angular + np.cross(xe, p).sum(axis=(-3, -2))
+            for k in ((2,) if g.dim == 2 else (0, 1, 2)):  # x_e x p_e, component by component
+                i, j = (k + 1) % 3, (k + 2) % 3
+                angular[..., k] += np.sum(xe[..., i] * p[..., j] - xe[..., j] * p[..., i], axis=(-2, -1))
         return {"strain_energy": strain, "kinetic_energy": kinetic, "linear_momentum": linear,
                 "angular_momentum": angular}
 

@@ -40,6 +40,10 @@ class ElementGroup:
     n_nodes_e: ClassVar[int] = 0
     #: Whether ``stiffness`` is symmetric (true of every hyperelastic element).
     symmetric: ClassVar[bool] = False
+    #: False for inertia-only groups (point masses): no force, no stiffness.
+    has_internal_force: ClassVar[bool] = True
+    #: Whether every element mass is ``m_e (x) I_dim`` (the same in every direction).
+    isotropic_mass: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -135,6 +139,15 @@ class ElementGroup:
         shape (n_elems, n_nodes_e, dim).
         """
         return self.mass_times(acc) + self.internal_force(x) - f_ext_e
+
+    def compiled_force(self):
+        """``(kernel, data)`` for compiled integrators, or None (the numpy route is the reference).
+
+        ``kernel(x, data, out)`` adds :meth:`internal_force` of every element, assembled, into
+        ``out``; ``x`` and ``out`` have shape (n_nodes, dim). Groups without internal force
+        (``has_internal_force = False``) need none.
+        """
+        return None
 
     def singular_mass_note(self) -> str:
         """Why this group's element masses may be singular, and the remedy (for error messages)."""

@@ -90,6 +90,10 @@ class Factorization:
         self._solve = lambda b: getrs(lu, piv, b)[0]
 
     def _sparse(self, A):
+        cyclic = factorize_cyclic(A, symmetric=None, fallback=False)
+        if cyclic is not None:  # banded but for corners (closed rings): banded cost per point
+            self.kind, self._solve = cyclic.kind, cyclic.solve
+            return
         self.kind = "sparse-lu"
         try:
             lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(A))
@@ -105,6 +109,7 @@ class Factorization:
             if info == 0:
                 _check_pivots(cb[0] ** 2, "banded Cholesky")
                 self.kind = "banded-cholesky"
+                self.cholesky_band = cb  # L in LAPACK lower band storage, for compiled solvers
                 self._solve = lambda b: lapack.dpbtrs(cb, b, lower=1)[0]
                 return
         # general band LU: LAPACK wants u extra rows on top for the fill-in
@@ -125,6 +130,74 @@ class Factorization:
 def factorize(A) -> Factorization:
     """Factorise a square matrix (dense, banded or sparse); raises :class:`SingularMatrixError`."""
     return Factorization(A)
+
+
+class CyclicBanded:
+    """The factorisation of a matrix that is banded but for a few corner entries, as the
+    matrices of a closed ring are: ``A = B + W Z^T`` with ``B`` the band part (half-width
+    ``u``), ``Z`` selecting the ``r`` columns that hold entries outside the band and
+    ``W = A[:, cols] - B[:, cols]`` (Sherman-Morrison-Woodbury). A solve is one banded
+    solve and a rank-``r`` correction, ``O(n (u + r))``.
+
+    Build it with :func:`factorize_cyclic`; ``band`` (the factor of ``B``), ``cols``, ``Y = B^-1 W``
+    and ``S = (I + Z^T Y)^-1`` are kept for compiled solvers.
+    """
+
+    def __init__(self, band: "Factorization", cols: np.ndarray, Y: np.ndarray, S: np.ndarray):
+        self.band, self.cols, self.Y, self.S = band, cols, Y, S
+        self.kind = f"cyclic-{band.kind}"
+        self.n = band.n
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        y = self.band.solve(b)
+        if self.cols.size:
+            y = y - self.Y @ (self.S @ y[self.cols])
+        return y
+
+
+def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
+    """Factorise a sparse or dense square ``A`` as banded plus corners where that is cheap,
+    as :class:`CyclicBanded`; otherwise (no band structure) by :func:`factorize`, or None
+    with ``fallback=False``.
+
+    The band half-width is the largest ``|i - j|`` up to ``n/2``; entries farther out are the
+    corners. Worth it when the band is narrow (``u <= n/8``) and the corners touch at most
+    ``max(8, n/16)`` columns. ``symmetric`` None tells from the entries (then a symmetric
+    band part is factorised by Cholesky first).
+    """
+    if isinstance(A, np.ndarray):
+        rows, cols_all = np.nonzero(A)
+        vals = A[rows, cols_all]
+    else:
+        coo = scipy.sparse.coo_matrix(A)
+        keep = coo.data != 0
+        rows, cols_all, vals = coo.row[keep], coo.col[keep], coo.data[keep]
+    n = A.shape[0]
+    off = np.abs(rows - cols_all)
+    near = off <= n // 2
+    u = int(off[near].max(initial=0))
+    corner = ~near
+    cols = np.unique(cols_all[corner])
+    if n < 8 or cols.size > max(8, n // 16) or u > max(8, n // 8):
+        return factorize(A) if fallback else None
+    ab = np.zeros((2 * u + 1, n))
+    ab[u + rows[near] - cols_all[near], cols_all[near]] = vals[near]
+    if symmetric is None:  # ab[u + k, j] = A[j + k, j] against ab[u - k, j + k] = A[j, j + k]
+        symmetric = all(np.array_equal(ab[u + k, :n - k], ab[u - k, k:]) for k in range(1, u + 1))
+        if symmetric and cols.size:
+            P = scipy.sparse.coo_matrix((vals[corner], (rows[corner], cols_all[corner])), shape=(n, n))
+            symmetric = abs(P - P.T).max() == 0
+    band = factorize(BandedMatrix(ab, u, symmetric))
+    if not cols.size:
+        return CyclicBanded(band, cols, np.zeros((n, 0)), np.zeros((0, 0)))
+    W = np.zeros((n, cols.size))
+    W[rows[corner], np.searchsorted(cols, cols_all[corner])] = vals[corner]
+    Y = band.solve(W)
+    try:
+        S = np.linalg.inv(np.eye(cols.size) + Y[cols])
+    except np.linalg.LinAlgError:
+        raise SingularMatrixError("cyclic banded: singular capacitance matrix") from None
+    return CyclicBanded(band, cols, Y, S)
 
 
 def add_to_diagonal(A, mu: float):

@@ -24,6 +24,9 @@ class Load:
     symmetric_tangent = True
     #: Whether ``element_tangents`` is independent of the state and time (then it is assembled once).
     constant_tangent = False
+    #: Whether the force itself is independent of the state and time (compiled integrators
+    #: evaluate it once).
+    constant_force = False
 
     def element_forces(self, group, x, t):
         """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""
@@ -64,6 +67,7 @@ class NodalForce(Load):
         self.nodes = np.atleast_1d(np.asarray(nodes, dtype=np.intp))
         self.force = finite_array("force", force)
         self.scale = scale
+        self.constant_force = scale is None
 
     def nodal_forces(self, model, x, t):
         f = np.zeros((model.n_nodes, model.dim))
@@ -75,38 +79,52 @@ class NodalForce(Load):
         return bool(np.all(np.asarray(self.force)[..., axis] == 0.0))
 
 
-class BodyForce(Load):
-    """A uniform force per unit reference length ``b (dim,)`` on every group that has extent."""
+class _VectorLoad(Load):
+    """A load given by one constant vector of length ``dim`` (named ``param``)."""
 
-    def __init__(self, b):
-        self.b = finite_array("b", b, ndim=1)
+    constant_force = True
+    param = ""
 
-    def element_forces(self, group, x, t):
-        if self.b.shape != (group.dim,):
-            raise InputError("b", self.b.tolist(), f"a vector of length dim = {group.dim}")
-        return group.distributed_load(self.b, t)
+    def __init__(self, vector):
+        self.vector = finite_array(self.param, vector, ndim=1)
+
+    def _checked(self, group):
+        if self.vector.shape != (group.dim,):
+            raise InputError(self.param, self.vector.tolist(), f"a vector of length dim = {group.dim}")
+        return self.vector
 
     def in_plane(self, axis):
-        return self.b[axis] == 0.0
+        return self.vector[axis] == 0.0
 
 
-class Gravity(Load):
+class BodyForce(_VectorLoad):
+    """A uniform force per unit reference length ``b (dim,)`` on every group that has extent."""
+
+    param = "b"
+
+    @property
+    def b(self):
+        return self.vector
+
+    def element_forces(self, group, x, t):
+        return group.distributed_load(self._checked(group), t)
+
+
+class Gravity(_VectorLoad):
     """Weight: the mass-proportional load ``M g`` on every group.
 
     Each group's own mass matrix carries it, so any mass distribution (consistent,
     lumped or in between) gets its weight right.
     """
 
-    def __init__(self, g):
-        self.g = finite_array("g", g, ndim=1)
+    param = "g"
+
+    @property
+    def g(self):
+        return self.vector
 
     def element_forces(self, group, x, t):
-        if self.g.shape != (group.dim,):
-            raise InputError("g", self.g.tolist(), f"a vector of length dim = {group.dim}")
-        return group.mass_times(np.broadcast_to(self.g, x.shape))
-
-    def in_plane(self, axis):
-        return self.g[axis] == 0.0
+        return group.mass_times(np.broadcast_to(self._checked(group), x.shape))
 
 
 class RotatingFrame(Load):

@@ -260,8 +260,10 @@ def cmd_paper(args):
 def cmd_bench(args):
     run_bench = registry.reports.get("bench")
     sizes = tuple(10**k for k in range(2, args.max_exponent + 1))
+    if args.repeats < 1:
+        raise InputError("--repeats", args.repeats, "an integer >= 1")
     log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
-    record = jsonable(run_bench(sizes=sizes, repeats=args.repeats, log=log))
+    record = jsonable(run_bench(sizes=sizes, repeats=args.repeats, log=log, cases=args.case))
     if args.json:
         print(json.dumps(record, allow_nan=False))
     return 0
@@ -320,6 +322,8 @@ def build_parser():
     bench.add_argument("--repeats", type=int, default=5, help="repeats per case (the median is kept)")
     bench.add_argument("--max-exponent", type=int, default=6, choices=range(2, 8), metavar="K",
                        help="largest chain is 10^K points (default 6)")
+    bench.add_argument("--case", action="append", metavar="NAME",
+                       help="run only this case (repeatable; a family such as newton-chain, or a full name)")
     bench.add_argument("--quiet", action="store_true")
     bench.set_defaults(func=cmd_bench)
     return p

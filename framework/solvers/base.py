@@ -8,7 +8,9 @@
    shape (n_nodes, dim)), the ``status`` (``"ready"``, ``"running"``,
    ``"finished"``, ``"failed"``) and the :class:`~cosserat_strings.framework.services.results.Counters`.
 3. Subclasses implement ``_start()`` (initial state), ``_step_impl()`` (one load
-   or time step, updating the state and counters), ``done`` and ``_result()``.
+   or time step, updating the state and counters), ``done`` and ``_result()``. When no
+   callback needs every step (``self.per_step`` is False), ``_step_impl()`` may advance
+   several steps at once, up to the next recorded one, and return how many.
 4. ``step()`` advances one step; any :class:`SolverError` from inside is located
    (time, step) and re-raised, and the status becomes ``"failed"``. A state that
    is not finite is a :class:`StabilityError`: no NaN reaches a result.
@@ -45,7 +47,7 @@ import numpy as np
 from ..core import registry
 from ..core.constraints import Prescribed
 from ..core.errors import InputError, SolverError, StabilityError
-from ..core.linalg import SingularMatrixError, factorize
+from ..core.linalg import SingularMatrixError, factorize, factorize_cyclic
 from ..core.validation import integer, positive, real
 from ..services.results import Counters, State, Trajectory
 from .critical_step import critical_time_step
@@ -75,6 +77,7 @@ class Solver:
         self.status = "ready"
         self.t = 0.0
         self.step_index = 0
+        self.per_step = True
         self.x = self.v = self.acc = None
 
     @staticmethod
@@ -85,6 +88,9 @@ class Solver:
     @classmethod
     def option_names(cls) -> list[str]:
         """Every keyword option of the constructor, along the class hierarchy."""
+        cached = cls.__dict__.get("_option_names")
+        if cached is not None:
+            return cached
         names = []
         for klass in cls.__mro__:
             init = klass.__dict__.get("__init__")
@@ -93,7 +99,8 @@ class Solver:
             for p in inspect.signature(init).parameters.values():
                 if p.kind is p.KEYWORD_ONLY and p.name not in names:
                     names.append(p.name)
-        return [n for n in names if n not in cls.fixed_options]
+        cls._option_names = [n for n in names if n not in cls.fixed_options]
+        return cls._option_names
 
     @classmethod
     def create(cls, model, **options):
@@ -134,13 +141,13 @@ class Solver:
         try:
             # overflow and NaN are not warned about: the state check below names them
             with np.errstate(over="ignore", invalid="ignore"):
-                self._step_impl()
+                taken = self._step_impl() or 1
             self._check_state()
         except SolverError as exc:
             self.status = "failed"
             raise exc.located(time=self.t, step=self.step_index + 1) from exc
-        self.step_index += 1
-        self.counters.n_steps += 1
+        self.step_index += taken
+        self.counters.n_steps += taken
         if self.done:
             self.status = "finished"
 
@@ -151,6 +158,7 @@ class Solver:
     def solve(self, callbacks=()):
         """Run to the end; returns the result record."""
         start = time.perf_counter()
+        self.per_step = bool(callbacks)
         self.start()
         self._notify(callbacks)
         while not self.done:
@@ -206,6 +214,18 @@ class Recorder:
         self.states[0, self.n], self.states[1, self.n], self.states[2, self.n] = x, v, acc
         self.n += 1
 
+    def extend(self, t, states) -> None:
+        """Add many records at once: ``t (k,)`` increasing, ``states (k, 3, n_nodes, dim)``."""
+        k = len(t)
+        if not k:
+            return
+        while self.n + k > len(self.t):
+            self.t = np.concatenate([self.t, np.empty_like(self.t)])
+            self.states = np.concatenate([self.states, np.empty_like(self.states)], axis=1)
+        self.t[self.n:self.n + k] = t
+        self.states[:, self.n:self.n + k] = np.moveaxis(states, 1, 0)
+        self.n += k
+
     def arrays(self):
         """``t (n,)`` and ``x, v, acc (n, n_nodes, dim)``."""
         n = self.n
@@ -244,6 +264,11 @@ class TimeIntegrator(Solver):
     explicit: ClassVar[bool] = False
     #: Whether energy (and angular momentum) of a conservative model is kept to round-off.
     conserves_energy: ClassVar[bool] = False
+    #: An explicit integrator's stable step as a fraction of central difference's ``2/omega_max``.
+    stability_factor: ClassVar[float] = 1.0
+    #: Set by integrators whose steps run in compiled batches: energy growth is then checked
+    #: at the recorded states (all of them, when the run ends) rather than every step.
+    checks_records: bool = False
     #: The option a spec ``"name:value"`` sets (e.g. ``hht-alpha:-0.3``), if any, and the
     #: values the stability study tries.
     argument: ClassVar[str | None] = None
@@ -259,7 +284,7 @@ class TimeIntegrator(Solver):
                  energy_growth: float | None = 0.1, **options):
         super().__init__(model, **options)
         self.t_end = positive("t_end", t_end)
-        self.dt_crit = critical_time_step(model) if self.is_explicit() else None
+        self.dt_crit = critical_time_step(model) * self.stability_factor if self.is_explicit() else None
         if dt is None:
             if not self.is_explicit():
                 raise InputError("dt", dt, f"a time step > 0 for the implicit integrator {self.label()}")
@@ -267,7 +292,7 @@ class TimeIntegrator(Solver):
         self.dt = positive("dt", dt)
         if self.is_explicit() and self.dt > self.dt_crit and not force:
             raise InputError("dt", self.dt, f"dt <= dt_crit = {self.dt_crit:.4g} for {self.label()} "
-                             f"(2/omega_max of the linearised system at t = 0; dt/dt_crit = "
+                             f"({self.stability_factor:.3g} x 2/omega_max of the linearised system at t = 0; dt/dt_crit = "
                              f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
         self.record_every = integer("record_every", record_every, low=1)
         self.energy_growth = None if energy_growth is None else real("energy_growth", energy_growth, low=0.0)
@@ -285,10 +310,14 @@ class TimeIntegrator(Solver):
 
     # -- shared pieces of every time integrator ---------------------------------------------
     def mass_factor(self):
-        """The factorised free-dof mass matrix, computed once."""
+        """The factorised free-dof mass matrix, computed once (banded, or banded with a low-rank
+        corner correction for closed rings, where the pattern allows)."""
         if self._mass_lu is None:
             try:
-                self._mass_lu = factorize(self.asm.as_matrix(self.asm.mass()))
+                if self.asm.storage == "sparse":
+                    self._mass_lu = factorize_cyclic(self.asm.csr(self.asm.mass()), symmetric=True)
+                else:
+                    self._mass_lu = factorize(self.asm.as_matrix(self.asm.mass()))
             except SingularMatrixError:
                 notes = "; ".join(n for n in (g.singular_mass_note() for g in self.model.groups) if n)
                 raise StabilityError(
@@ -350,6 +379,21 @@ class TimeIntegrator(Solver):
                                  f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{hint}",
                                  energy=E, initial_energy=self._E0)
 
+    def _check_recorded_energy(self, t, diag):
+        """Energy growth at the recorded states, for integrators that step many states at once
+        (the per-step check is :meth:`check_energy`); a no-op unless ``checks_records``."""
+        if not self.checks_records or self.energy_growth is None or not self._conservative:
+            return
+        E = diag["strain_energy"] + diag["kinetic_energy"]
+        bad = np.flatnonzero(~(E <= E[0] * (1.0 + self.energy_growth) + 1e-300))
+        if bad.size:
+            k = int(bad[0])
+            self.status = "failed"
+            raise StabilityError(f"total energy grew from {E[0]:.6g} to {E[k]:.6g} "
+                                 f"({100 * (E[k] / E[0] - 1):.3g} %): the integration is unstable "
+                                 f"(dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})",
+                                 time=float(t[k]), step=int(round(t[k] / self.dt)), energy=float(E[k]))
+
     # -- record ---------------------------------------------------------------------------
     def _record(self):
         if self.step_index % self.record_every == 0 or self.done:
@@ -358,6 +402,7 @@ class TimeIntegrator(Solver):
     def _result(self, wall_time_s, **extra):
         t, x, v, acc = self.recorder.arrays()
         diag = self.asm.diagnostics(x, v)  # all recorded states at once
+        self._check_recorded_energy(t, diag)
         return Trajectory(model=self.model, scheme=self.label(), dt=self.dt, t=t, x=x, v=v, acc=acc,
                           strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
                           linear_momentum=diag["linear_momentum"], angular_momentum=diag["angular_momentum"],

@@ -11,6 +11,17 @@ Cases (medians over repeats; the machine is shared and noisy):
   semi-discrete equations, and the lumped-mass (alpha = 3) chain with explicit central
   difference at 0.9 of its stable step. Each reports its error against the exact
   solution of the same semi-discrete equations (35a), so the cost compares like with like.
+- ``ring-work-precision-1e-4``, ``-1e-6``: the paper's ring (linear law, stretch0 = 1.2,
+  spin0 = 1, length 2 pi, T = 20), error = max over the recorded t of ``|a / a_exact - 1|``
+  (a the mean chord stretch, a_exact from (B2a)); the project's fastest full 3-D
+  configuration found by a search over integrator, N and dt (``problem.solve()`` timed
+  end to end: model, checks, run and diagnostics), against the numpy Verlet peer at its own
+  cheapest N (:mod:`.peers`). The configuration is in the case, to re-run through the API.
+- ``step-N8-implicit``, ``step-N8-explicit``: wall time per step of the N = 8 ring
+  (average acceleration; the compiled fourth-order composition) over the peer's step.
+- ``ring-newton-N100000``: one Newton iteration on a closed 3-D ring against COO + splu.
+- ``catenary-N1000``: the catenary problem solved against a minimal banded Newton from a
+  tensioned parabola (:func:`.peers.catenary_newton`).
 """
 from __future__ import annotations
 
@@ -27,11 +38,13 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from ...elements import CosseratString
-from ...framework import Fixed, Model, NodalForce, chain_connectivity
+from ...framework import Fixed, Model, NodalForce, chain_connectivity, create_integrator
 from ...framework.core.linalg import factorize
 from ...framework.meta.semidiscrete import solve_with_scipy
 from ...materials import Quadratic
+from ..catenary import Catenary
 from ..rotating_circle import RotatingCircle
+from . import peers
 
 
 def _median_time(fn, repeats):
@@ -162,16 +175,208 @@ def ring_cases(repeats, log, t_end=5.0):
     return cases
 
 
-def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True) -> dict:
-    """Run every case; returns ``{"cases": [...], "scaling_exponent": float, ...}``."""
+def _timed(fn, repeats):
+    """Median wall time of ``repeats`` calls and the last result."""
+    times, out = [], None
+    for _ in range(max(1, repeats)):
+        start = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), out
+
+
+def _peer_error(n, exact, t_end):
+    t, a = peers.verlet_ring(n, t_end)
+    return float(np.max(np.abs(a / exact(t) - 1.0)))
+
+
+def _peer_cheapest(target, exact, t_end):
+    """The smallest N at which the peer's error is <= target: doubling, then bisection."""
+    n = 16
+    while _peer_error(n, exact, t_end) > target:
+        n *= 2
+        if n > 2**15:
+            raise RuntimeError(f"the peer does not reach {target:g}")
+    lo, hi = n // 2, n
+    while hi - lo > max(1, lo // 64):
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if _peer_error(mid, exact, t_end) <= target else (mid, hi)
+    return hi
+
+
+WP_RING = dict(stretch0=1.2, spin0=1.0, length=2.0 * math.pi, P=1.0, rho0=1.0, material="linear", alpha=2.0)
+WP_INTEGRATORS = ("yoshida-4", "suzuki-4", "yoshida-6")
+
+
+def _ours_error(p, exact):
+    traj = p.solve()
+    a = np.asarray(p.summary(traj)["stretch"])
+    return float(np.max(np.abs(a / exact(traj.t) - 1.0)))
+
+
+def ring_work_precision(target, repeats, log, t_end=20.0):
+    """The fastest full 3-D configuration at ``target`` against the numpy Verlet peer."""
+    exact = peers.breathing_exact(t_end)
+    n_peer = _peer_cheapest(target, exact, t_end)
+    peer_time, _ = _timed(lambda: peers.verlet_ring(n_peer, t_end), repeats)
+    peer_err = _peer_error(n_peer, exact, t_end)
+    found = []
+    n0 = {1e-4: 18, 1e-6: 56}.get(target, 16)
+    for integrator in WP_INTEGRATORS:
+        best, worse = None, 0
+        for n in range(n0, 4 * n0, 2 if n0 < 40 else 4):
+            base = RotatingCircle(n_points=n, t_end=t_end, integrator=integrator, **WP_RING)
+            stable = base.time_step(base.build()) / 0.9  # the integrator's own stable step
+            for frac in (0.95, 0.8, 0.66, 0.55, 0.45, 0.37, 0.3, 0.25, 0.2):
+                p = base.with_settings(dt=frac * stable)
+                start = time.perf_counter()
+                err = _ours_error(p, exact)
+                wall = time.perf_counter() - start
+                if err <= target:
+                    found.append((wall, err, p))
+                    break
+            else:
+                continue
+            if best is not None and wall >= best:
+                worse += 1
+                if worse >= 2:
+                    break
+            best = wall if best is None else min(best, wall)
+    if not found:
+        raise RuntimeError(f"no configuration met {target:g}")
+    timed = []
+    for _, err, p in sorted(found, key=lambda r: r[0])[:4]:
+        wall, _ = _timed(p.solve, max(repeats, 5))
+        timed.append((wall, err, p))
+    wall, err, p = min(timed, key=lambda r: r[0])
+    name = f"ring-work-precision-{target:.0e}".replace("e-0", "e-")
+    log(f"  {name}: {p.integrator}, N={p.n_points}, dt={p.dt:.4g}: {wall * 1e3:.2f} ms (error {err:.2e}); "
+        f"numpy Verlet peer N={n_peer}: {peer_time * 1e3:.2f} ms (error {peer_err:.2e}); ratio {wall / peer_time:.3f}")
+    return [dict(name=name, n_points=p.n_points, alpha=p.alpha, dt=p.dt, integrator=p.integrator,
+                 representation=p.representation, error=err, wall_time_s=wall, us_per_point_per_iteration=None,
+                 baseline="numpy-verlet-peer", baseline_n_points=n_peer, baseline_wall_time_s=peer_time,
+                 baseline_error=peer_err, ratio_to_baseline=wall / peer_time, target=target)]
+
+
+def _marginal_step(run, t_end, repeats):
+    """Wall time per step, from runs to ``t_end`` and ``2 t_end``: set-up costs cancel.
+    ``run(t_end)`` returns the number of steps it took."""
+    (w1, n1), (w2, n2) = (_timed(lambda t=t: run(t), repeats) for t in (t_end, 2.0 * t_end))
+    return (w2 - w1) / (n2 - n1)
+
+
+def step_cases(repeats, log, t_end=5.0):
+    """Wall time per step on the N = 8 ring (marginal: set-up excluded): implicit, explicit,
+    and the peer's Verlet step."""
+    peer_step = _marginal_step(lambda t: len(peers.verlet_ring(8, t)[0]) - 1, 4 * t_end, repeats)
+    ring = RotatingCircle(n_points=8, t_end=t_end, record_every=10**6, **WP_RING)
+    cases = []
+    for name, integrator, dt, horizon in (("step-N8-implicit", "average-acceleration", 1e-3, t_end),
+                                          ("step-N8-explicit", "yoshida-4", None, 40 * t_end)):
+        p = ring.with_settings(integrator=integrator, dt=dt)
+        p.solve()  # warm-up (compiled kernels)
+        per_step = _marginal_step(lambda t, p=p: p.with_settings(t_end=t).solve().counters.n_steps, horizon,
+                                  repeats)
+        traj = p.solve()
+        wall = traj.wall_time_s
+        cases.append(dict(name=name, n_points=8, integrator=integrator, dt=traj.dt, wall_time_s=wall,
+                          steps=traj.counters.n_steps, us_per_step=per_step * 1e6, us_per_point_per_iteration=None,
+                          baseline="numpy-verlet-peer-step", baseline_us_per_step=peer_step * 1e6,
+                          ratio_to_baseline=per_step / peer_step))
+        log(f"  {name}: {integrator} {per_step * 1e6:.2f} us/step, the peer's Verlet step "
+            f"{peer_step * 1e6:.2f} us; ratio {per_step / peer_step:.3f}")
+    return cases
+
+
+def ring_newton_case(repeats, log, n_points=100_000):
+    """One Newton iteration on a closed 3-D ring, against COO + splu of the same step."""
+    model = RotatingCircle(n_points=n_points, alpha=1.0).build()
+    rng = np.random.default_rng(1)
+    x = model.x0 * 1.01 + 1e-3 / n_points * rng.normal(size=model.x0.shape)  # every chord stretched
+    asm = model.assembler()
+
+    def ours():
+        f, K, _ = asm.internal_force_and_stiffness(x)
+        c = 1.0 / (0.25 * 1e-3**2)  # an implicit step's tangent: c M + K
+        return factorize(asm.as_matrix(c * asm.mass() + K)).solve(model.free_part(f))
+
+    def baseline():
+        g = model.groups[0]
+        f_e, K_e = g.force_and_stiffness(x)
+        dofs = (g.conn[:, :, None] * 3 + np.arange(3)).reshape(g.n_elems, -1)
+        rows, cols = np.repeat(dofs, 6, axis=1).ravel(), np.tile(dofs, (1, 6)).ravel()
+        n = model.n_dofs
+        Mc = scipy.sparse.coo_matrix(((1.0 / (0.25 * 1e-6)) * g.mass().ravel() + K_e.ravel(), (rows, cols)),
+                                     shape=(n, n)).tocsc()
+        f = np.zeros(n)
+        np.add.at(f, dofs.ravel(), f_e.ravel())
+        return scipy.sparse.linalg.splu(Mc).solve(f)
+
+    np.testing.assert_allclose(ours(), baseline(), rtol=1e-8, atol=1e-12 * np.abs(baseline()).max())
+    wall, _ = _timed(ours, repeats)
+    base, _ = _timed(baseline, max(1, repeats // 2))
+    us = wall / n_points * 1e6
+    log(f"  ring-newton-N{n_points}: {us:.3f} us/point/iteration ({factorize(asm.as_matrix(asm.mass())).kind}), "
+        f"COO + splu {base / n_points * 1e6:.3f}; ratio {wall / base:.3f}")
+    return [dict(name=f"ring-newton-N{n_points}", n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=us,
+                 baseline=f"baseline-coo-splu-ring-{n_points}", baseline_wall_time_s=base,
+                 ratio_to_baseline=wall / base)]
+
+
+def catenary_case(repeats, log, n_points=1000):
+    """The catenary problem at N = 1000 against a minimal banded Newton from a tensioned parabola."""
+    p = Catenary(n_points=n_points, dim=2)
+    wall, result = _timed(p.solve, repeats)
+    peer, x = _timed(lambda: peers.catenary_newton(p.span, p.length, p.P, p.weight, n_points), repeats)
+    sag, sag_peer = p.summary(result)["sag"], float(-x[:, 1].min())
+    log(f"  catenary-N{n_points}: {wall * 1e3:.2f} ms ({result.counters.newton_iterations} Newton iterations, "
+        f"{result.counters.n_fev} residuals), minimal banded Newton {peer * 1e3:.2f} ms; ratio {wall / peer:.3f} "
+        f"(sag {sag:.10g} vs {sag_peer:.10g})")
+    return [dict(name=f"catenary-N{n_points}", n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=None,
+                 baseline="minimal-banded-newton", baseline_wall_time_s=peer, ratio_to_baseline=wall / peer,
+                 newton_iterations=result.counters.newton_iterations, residual_evaluations=result.counters.n_fev)]
+
+
+CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
+         "step-N8-explicit", "ring-newton-N100000", "catenary-N1000")
+
+
+def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
+    """Run the cases (all, or those whose names start with one of ``cases``); returns
+    ``{"cases": [...], "scaling_exponent": float, ...}``."""
+    def wanted(name):
+        return cases is None or any(name.startswith(c) or c.startswith(name) for c in cases)
+
+    if cases is not None:
+        unknown = [c for c in cases if not any(c.startswith(k) or k.startswith(c) for k in CASES)]
+        if unknown:
+            from ...framework.core.errors import InputError
+
+            raise InputError("--case", unknown[0], "one of " + ", ".join(CASES))
     log("cosserat bench (medians; ratio = ours / baseline, lower is better)")
-    cases, exponent = chain_cases(sizes, repeats, log)
-    if exponent is not None:
-        log(f"  time per Newton iteration grows as N^{exponent:.3f} (N >= 1e4)")
-    out = {"cases": cases, "scaling_exponent": exponent}
-    if memory:
-        peak = peak_memory_newton(max(sizes))
-        out["peak_memory_bytes"] = {f"newton-chain-{max(sizes)}": peak}
-        log(f"  peak traced memory, set-up + one iteration at N={max(sizes)}: {peak / 2**30:.2f} GiB")
-    out["cases"] += ring_cases(repeats, log)
+    out = {"cases": [], "scaling_exponent": None}
+    start = time.perf_counter()
+    if wanted("newton-chain"):
+        chain, exponent = chain_cases(sizes, repeats, log)
+        out["cases"] += chain
+        out["scaling_exponent"] = exponent
+        if exponent is not None:
+            log(f"  time per Newton iteration grows as N^{exponent:.3f} (N >= 1e4)")
+        if memory:
+            peak = peak_memory_newton(max(sizes))
+            out["peak_memory_bytes"] = {f"newton-chain-{max(sizes)}": peak}
+            log(f"  peak traced memory, set-up + one iteration at N={max(sizes)}: {peak / 2**30:.2f} GiB")
+    if wanted("ring-N8-T5"):
+        out["cases"] += ring_cases(repeats, log)
+    for target in (1e-4, 1e-6):
+        if wanted(f"ring-work-precision-{target:.0e}".replace("e-0", "e-")):
+            out["cases"] += ring_work_precision(target, min(repeats, 3), log)
+    if wanted("step-N8-implicit") or wanted("step-N8-explicit"):
+        out["cases"] += [c for c in step_cases(repeats, log) if wanted(c["name"])]
+    if wanted("ring-newton-N100000"):
+        out["cases"] += ring_newton_case(min(repeats, 3), log)
+    if wanted("catenary-N1000"):
+        out["cases"] += catenary_case(repeats, log)
+    out["wall_time_s"] = time.perf_counter() - start
+    log(f"  bench finished in {out['wall_time_s']:.0f} s")
     return out

@@ -1,0 +1,208 @@
+"""Higher-order explicit integration: symmetric compositions of the velocity-Verlet step.
+
+The Hamiltonian of a model without dissipation is separable, with a constant mass
+matrix and a potential in the positions only, so compositions of the symmetric
+kick-drift-kick step, ``v += h/2 M^-1 F(x); x += h v; v += h/2 M^-1 F(x)`` with
+``h = w_i dt``, reach any even order (Yoshida 1990; Suzuki 1990). They are symplectic:
+no energy drift over long runs, and angular momentum kept exactly by each substep. The
+consistent mass (any director inertia alpha) is factorised once; a step costs one
+force evaluation and one back-substitution per stage. Weights are data.
+
+Where numba is installed, every element group provides a compiled force and the loads
+are constant, whole runs between records go through one compiled loop
+(:mod:`.compiled`); the numpy step below is its reference.
+"""
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import numpy as np
+
+from ..core import jit
+from ..core.constraints import Fixed
+from ..core.linalg import CyclicBanded, factorize_cyclic
+from .base import TimeIntegrator
+
+
+def stability_interval(weights) -> float:
+    """The largest ``omega dt`` for which the composition is stable on ``x'' = -omega^2 x``."""
+    def stable(z):
+        T = np.eye(2)
+        for w in weights:
+            h = w * z
+            kick = np.array([[1.0, 0.0], [-0.5 * h, 1.0]])  # (x, v) with omega = 1
+            drift = np.array([[1.0, h], [0.0, 1.0]])
+            T = kick @ drift @ kick @ T
+        return abs(np.trace(T)) < 2.0 - 1e-12
+
+    z, step = 0.0, 0.01
+    while stable(z + step) and z < 20.0:
+        z += step
+    lo, hi = z, z + step
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if all(stable(mid * f) for f in (0.25, 0.5, 0.75, 1.0)) else (lo, mid)
+    return lo
+
+
+def triple_jump(order: int) -> tuple:
+    """Yoshida's triple-jump weights of an even ``order`` from the order-2 step."""
+    w = (1.0,)
+    for p in range(2, order, 2):
+        a = 1.0 / (2.0 - 2.0 ** (1.0 / (p + 1)))
+        b = 1.0 - 2.0 * a
+        w = tuple(a * x for x in w) + tuple(b * x for x in w) + tuple(a * x for x in w)
+    return w
+
+
+class Composition(TimeIntegrator):
+    """A symmetric composition of velocity-Verlet steps with weights ``weights`` (sum 1)."""
+
+    registered = False
+    explicit = True
+    weights: ClassVar[tuple[float, ...]] = (1.0,)
+
+    def __init_subclass__(cls, **kwargs):
+        cls.stability_factor = stability_interval(cls.weights) / 2.0
+        super().__init_subclass__(**kwargs)
+
+    def mass_factor(self):
+        """The consistent mass, factorised once as banded plus corners (closed rings); an
+        isotropic mass over whole free nodes is factorised as its scalar part ``M_s``."""
+        if self._mass_lu is None:
+            scalar = self._scalar_mass()
+            self._mass_lu = (_Isotropic(scalar, self.model.dim) if scalar is not None else
+                             factorize_cyclic(self.asm.csr(self.asm.mass()), symmetric=True))
+        return self._mass_lu
+
+    def _scalar_mass(self):
+        """The factor of ``M_s`` where ``M = M_s (x) I_dim`` over whole free nodes, else None."""
+        m = self.model
+        free = m.free.reshape(-1, m.dim) if m.n_free % m.dim == 0 else None
+        if free is None or not all(g.isotropic_mass for g in m.groups) \
+                or np.any(free != free[:, :1] + np.arange(m.dim)):
+            return None
+        M = self.asm.as_matrix(self.asm.mass())
+        M = M if isinstance(M, np.ndarray) else self.asm.csr(self.asm.mass())
+        return factorize_cyclic(M[::m.dim, ::m.dim], symmetric=True)
+
+    def _start(self):
+        super()._start()
+        self._fast = self._compiled_route()
+
+    # -- the numpy reference ----------------------------------------------------------------
+    def _numpy_step(self, t1):
+        m = self.model
+        dt = t1 - self.t
+        q, w, a = m.free_part(self.x).copy(), m.free_part(self.v).copy(), m.free_part(self.acc)
+        tau = self.t
+        for k, c in enumerate(self.weights):
+            h = c * dt
+            w += 0.5 * h * a
+            q += h * w
+            tau = t1 if k == len(self.weights) - 1 else tau + h
+            xp, vp, ap = m.prescribed(tau)
+            x = m.expand(q, xp)
+            a = self.acceleration(x, tau, ap)
+            w += 0.5 * h * a
+        self.x, self.v, self.acc = x, m.expand(w, vp), m.expand(a, ap)
+        self.t = t1
+
+    # -- the compiled route -----------------------------------------------------------------
+    def _compiled_route(self):
+        """``(run, kdata, f_ext, mass)`` when the whole step compiles, else None."""
+        m = self.model
+        if not jit.available() or any(not isinstance(c, Fixed) for c in m.constraints):
+            return None
+        if any(not ld.constant_force for ld in m.loads):
+            return None
+        forced = [g for g in m.groups if g.has_internal_force]
+        compiled = forced[0].compiled_force() if len(forced) == 1 else None
+        lu = self.mass_factor()
+        if compiled is None or not isinstance(lu, _Isotropic):
+            return None  # the compiled route solves whole free nodes with the scalar mass
+        lu = lu.scalar
+        if not (isinstance(lu, CyclicBanded) and lu.band.kind == "banded-cholesky"):
+            return None
+        from .compiled import composition_loop
+
+        kernel, kdata = compiled
+        f_ext = m.free_part(self.asm.external_force(self.x, 0.0)).reshape(-1, m.dim).copy()
+        mass = (lu.band.cholesky_band, lu.cols.astype(np.intp), np.ascontiguousarray(lu.Y), lu.S)
+        return composition_loop(kernel), kdata, f_ext, mass, m.free[::m.dim] // m.dim
+
+    def _step_impl(self):
+        remaining = self.n_steps - self.step_index
+        if self._fast is None or self.per_step or remaining == 1:  # the last step may be shortened
+            t1 = self.next_time()
+            if self._fast is None:
+                self._numpy_step(t1)
+            else:
+                self._fast_run(1, t1 - self.t)
+                self.t = t1
+            taken = 1
+            self.check_energy()
+        else:
+            taken = remaining - 1  # every full step up to the last in one compiled run
+            self._fast_run(taken, self.dt)
+            self.t = min((self.step_index + taken) * self.dt, self.t_end)
+        return taken
+
+    def _fast_run(self, n_steps, dt):
+        """``n_steps`` compiled steps of ``dt``; the states it passes at recorded steps are
+        recorded, and (conservative models) checked for energy growth, as they come back."""
+        run, kdata, f_ext, mass, free_nodes = self._fast
+        self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
+        first = self.step_index
+        every = self.record_every if n_steps > 1 else 10**18
+        rows = (first + n_steps) // every - first // every
+        rec = np.empty((rows, 3) + self.x.shape)
+        run((self.x, self.v, self.acc), free_nodes, np.asarray(self.weights, dtype=float),
+            (float(dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, rec)
+        self.counters.n_fev += len(self.weights) * n_steps  # as the numpy route counts them
+        self.counters.n_solve += len(self.weights) * n_steps
+        steps = (first // every + 1 + np.arange(rows)) * every
+        self.recorder.extend(np.minimum(steps * self.dt, self.t_end), rec)
+        self.checks_records = True
+
+
+class _Isotropic:
+    """Solves with ``M = M_s (x) I_dim`` through the factor of the scalar ``M_s``."""
+
+    def __init__(self, scalar, dim):
+        self.scalar, self.dim = scalar, dim
+        self.kind = f"isotropic-{scalar.kind}"
+
+    def solve(self, b):
+        return self.scalar.solve(b.reshape(-1, self.dim)).reshape(-1)
+
+
+class Yoshida4(Composition):
+    """Yoshida's fourth-order triple jump: 3 force evaluations a step, symplectic, explicit."""
+
+    name = "yoshida-4"
+    description = "explicit symplectic composition (Yoshida triple jump): fourth order, 3 stages"
+    order = 4
+    weights = triple_jump(4)
+
+
+class Suzuki4(Composition):
+    """Suzuki's fractal (5-stage) fourth-order composition: a wider stability interval per
+    evaluation and a smaller error constant than the triple jump."""
+
+    name = "suzuki-4"
+    description = "explicit symplectic composition (Suzuki fractal): fourth order, 5 stages"
+    order = 4
+    _p = 1.0 / (4.0 - 4.0 ** (1.0 / 3.0))
+    weights = (_p, _p, 1.0 - 4.0 * _p, _p, _p)
+
+
+class Yoshida6(Composition):
+    """Yoshida's sixth-order composition (solution A): 7 force evaluations a step."""
+
+    name = "yoshida-6"
+    description = "explicit symplectic composition (Yoshida, solution A): sixth order, 7 stages"
+    order = 6
+    _w = (0.784513610477560, 0.235573213359357, -1.17767998417887)
+    weights = (*_w, 1.0 - 2.0 * sum(_w), *_w[::-1])

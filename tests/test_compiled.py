@@ -1,0 +1,83 @@
+"""Compiled routes against their numpy references, and the cyclic banded solve."""
+import numpy as np
+import pytest
+import scipy.sparse
+
+from cosserat_strings.framework import create_integrator
+from cosserat_strings.framework.core import jit
+from cosserat_strings.framework.core.linalg import CyclicBanded, factorize, factorize_cyclic
+from cosserat_strings.framework.solvers import critical_time_step
+from cosserat_strings.framework.solvers.composition import stability_interval, triple_jump
+from cosserat_strings.problems import RotatingCircle, RotatingStraight
+
+needs_numba = pytest.mark.skipif(not jit.available(), reason="numba is not installed: the numpy route runs alone")
+
+
+@needs_numba
+@pytest.mark.parametrize("integrator", ["yoshida-4", "suzuki-4", "yoshida-6"])
+@pytest.mark.parametrize("material", ["quadratic", "linear", "slack-linear"])
+def test_compiled_composition_matches_the_numpy_route(monkeypatch, integrator, material):
+    p = RotatingCircle(n_points=9, alpha=2.0, material=material, stretch0=1.3, spin0=1.0, t_end=2.0,
+                       integrator=integrator, record_every=3)
+    compiled = p.solve()
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = p.solve()
+    np.testing.assert_array_equal(compiled.t, reference.t)
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-11)
+    assert compiled.counters.n_fev == reference.counters.n_fev
+
+
+@needs_numba
+def test_compiled_route_handles_supports_point_masses_and_gravity(monkeypatch):
+    """A hanging chain with a tip mass: fixed nodes stay put, gravity is a constant load."""
+    from cosserat_strings.elements import CosseratString, PointMass
+    from cosserat_strings.framework import Fixed, Gravity, Model, chain_connectivity
+
+    n = 12
+    X = np.zeros((n, 3))
+    X[:, 0] = np.linspace(0.0, 1.0, n)
+    chain = CosseratString(chain_connectivity(n), P=50.0, rho0=1.0, alpha=2.0, material="linear")
+    model = Model(X, [chain, PointMass([n - 1], m=0.3)], constraints=[Fixed([0])], loads=[Gravity([0, 0, -9.81])])
+    dt = 0.5 * critical_time_step(model)
+    run = create_integrator(model, "yoshida-4", dt=dt, t_end=0.3, record_every=5)
+    compiled = run.solve()
+    assert run._fast is not None
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = create_integrator(model, "yoshida-4", dt=dt, t_end=0.3, record_every=5).solve()
+    np.testing.assert_allclose(compiled.x, reference.x, atol=1e-12)
+    np.testing.assert_array_equal(compiled.x[:, 0], np.broadcast_to(X[0], compiled.x[:, 0].shape))
+
+
+def test_triple_jump_weights_and_stability():
+    w = triple_jump(4)
+    assert sum(w) == pytest.approx(1.0, abs=1e-15) and sum(x**3 for x in w) == pytest.approx(0.0, abs=1e-14)
+    assert stability_interval((1.0,)) == pytest.approx(2.0, abs=1e-9)  # velocity Verlet: omega dt < 2
+    assert stability_interval(w) == pytest.approx(1.5734, abs=1e-3)  # Yoshida's triple jump
+
+
+@pytest.mark.parametrize("alpha", [1.0, 2.0, 3.0])
+@pytest.mark.parametrize("n_points", [8, 50, 400])
+def test_cyclic_banded_solves_ring_matrices(alpha, n_points, rng):
+    p = RotatingCircle(n_points=n_points, alpha=alpha)
+    model = p.build()
+    asm = model.assembler()
+    x = model.x0 * 1.05 + 1e-2 * p.length / n_points * rng.normal(size=model.x0.shape)  # every chord stretched
+    A = asm.csr(400.0 * asm.mass() + asm.internal_force_and_stiffness(x).stiffness)
+    b = rng.normal(size=A.shape[0])
+    f = factorize_cyclic(A, symmetric=None)
+    assert isinstance(f, CyclicBanded) and f.kind == "cyclic-banded-cholesky"
+    np.testing.assert_allclose(A @ f.solve(b), b, atol=1e-10 * np.abs(b).max())
+    if n_points > 100:  # the generic sparse factorisation takes the cyclic route for rings
+        assert factorize(A).kind == "cyclic-banded-cholesky"
+
+
+def test_cyclic_banded_is_not_taken_without_band_structure(rng):
+    A = scipy.sparse.random(300, 300, density=0.05, random_state=1) + 300 * scipy.sparse.identity(300)
+    assert factorize_cyclic(A, fallback=False) is None
+    assert factorize(scipy.sparse.csr_matrix(A)).kind == "sparse-lu"
+    chain = RotatingStraight(n_points=120).build()
+    asm = chain.assembler("sparse")
+    K = asm.csr(asm.internal_force_and_stiffness(chain.X * 1.01).stiffness)
+    f = factorize_cyclic(K, symmetric=None)
+    assert f.cols.size == 0  # an open chain has no corners
