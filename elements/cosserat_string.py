@@ -33,7 +33,7 @@ def _force_kernel(g):
                     d = x[j, k] - x[i, k]
                     l2 += d * d
                 length = np.sqrt(l2)
-                s = P[e] * g(length * inv_D[e]) / length
+                s = P[e] * g(length * inv_D[e])[0] / length
                 for k in range(dim):
                     f = s * (x[j, k] - x[i, k])
                     out[i, k] -= f
@@ -41,6 +41,47 @@ def _force_kernel(g):
 
         _KERNELS[g] = kernel
     return _KERNELS[g]
+
+
+_TANGENTS = {}
+
+
+def _tangent_kernel(law):
+    """The compiled element forces and tangents of a Cosserat string (the numpy
+    :meth:`CosseratString.force_and_stiffness` is its reference): ``f (n_elems, 2, dim)`` and
+    ``K (n_elems, 2 dim, 2 dim)`` with ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``."""
+    if law not in _TANGENTS:
+        @jit.jit
+        def kernel(x, data, f, K):
+            c0, c1, inv_D, P = data
+            dim = x.shape[1]
+            d = np.empty(dim)
+            for e in range(c0.size):
+                i, j = c0[e], c1[e]
+                l2 = 0.0
+                for k in range(dim):
+                    d[k] = x[j, k] - x[i, k]
+                    l2 += d[k] * d[k]
+                if not l2 > 0.0:
+                    return e  # the director vanished (or is not finite)
+                length = np.sqrt(l2)
+                g, dg = law(length * inv_D[e])
+                T = P[e] * g
+                geo = T / length
+                axial = (P[e] * dg * inv_D[e] - geo) / l2
+                for p in range(dim):
+                    f[e, 1, p] = geo * d[p]
+                    f[e, 0, p] = -geo * d[p]
+                    for q in range(dim):
+                        kd = axial * (d[p] * d[q]) + (geo if p == q else 0.0)  # bitwise symmetric
+                        K[e, p, q] = kd
+                        K[e, dim + p, dim + q] = kd
+                        K[e, p, dim + q] = -kd
+                        K[e, dim + p, q] = -kd
+            return -1
+
+        _TANGENTS[law] = kernel
+    return _TANGENTS[law]
 
 
 class CosseratString(ElementGroup):
@@ -157,8 +198,16 @@ class CosseratString(ElementGroup):
         """Internal force and tangent together (shared kinematics).
 
         ``out = (f, K)`` are optional preallocated arrays of the returned shapes; the
-        assembler passes its own so that large chains allocate nothing per call.
+        assembler passes its own so that large chains allocate nothing per call. Laws with a
+        compiled form take the compiled kernel (:func:`_tangent_kernel`); this numpy body
+        is its reference.
         """
+        law = self.material.compiled()
+        if law is not None and out is not None and self.n_elems >= 256:
+            bad = _tangent_kernel(law)(x, (self._c0, self._c1, self._inv_D, self.P), out[0], out[1])
+            if bad >= 0:
+                raise DomainError("stretch a <= 0 (the director vanished), eqn (1c)", element=int(bad))
+            return out
         d, length, a, e = self._kinematics(x)
         g, dg = self.material.response(a)
         T = self.P * g

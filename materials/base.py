@@ -44,8 +44,8 @@ class Material:
         raise NotImplementedError
 
     def compiled(self):
-        """A compiled scalar ``g*(a)`` (numba) for compiled element kernels, or None (then the
-        elements keep their numpy route). The numpy :meth:`response` is the reference."""
+        """A compiled scalar ``law(a) -> (g*(a), dg*/da)`` (numba) for compiled element kernels,
+        or None (then the elements keep their numpy route). :meth:`response` is the reference."""
         return None
 
     def __call__(self, a):

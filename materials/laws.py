@@ -10,17 +10,17 @@ from .base import Material
 
 @jit.jit
 def _quadratic(a):
-    return 0.5 * (a * a - 1.0)
+    return 0.5 * (a * a - 1.0), a
 
 
 @jit.jit
 def _linear(a):
-    return a - 1.0
+    return a - 1.0, 1.0
 
 
 @jit.jit
 def _logarithmic(a):
-    return np.log(a)
+    return np.log(a), 1.0 / a
 
 
 @attrs.frozen

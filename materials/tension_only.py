@@ -16,7 +16,7 @@ def _slack(g):
     if g not in _SLACK:
         @jit.jit
         def slack(a):
-            return g(a) if a >= 1.0 else 0.0
+            return g(a) if a >= 1.0 else (0.0, 0.0)
 
         _SLACK[g] = slack
     return _SLACK[g]

@@ -81,3 +81,26 @@ def test_cyclic_banded_is_not_taken_without_band_structure(rng):
     K = asm.csr(asm.internal_force_and_stiffness(chain.X * 1.01).stiffness)
     f = factorize_cyclic(K, symmetric=None)
     assert f.cols.size == 0  # an open chain has no corners
+
+
+@needs_numba
+@pytest.mark.parametrize("material", ["quadratic", "linear", "logarithmic", "slack-quadratic"])
+def test_compiled_tangent_kernel_matches_numpy(monkeypatch, material, rng):
+    """Large groups take the compiled force and tangent; the numpy body is the reference."""
+    from cosserat_strings.framework.core.errors import DomainError
+
+    p = RotatingStraight(n_points=400, material=material)
+    model = p.build()
+    g = model.groups[0]
+    x = model.X * 1.02 + 1e-4 * rng.normal(size=model.X.shape)
+    buffers = (np.empty((g.n_elems, 2, 3)), np.empty((g.n_elems, 6, 6)))
+    f, K = (a.copy() for a in g.force_and_stiffness(x, out=buffers))
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    f_ref, K_ref = g.force_and_stiffness(x, out=buffers)
+    np.testing.assert_allclose(f, f_ref, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(K, K_ref, rtol=1e-12, atol=1e-12)
+    monkeypatch.delenv("COSSERAT_NO_JIT")
+    x[7] = x[8]  # a vanished director
+    with pytest.raises(DomainError) as info:
+        g.force_and_stiffness(x, out=buffers)
+    assert info.value.element == 7

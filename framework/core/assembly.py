@@ -11,8 +11,15 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse
 
-from . import linalg
+from . import jit, linalg
 from .loads import Load
+
+
+@jit.jit
+def _scatter_add(out, index, values):
+    """``out[index[k]] += values[k]`` for every k (``np.add.at``, compiled)."""
+    for k in range(index.size):
+        out[index[k]] += values[k]
 
 
 class Assembled(NamedTuple):
@@ -135,7 +142,10 @@ class Assembler:
         out.fill(0.0)  # large: accumulate into the caller's buffer, no new pages to fault in
         for index, mat in zip(self._scatter, per_group):
             if mat is not None:
-                np.add.at(out, index, mat.reshape(-1))
+                if jit.available():
+                    _scatter_add(out, index, mat.reshape(-1))
+                else:
+                    np.add.at(out, index, mat.reshape(-1))
         return out[:self.size]
 
     def as_matrix(self, data, symmetric: bool | None = None):
@@ -160,9 +170,14 @@ class Assembler:
         return scipy.sparse.csr_matrix(A)
 
     # -- the physics, assembled ----------------------------------------------------------
-    def internal_force(self, x) -> np.ndarray:
-        """``f_int = d Psi / d x``, shape (n_dofs,)."""
-        return self.vector([g.internal_force(x) for g in self.model.groups])
+    def internal_force(self, x, with_scale: bool = False):
+        """``f_int = d Psi / d x``, shape (n_dofs,); with ``with_scale`` also the largest element
+        force before assembly (the scale of the assembled force's round-off)."""
+        parts = [g.internal_force(x) for g in self.model.groups]
+        f = self.vector(parts)
+        if not with_scale:
+            return f
+        return f, max(float(np.abs(p).max(initial=0.0)) for p in parts)
 
     def _buffers(self, g):
         """Per-group output arrays reused across calls (large chains then allocate nothing)."""
@@ -194,12 +209,12 @@ class Assembler:
         """``d f_alg / d x1`` over the free dofs as flat data (not symmetric in general)."""
         return self.matrix([g.algorithmic_tangent(x0, x1) for g in self.model.groups])
 
-    def element_external_forces(self, x, t, fictitious=True):
+    def element_external_forces(self, x, t, fictitious=True, loads=None):
         """Per-group element-level external forces (``None`` where a group has none)."""
         out = []
         for g in self.model.groups:
             total = None
-            for ld in self.model.loads:
+            for ld in self.model.loads if loads is None else loads:
                 if ld.fictitious and not fictitious:
                     continue
                 f = ld.element_forces(g, x, t)
@@ -208,14 +223,27 @@ class Assembler:
             out.append(total)
         return out
 
-    def external_force(self, x, t) -> np.ndarray:
-        """``f_ext`` from every load at state ``x`` and time ``t``, shape (n_dofs,)."""
-        f = self.vector(self.element_external_forces(x, t))
-        for ld in self.model.loads:
+    def _external(self, loads, x, t):
+        f = self.vector(self.element_external_forces(x, t, loads=loads))
+        for ld in loads:
             fn = ld.nodal_forces(self.model, x, t)
             if fn is not None:
                 f += fn.reshape(-1)
         return f
+
+    def external_force(self, x, t) -> np.ndarray:
+        """``f_ext`` from every load at state ``x`` and time ``t``, shape (n_dofs,).
+
+        Loads that declare a ``constant_force`` are assembled once and kept."""
+        if "fext_constant" not in self._work:
+            constant = [ld for ld in self.model.loads if ld.constant_force]
+            self._work["fext_constant"] = self._external(constant, x, t) if constant else None
+            self._work["fext_varying"] = [ld for ld in self.model.loads if not ld.constant_force]
+        fixed, varying = self._work["fext_constant"], self._work["fext_varying"]
+        if not varying:
+            return np.zeros(self.model.n_dofs) if fixed is None else fixed.copy()
+        f = self._external(varying, x, t)
+        return f if fixed is None else f + fixed
 
     def external_tangent(self, x, t):
         """``d f_ext / d x`` over the free dofs as flat data, or ``None`` for dead loads.

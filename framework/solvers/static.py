@@ -71,18 +71,16 @@ class StaticSolver(Solver):
         xp = m.prescribed(self.t)[0]
         cache = {"scale": 0.0}
 
-        def fun(q):
+        def fun(q):  # the force alone: line-search trials need no tangent
             x = m.expand(q, xp)
-            f_int, K, scale = asm.internal_force_and_stiffness(x)
-            cache["q"], cache["K"], cache["x"] = q, K, x
+            f_int, scale = asm.internal_force(x, with_scale=True)
             cache["scale"] = max(cache["scale"], scale)
             return (f_int - lam * asm.external_force(x, self.t))[m.free]
 
         def jac(q):
-            if cache.get("q") is not q:
-                fun(q)
-            K = cache["K"]
-            Kext = asm.external_tangent(cache["x"], self.t)
+            x = m.expand(q, xp)
+            K = asm.internal_force_and_stiffness(x).stiffness
+            Kext = asm.external_tangent(x, self.t)
             return asm.as_matrix(K if Kext is None else K - lam * Kext)
 
         return fun, jac, cache
