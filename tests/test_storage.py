@@ -11,7 +11,7 @@ STORAGES = ["dense", "banded", "sparse"]
 def test_automatic_choice():
     assert Assembler(RotatingStraight(n_points=10).build()).storage == "dense"
     assert Assembler(RotatingStraight(n_points=100).build()).storage == "banded"
-    assert Assembler(RotatingCircle(n_points=100).build()).storage == "sparse"  # the ring wraps around
+    assert Assembler(RotatingCircle(n_points=100).build()).storage == "cyclic"  # the ring wraps around
 
 
 @pytest.mark.parametrize("storage", STORAGES)
@@ -38,6 +38,25 @@ def test_same_static_answer(storage):
 
 
 @pytest.mark.parametrize("storage", STORAGES)
+def test_same_ring_matrices_and_solves(storage, rng):
+    """A closed ring in every storage, and in band storage with corners ("cyclic")."""
+    from cosserat_strings.framework.core.linalg import factorize
+
+    model = RotatingCircle(n_points=80, alpha=2.0).build()
+    ref, asm = Assembler(model, "dense"), Assembler(model, "cyclic")
+    x = model.x0 * 1.03 + 1e-4 * rng.normal(size=model.x0.shape)
+    K = asm.internal_force_and_stiffness(x).stiffness.copy()
+    K_ref = ref.internal_force_and_stiffness(x).stiffness.copy()
+    np.testing.assert_allclose(asm.csr(K).toarray(), ref.csr(K_ref).toarray(), rtol=1e-14, atol=1e-14)
+    A = asm.as_matrix(1e3 * asm.mass() + K)
+    b = rng.normal(size=model.n_free)
+    np.testing.assert_allclose(A @ b, ref.csr(1e3 * ref.mass() + K_ref) @ b, rtol=1e-13)
+    f = factorize(A)
+    assert f.kind == "cyclic-banded-cholesky"
+    np.testing.assert_allclose(ref.csr(1e3 * ref.mass() + K_ref) @ f.solve(b), b, atol=1e-10)
+
+
+@pytest.mark.parametrize("storage", [*STORAGES, "cyclic"])
 def test_same_dynamic_answer(storage):
     p = RotatingCircle(n_points=70, t_end=0.01, dt=1e-3)
     model = p.build()

@@ -43,7 +43,10 @@ class Assembler:
 
     - ``"dense"`` for tiny systems (``n_free <= DENSE_MAX``);
     - ``"banded"`` (LAPACK band storage) when the bandwidth is small, as for open chains;
-    - ``"sparse"`` (CSR) otherwise, as for closed rings and nets.
+    - ``"cyclic"`` (band storage plus a few corner entries) when only some entries lie far
+      from the diagonal, as for closed rings: solved by a banded factor and a low-rank
+      correction, at the cost per point of an open chain;
+    - ``"sparse"`` (CSR) otherwise, as for nets.
     """
 
     def __init__(self, model, storage: str | None = None):
@@ -64,18 +67,30 @@ class Assembler:
                 bandwidth = max(bandwidth, int(np.max(hi[some] - lo[some])))
             n_entries += red.shape[0] * red.shape[1] ** 2
         self.bandwidth = bandwidth
+        corners, near_width = self._corners(reduced, n)
         if storage is None:
             if n <= linalg.DENSE_MAX:
                 storage = "dense"
             elif (2 * bandwidth + 1) * n <= 4 * n_entries:
                 storage = "banded"
+            elif (corners is not None and (2 * near_width + 1) * n <= 4 * n_entries
+                  and np.unique(corners % n).size <= max(8, n // 16)):
+                storage = "cyclic"
             else:
                 storage = "sparse"
-        if storage not in ("dense", "banded", "sparse"):
+        if storage not in ("dense", "banded", "sparse", "cyclic"):
             raise ValueError(f"unknown storage {storage!r}")
+        if storage == "cyclic" and corners is None:
+            raise ValueError("cyclic storage needs entries far from the diagonal (a closed ring)")
         self.storage = storage
         diag = np.arange(n, dtype=np.int64)
-        if storage == "dense":
+        if storage == "cyclic":
+            self.bandwidth = near_width
+            self._corner_keys = corners
+            band = (2 * near_width + 1) * n
+            self.size = band + len(corners)
+            self.diagonal_index = near_width * n + diag
+        elif storage == "dense":
             self.size = n * n
             self.diagonal_index = diag * n + diag
         elif storage == "banded":
@@ -104,6 +119,21 @@ class Assembler:
         self.symmetric = (all(g.symmetric for g in model.groups)
                           and all(ld.symmetric_tangent for ld in model.loads))
 
+    @staticmethod
+    def _corners(reduced, n):
+        """Sorted keys ``r n + c`` of the free-dof entries with ``|r - c| > n/2`` (None if none),
+        and the largest ``|r - c|`` of the others."""
+        keys, width = [], 0
+        for red in reduced:
+            r, c = red[:, :, None].astype(np.int64), red[:, None, :].astype(np.int64)
+            valid = (r >= 0) & (c >= 0)
+            off = np.abs(r - c)
+            far = valid & (off > n // 2)
+            width = max(width, int(np.where(valid & ~far, off, 0).max(initial=0)))
+            keys.append((r * n + c)[far])
+        keys = np.unique(np.concatenate(keys)) if keys else np.zeros(0, np.int64)
+        return (keys if keys.size else None), width
+
     def _flat_index(self, red, index_type):
         n = self.model.n_free
         r = red[:, :, None].astype(np.int64)
@@ -112,6 +142,11 @@ class Assembler:
             flat = r * n + c
         elif self.storage == "banded":
             flat = (self.bandwidth + r - c) * n + c
+        elif self.storage == "cyclic":
+            band = (2 * self.bandwidth + 1) * n
+            far = np.abs(r - c) > n // 2
+            flat = np.where(far, band + np.searchsorted(self._corner_keys, r * n + c),
+                            (self.bandwidth + r - c) * n + c)
         else:
             flat = np.searchsorted(self._key, r * n + c)
         flat[(r < 0) | (c < 0)] = self.size
@@ -160,13 +195,18 @@ class Assembler:
             return data.reshape(n, n)
         if self.storage == "banded":
             return linalg.BandedMatrix(data.reshape(2 * self.bandwidth + 1, n), self.bandwidth, symmetric)
+        if self.storage == "cyclic":
+            band = (2 * self.bandwidth + 1) * n
+            keys = self._corner_keys
+            return linalg.CyclicBandedMatrix(data[:band].reshape(2 * self.bandwidth + 1, n), self.bandwidth,
+                                             keys // n, keys % n, data[band:self.size], symmetric)
         return scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=(n, n))
 
     def csr(self, data) -> scipy.sparse.csr_matrix:
         """``data`` as a scipy CSR matrix, whatever the storage (for inspection and tests)."""
         A = self.as_matrix(data)
         if isinstance(A, linalg.BandedMatrix):
-            A = A.toarray()
+            return A.tocsr()
         return scipy.sparse.csr_matrix(A)
 
     # -- the physics, assembled ----------------------------------------------------------
@@ -288,27 +328,33 @@ class Assembler:
     def diagnostics(self, x, v) -> dict:
         """Strain and kinetic energy, linear and angular momentum (about the origin).
 
-        Computed element by element (``sum_e x_e x (M_e v_e)`` equals the nodal sum),
-        so ``x`` and ``v`` may carry leading batch axes: shape (..., n_nodes, dim).
-        Returns arrays of shape (...), (...), (..., dim) and (..., 3).
+        ``x`` and ``v`` may carry leading batch axes: shape (..., n_nodes, dim). The momenta
+        come from the nodal momentum ``M v``, assembled for every batch entry at once
+        (``sum_I x_I x (M v)_I`` is the angular momentum). Returns arrays of shape (...),
+        (...), (..., dim) and (..., 3).
         """
         batch = x.shape[:-2]
-        strain = np.zeros(batch)
-        kinetic = np.zeros(batch)
-        linear = np.zeros(batch + (self.model.dim,))
-        angular = np.zeros(batch + (3,))
+        n, dim = self.model.n_nodes, self.model.dim
+        rows = int(np.prod(batch, dtype=int))
+        xf, vf = x.reshape(rows, n, dim), v.reshape(rows, n, dim)
+        strain = np.zeros(rows)
+        momentum = np.zeros((dim, rows * n))
         for g in self.model.groups:
-            strain = strain + g.energy(x).sum(axis=-1)
-            p = g.mass_times(v)
-            xe, ve = x[..., g.conn, :], v[..., g.conn, :]
-            kinetic = kinetic + 0.5 * np.einsum("...ij,...ij->...", ve.reshape(batch + (-1, g.dim)),
-                                                p.reshape(batch + (-1, g.dim)))
-            linear = linear + p.sum(axis=(-3, -2))
-            for k in ((2,) if g.dim == 2 else (0, 1, 2)):  # x_e x p_e, component by component
-                i, j = (k + 1) % 3, (k + 2) % 3
-                angular[..., k] += np.sum(xe[..., i] * p[..., j] - xe[..., j] * p[..., i], axis=(-2, -1))
-        return {"strain_energy": strain, "kinetic_energy": kinetic, "linear_momentum": linear,
-                "angular_momentum": angular}
+            strain = strain + g.energy(xf).sum(axis=-1)
+            p = g.mass_times(vf)  # (rows, n_elems, n_nodes_e, dim)
+            index = (np.arange(rows)[:, None] * n + g.conn.reshape(1, -1)).ravel()
+            for c in range(dim):
+                momentum[c] += np.bincount(index, weights=p[..., c].ravel(), minlength=rows * n)
+        P = momentum.reshape(dim, rows, n)
+        X, V = np.moveaxis(xf, -1, 0), np.moveaxis(vf, -1, 0)
+        kinetic = 0.5 * sum((V[c] * P[c]).sum(axis=-1) for c in range(dim))
+        linear = P.sum(axis=-1).T
+        angular = np.zeros((rows, 3))
+        for k in ((2,) if dim == 2 else (0, 1, 2)):  # x_I x (M v)_I, component by component
+            i, j = (k + 1) % 3, (k + 2) % 3
+            angular[:, k] = (X[i] * P[j] - X[j] * P[i]).sum(axis=-1)
+        return {"strain_energy": strain.reshape(batch), "kinetic_energy": kinetic.reshape(batch),
+                "linear_momentum": linear.reshape(batch + (dim,)), "angular_momentum": angular.reshape(batch + (3,))}
 
     def strain_energy(self, x) -> float:
         return float(sum(g.energy(x).sum() for g in self.model.groups))

@@ -6,9 +6,41 @@ storage); or a scipy sparse matrix. :func:`factorize` picks the solver that fits
 from __future__ import annotations
 
 import numpy as np
+
+from . import jit
 import scipy.linalg.lapack as lapack
 import scipy.sparse
 import scipy.sparse.linalg
+
+@jit.jit
+def band_cholesky_solve(cb, b):
+    """Solve ``L L^T y = b`` in place for every column of ``b (n, m)``, ``L`` in LAPACK lower
+    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``."""
+    u, n = cb.shape[0] - 1, cb.shape[1]
+    m = b.shape[1]
+    tiny = 1e-290  # flushed to zero: solutions that decay away from a corner (the low-rank
+    # correction of a ring) would otherwise run on subnormal numbers, a hundred times slower
+    for j in range(n):
+        for k in range(1, min(u, j) + 1):
+            c = cb[k, j - k]
+            for q in range(m):
+                b[j, q] -= c * b[j - k, q]
+        for q in range(m):
+            b[j, q] /= cb[0, j]
+            if abs(b[j, q]) < tiny:
+                b[j, q] = 0.0
+    for j in range(n - 1, -1, -1):
+        for k in range(1, min(u, n - 1 - j) + 1):
+            c = cb[k, j]
+            for q in range(m):
+                b[j, q] -= c * b[j + k, q]
+        for q in range(m):
+            b[j, q] /= cb[0, j]
+            if abs(b[j, q]) < tiny:
+                b[j, q] = 0.0
+
+
+
 
 #: Systems up to this size are assembled and solved densely: faster there.
 DENSE_MAX = 200
@@ -55,6 +87,41 @@ class BandedMatrix:
             out[lo:hi] += self.ab[u - k, lo + k: hi + k] * v[lo + k: hi + k]
         return out
 
+    def tocsr(self) -> scipy.sparse.csr_matrix:
+        n, u = self.shape[0], self.u
+        rows, cols, vals = [], [], []
+        for k in range(-u, u + 1):
+            lo, hi = max(0, -k), min(n, n - k)
+            rows.append(np.arange(lo, hi))
+            cols.append(np.arange(lo + k, hi + k))
+            vals.append(self.ab[u - k, lo + k: hi + k])
+        return scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                                       shape=self.shape)
+
+
+class CyclicBandedMatrix(BandedMatrix):
+    """A band matrix plus a few entries far from the diagonal (the corners of a closed ring):
+    ``A = band(ab, u) + sum_k corner_vals[k] e_{corner_rows[k]} e_{corner_cols[k]}^T``.
+    Factorised by :class:`CyclicBanded` (banded factor and a low-rank correction)."""
+
+    def __init__(self, ab, u, corner_rows, corner_cols, corner_vals, symmetric=False):
+        super().__init__(ab, u, symmetric)
+        self.corner_rows, self.corner_cols, self.corner_vals = corner_rows, corner_cols, corner_vals
+
+    def toarray(self):
+        A = super().toarray()
+        np.add.at(A, (self.corner_rows, self.corner_cols), self.corner_vals)
+        return A
+
+    def __matmul__(self, v):
+        out = super().__matmul__(v)
+        np.add.at(out, self.corner_rows, self.corner_vals * v[self.corner_cols])
+        return out
+
+    def tocsr(self):
+        corners = scipy.sparse.csr_matrix((self.corner_vals, (self.corner_rows, self.corner_cols)), shape=self.shape)
+        return super().tocsr() + corners
+
 
 def _check_pivots(pivots, what):
     pivots = np.abs(pivots)
@@ -73,6 +140,10 @@ class Factorization:
         if n == 0:
             self.kind = "empty"
             self._solve = lambda b: np.zeros_like(b)
+        elif isinstance(A, CyclicBandedMatrix):
+            cyclic = _woodbury(Factorization(BandedMatrix(A.ab, A.u, A.symmetric)), A.corner_rows, A.corner_cols,
+                               A.corner_vals)
+            self.kind, self._solve = cyclic.kind, cyclic.solve
         elif isinstance(A, BandedMatrix):
             self._banded(A)
         elif scipy.sparse.issparse(A) and n > DENSE_MAX:
@@ -125,6 +196,16 @@ class Factorization:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
+
+    def solve_decaying(self, B: np.ndarray) -> np.ndarray:
+        """``A^-1 B`` for right-hand sides whose solutions decay by hundreds of orders of
+        magnitude (the corner columns of a ring): the compiled banded Cholesky solve flushes
+        what would be subnormal to zero, which LAPACK does not (and slows to a crawl)."""
+        if self.kind == "banded-cholesky" and jit.available():
+            Y = np.array(B, dtype=float, order="C", copy=True)
+            band_cholesky_solve(np.ascontiguousarray(self.cholesky_band), Y)
+            return Y
+        return self.solve(B)
 
 
 def factorize(A) -> Factorization:
@@ -187,12 +268,18 @@ def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
         if symmetric and cols.size:
             P = scipy.sparse.coo_matrix((vals[corner], (rows[corner], cols_all[corner])), shape=(n, n))
             symmetric = abs(P - P.T).max() == 0
-    band = factorize(BandedMatrix(ab, u, symmetric))
+    return _woodbury(factorize(BandedMatrix(ab, u, symmetric)), rows[corner], cols_all[corner], vals[corner])
+
+
+def _woodbury(band, rows, cols_all, vals) -> CyclicBanded:
+    """:class:`CyclicBanded` from the band factor and the corner entries ``(rows, cols, vals)``."""
+    n = band.n
+    cols = np.unique(cols_all)
     if not cols.size:
         return CyclicBanded(band, cols, np.zeros((n, 0)), np.zeros((0, 0)))
     W = np.zeros((n, cols.size))
-    W[rows[corner], np.searchsorted(cols, cols_all[corner])] = vals[corner]
-    Y = band.solve(W)
+    np.add.at(W, (rows, np.searchsorted(cols, cols_all)), vals)
+    Y = band.solve_decaying(W)
     try:
         S = np.linalg.inv(np.eye(cols.size) + Y[cols])
     except np.linalg.LinAlgError:
@@ -202,6 +289,10 @@ def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
 
 def add_to_diagonal(A, mu: float):
     """``A + mu I`` in the storage of ``A``."""
+    if isinstance(A, CyclicBandedMatrix):
+        ab = A.ab.copy()
+        ab[A.u] += mu
+        return CyclicBandedMatrix(ab, A.u, A.corner_rows, A.corner_cols, A.corner_vals, A.symmetric)
     if isinstance(A, BandedMatrix):
         ab = A.ab.copy()
         ab[A.u] += mu
@@ -219,6 +310,8 @@ def positive_semidefinite(A, shift: float = 1e-8) -> bool | None:
     """Whether the symmetric ``A + shift max|diag A| I`` has a Cholesky factorisation
     (dense or banded; None where it cannot be told cheaply, for general sparse storage)."""
     mu = shift * max(float(np.abs(diagonal(A)).max(initial=0.0)), 1e-300)
+    if isinstance(A, CyclicBandedMatrix):
+        return None
     if isinstance(A, BandedMatrix):
         ab = A.ab[A.u:].copy()
         ab[0] += mu

@@ -9,28 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
-
-
-@jit.jit
-def band_cholesky_solve(cb, b):
-    """Solve ``L L^T y = b`` in place for every column of ``b (n, m)``, ``L`` in LAPACK lower
-    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``."""
-    u, n = cb.shape[0] - 1, cb.shape[1]
-    m = b.shape[1]
-    for j in range(n):
-        for k in range(1, min(u, j) + 1):
-            c = cb[k, j - k]
-            for q in range(m):
-                b[j, q] -= c * b[j - k, q]
-        for q in range(m):
-            b[j, q] /= cb[0, j]
-    for j in range(n - 1, -1, -1):
-        for k in range(1, min(u, n - 1 - j) + 1):
-            c = cb[k, j]
-            for q in range(m):
-                b[j, q] -= c * b[j + k, q]
-        for q in range(m):
-            b[j, q] /= cb[0, j]
+from ..core.linalg import band_cholesky_solve
 
 
 @jit.jit
