@@ -6,82 +6,82 @@ intrinsic director couple ``k_I = P g*(a_I) d_I / |d_I|`` (eqns 7, 26).
 """
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 
 from ..framework.core import jit, registry
 from ..framework.core.element_group import ElementGroup
 from ..framework.core.errors import DomainError, InputError
+from ..materials import compiled as compiled_laws
 from ..materials.base import Material
 
 
-_KERNELS = {}
+#: What the compiled kernels need of a string group (and the law's code in materials.compiled).
+StringData = collections.namedtuple("StringData", ["c0", "c1", "inv_D", "P", "law", "slack"])
 
 
-def _force_kernel(g):
-    """The compiled assembled internal force of a Cosserat string whose law is the compiled
-    scalar ``g``: ``k_I = P g*(a_I) d_I/|d_I|`` to ``-`` node I and ``+`` node I+1 (eqns 7, 26).
-    The numpy :meth:`CosseratString.internal_force` is its reference."""
-    if g not in _KERNELS:
-        @jit.jit
-        def kernel(x, data, out):
-            c0, c1, inv_D, P = data
-            dim = x.shape[1]
-            for e in range(c0.size):
-                i, j = c0[e], c1[e]
-                l2 = 0.0
-                for k in range(dim):
-                    d = x[j, k] - x[i, k]
-                    l2 += d * d
-                length = np.sqrt(l2)
-                s = P[e] * g(length * inv_D[e])[0] / length
-                for k in range(dim):
-                    f = s * (x[j, k] - x[i, k])
-                    out[i, k] -= f
-                    out[j, k] += f
-
-        _KERNELS[g] = kernel
-    return _KERNELS[g]
+@jit.jit
+def _string_force(x, data, out):
+    """The assembled internal force, compiled: ``k_I = P g*(a_I) d_I/|d_I|`` to ``-`` node I
+    and ``+`` node I+1 (eqns 7, 26). :meth:`CosseratString.internal_force` is the reference."""
+    dim = x.shape[1]
+    for e in range(data.c0.size):
+        i, j = data.c0[e], data.c1[e]
+        l2 = 0.0
+        for k in range(dim):
+            d = x[j, k] - x[i, k]
+            l2 += d * d
+        length = np.sqrt(l2)
+        s = data.P[e] * compiled_laws.law(data.law, data.slack, length * data.inv_D[e])[0] / length
+        for k in range(dim):
+            f = s * (x[j, k] - x[i, k])
+            out[i, k] -= f
+            out[j, k] += f
 
 
-_TANGENTS = {}
+@jit.jit
+def _string_tangent(x, data, f, K):
+    """Element forces and tangents, compiled (:meth:`CosseratString.force_and_stiffness` is
+    the reference): ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``. Returns the first element
+    whose director vanished, or -1."""
+    dim = x.shape[1]
+    d = np.empty(dim)
+    for e in range(data.c0.size):
+        i, j = data.c0[e], data.c1[e]
+        l2 = 0.0
+        for k in range(dim):
+            d[k] = x[j, k] - x[i, k]
+            l2 += d[k] * d[k]
+        if not l2 > 0.0:
+            return e
+        length = np.sqrt(l2)
+        g, dg = compiled_laws.law(data.law, data.slack, length * data.inv_D[e])
+        geo = data.P[e] * g / length
+        axial = (data.P[e] * dg * data.inv_D[e] - geo) / l2
+        for p in range(dim):
+            f[e, 1, p] = geo * d[p]
+            f[e, 0, p] = -geo * d[p]
+            for q in range(dim):
+                kd = axial * (d[p] * d[q]) + (geo if p == q else 0.0)  # bitwise symmetric
+                K[e, p, q] = kd
+                K[e, dim + p, dim + q] = kd
+                K[e, p, dim + q] = -kd
+                K[e, dim + p, q] = -kd
+    return -1
 
 
-def _tangent_kernel(law):
-    """The compiled element forces and tangents of a Cosserat string (the numpy
-    :meth:`CosseratString.force_and_stiffness` is its reference): ``f (n_elems, 2, dim)`` and
-    ``K (n_elems, 2 dim, 2 dim)`` with ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``."""
-    if law not in _TANGENTS:
-        @jit.jit
-        def kernel(x, data, f, K):
-            c0, c1, inv_D, P = data
-            dim = x.shape[1]
-            d = np.empty(dim)
-            for e in range(c0.size):
-                i, j = c0[e], c1[e]
-                l2 = 0.0
-                for k in range(dim):
-                    d[k] = x[j, k] - x[i, k]
-                    l2 += d[k] * d[k]
-                if not l2 > 0.0:
-                    return e  # the director vanished (or is not finite)
-                length = np.sqrt(l2)
-                g, dg = law(length * inv_D[e])
-                T = P[e] * g
-                geo = T / length
-                axial = (P[e] * dg * inv_D[e] - geo) / l2
-                for p in range(dim):
-                    f[e, 1, p] = geo * d[p]
-                    f[e, 0, p] = -geo * d[p]
-                    for q in range(dim):
-                        kd = axial * (d[p] * d[q]) + (geo if p == q else 0.0)  # bitwise symmetric
-                        K[e, p, q] = kd
-                        K[e, dim + p, dim + q] = kd
-                        K[e, p, dim + q] = -kd
-                        K[e, dim + p, q] = -kd
-            return -1
+if jit.available():
+    from numba import types
+    from numba.extending import overload
 
-        _TANGENTS[law] = kernel
-    return _TANGENTS[law]
+    from ..framework.solvers.compiled import element_force
+
+    @overload(element_force)
+    def _element_force(x, data, out):
+        if isinstance(data, types.BaseNamedTuple) and data.instance_class is StringData:
+            return lambda x, data, out: _string_force(x, data, out)
+        return None
 
 
 class CosseratString(ElementGroup):
@@ -202,9 +202,9 @@ class CosseratString(ElementGroup):
         compiled form take the compiled kernel (:func:`_tangent_kernel`); this numpy body
         is its reference.
         """
-        law = self.material.compiled()
-        if law is not None and out is not None and self.n_elems >= 256:
-            bad = _tangent_kernel(law)(x, (self._c0, self._c1, self._inv_D, self.P), out[0], out[1])
+        data = self._compiled_data() if out is not None and self.n_elems >= 256 else None
+        if data is not None:
+            bad = _string_tangent(x, data, out[0], out[1])
             if bad >= 0:
                 raise DomainError("stretch a <= 0 (the director vanished), eqn (1c)", element=int(bad))
             return out
@@ -241,10 +241,13 @@ class CosseratString(ElementGroup):
         return self._local
 
     def compiled_force(self):
-        g = self.material.compiled()
-        if g is None:
+        return self._compiled_data()
+
+    def _compiled_data(self):
+        law = self.material.compiled()
+        if law is None:
             return None
-        return _force_kernel(g), (self._c0, self._c1, self._inv_D, self.P)
+        return StringData(self._c0, self._c1, self._inv_D, self.P, int(law[0]), bool(law[1]))
 
     def singular_mass_note(self):
         if np.any(self.alpha == 0):

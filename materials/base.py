@@ -44,8 +44,9 @@ class Material:
         raise NotImplementedError
 
     def compiled(self):
-        """A compiled scalar ``law(a) -> (g*(a), dg*/da)`` (numba) for compiled element kernels,
-        or None (then the elements keep their numpy route). :meth:`response` is the reference."""
+        """``(code, slack)`` of this law in :func:`materials.compiled.law` for compiled element
+        kernels, or None (then the elements keep their numpy route). :meth:`response` is the
+        reference."""
         return None
 
     def __call__(self, a):

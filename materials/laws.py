@@ -5,22 +5,8 @@ import attrs
 import numpy as np
 
 from ..framework.core import jit
+from . import compiled
 from .base import Material
-
-
-@jit.jit
-def _quadratic(a):
-    return 0.5 * (a * a - 1.0), a
-
-
-@jit.jit
-def _linear(a):
-    return a - 1.0, 1.0
-
-
-@jit.jit
-def _logarithmic(a):
-    return np.log(a), 1.0 / a
 
 
 @attrs.frozen
@@ -34,7 +20,7 @@ class Quadratic(Material):
         return 0.5 * (a * a - 1.0), np.asarray(a, dtype=float).copy()
 
     def compiled(self):
-        return _quadratic if jit.available() else None
+        return (compiled.QUADRATIC, False) if jit.available() else None
 
     def energy(self, a):
         return (a**3 - 3.0 * a + 2.0) / 6.0
@@ -51,7 +37,7 @@ class Linear(Material):
         return a - 1.0, np.ones_like(a, dtype=float)
 
     def compiled(self):
-        return _linear if jit.available() else None
+        return (compiled.LINEAR, False) if jit.available() else None
 
     def energy(self, a):
         return 0.5 * (a - 1.0) ** 2
@@ -68,7 +54,7 @@ class Logarithmic(Material):
         return np.log(a), 1.0 / a
 
     def compiled(self):
-        return _logarithmic if jit.available() else None
+        return (compiled.LOGARITHMIC, False) if jit.available() else None
 
     def energy(self, a):
         return a * np.log(a) - a + 1.0

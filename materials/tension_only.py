@@ -5,21 +5,7 @@ import attrs
 import numpy as np
 
 from ..framework.core.errors import InputError
-from ..framework.core import jit
 from .base import Material
-
-_SLACK = {}
-
-
-def _slack(g):
-    """The compiled ``g`` made slack (0 for a < 1), one per inner law."""
-    if g not in _SLACK:
-        @jit.jit
-        def slack(a):
-            return g(a) if a >= 1.0 else (0.0, 0.0)
-
-        _SLACK[g] = slack
-    return _SLACK[g]
 
 
 @attrs.frozen
@@ -49,7 +35,7 @@ class TensionOnly(Material):
 
     def compiled(self):
         inner = self.law.compiled()
-        return None if inner is None else _slack(inner)
+        return None if inner is None else (inner[0], True)
 
 
 def tension_only(law: Material) -> TensionOnly:

@@ -141,10 +141,12 @@ class ElementGroup:
         return self.mass_times(acc) + self.internal_force(x) - f_ext_e
 
     def compiled_force(self):
-        """``(kernel, data)`` for compiled integrators, or None (the numpy route is the reference).
+        """A data record for compiled integrators, or None (the numpy route is the reference).
 
-        ``kernel(x, data, out)`` adds :meth:`internal_force` of every element, assembled, into
-        ``out``; ``x`` and ``out`` have shape (n_nodes, dim). Groups without internal force
+        The group registers, for the record's type, an implementation of
+        ``framework.solvers.compiled.element_force(x, data, out)`` (``numba.extending.overload``)
+        that adds :meth:`internal_force` of every element, assembled, into ``out``; ``x`` and
+        ``out`` have shape (n_nodes, dim). Groups without internal force
         (``has_internal_force = False``) need none.
         """
         return None

@@ -1,8 +1,9 @@
 """Compiled kernels of the explicit integrators (numba, where installed).
 
 Each is the compiled twin of a numpy route that stays the reference: the tests hold
-the two to round-off. The loop is built per element kernel (a closure over it), so a
-new element group with a ``compiled_force`` plugs in without editing this module.
+the two to round-off. Element groups plug their compiled force in through the
+:func:`element_force` stub (a numba overload per data type), so a new group needs no
+edit here.
 """
 from __future__ import annotations
 
@@ -34,59 +35,59 @@ def cyclic_solve(mass, b, z):
                 b[k, q] -= c * z[i, q]
 
 
-_LOOPS = {}
+def element_force(x, data, out):
+    """Add the internal force of the element group described by ``data`` into ``out``.
 
-
-def composition_loop(kernel):
-    """The compiled run of composed velocity-Verlet steps for one force kernel.
-
-    ``run(state, free, weights, steps, kdata, f_ext, mass, rec)`` advances ``state = (x, v,
-    acc)`` (arrays (n_nodes, dim), updated in place) over the free nodes ``free`` by
-    ``steps = (dt, n_steps, every, offset)``: for each weight ``c``, with ``h = c dt``:
-    ``v += h/2 acc``, ``x += h v``, ``acc = M^-1 (f_ext - f_int(x))``, ``v += h/2 acc``.
-    The mass is isotropic, ``M = M_s (x) I_dim`` over whole free nodes, so ``mass`` is the
-    factor of the scalar ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape
-    (n_free_nodes, dim). Constrained nodes stay fixed. After step ``s`` (counted from
-    ``offset``), a multiple of ``every``, the state is copied into the next row of
-    ``rec (n, 3, n_nodes, dim)``.
+    A stub for compiled code: an element group that offers a compiled route returns a
+    ``data`` record of its own type from :meth:`ElementGroup.compiled_force` and registers
+    the implementation for that type with ``numba.extending.overload(element_force)``.
+    Compiled loops are module-level functions, so numba caches them across processes.
     """
-    if kernel in _LOOPS:
-        return _LOOPS[kernel]
+    raise NotImplementedError("no compiled force is registered for this element data")
 
-    @jit.jit
-    def run(state, free, weights, steps, kdata, f_ext, mass, rec):
-        x, v, acc = state
-        dt, n_steps, every, offset = steps
-        row = 0
-        dim = x.shape[1]
-        f = np.zeros_like(x)
-        nf = free.size
-        rhs = np.empty((nf, dim))
-        z = np.empty((mass[1].size, dim))
-        for s in range(1, n_steps + 1):
-            for c in weights:
-                h = c * dt
-                for i in range(nf):
-                    k = free[i]
-                    for q in range(dim):
-                        v[k, q] += 0.5 * h * acc[k, q]
-                        x[k, q] += h * v[k, q]
-                f[:] = 0.0
-                kernel(x, kdata, f)
-                for i in range(nf):
-                    for q in range(dim):
-                        rhs[i, q] = f_ext[i, q] - f[free[i], q]
-                cyclic_solve(mass, rhs, z)
-                for i in range(nf):
-                    k = free[i]
-                    for q in range(dim):
-                        acc[k, q] = rhs[i, q]
-                        v[k, q] += 0.5 * h * rhs[i, q]
-            if (offset + s) % every == 0 and row < rec.shape[0]:
-                rec[row, 0] = x
-                rec[row, 1] = v
-                rec[row, 2] = acc
-                row += 1
 
-    _LOOPS[kernel] = run
-    return run
+@jit.jit
+def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
+    """Composed velocity-Verlet steps, compiled.
+
+    Advances ``state = (x, v, acc)`` (arrays (n_nodes, dim), updated in place) over the
+    free nodes ``free`` by ``steps = (dt, n_steps, every, offset)``: for each weight ``c``,
+    with ``h = c dt``: ``v += h/2 acc``, ``x += h v``, ``acc = M^-1 (f_ext - f_int(x))``,
+    ``v += h/2 acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
+    ``M = M_s (x) I_dim`` over whole free nodes, so ``mass`` is the factor of the scalar
+    ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
+    Constrained nodes stay fixed. After step ``s`` (counted from ``offset``), a multiple of
+    ``every``, the state is copied into the next row of ``rec (n, 3, n_nodes, dim)``.
+    """
+    x, v, acc = state
+    dt, n_steps, every, offset = steps
+    row = 0
+    dim = x.shape[1]
+    f = np.zeros_like(x)
+    nf = free.size
+    rhs = np.empty((nf, dim))
+    z = np.empty((mass[1].size, dim))
+    for s in range(1, n_steps + 1):
+        for c in weights:
+            h = c * dt
+            for i in range(nf):
+                k = free[i]
+                for q in range(dim):
+                    v[k, q] += 0.5 * h * acc[k, q]
+                    x[k, q] += h * v[k, q]
+            f[:] = 0.0
+            element_force(x, kdata, f)
+            for i in range(nf):
+                for q in range(dim):
+                    rhs[i, q] = f_ext[i, q] - f[free[i], q]
+            cyclic_solve(mass, rhs, z)
+            for i in range(nf):
+                k = free[i]
+                for q in range(dim):
+                    acc[k, q] = rhs[i, q]
+                    v[k, q] += 0.5 * h * rhs[i, q]
+        if (offset + s) % every == 0 and row < rec.shape[0]:
+            rec[row, 0] = x
+            rec[row, 1] = v
+            rec[row, 2] = acc
+            row += 1

@@ -125,12 +125,12 @@ class Composition(TimeIntegrator):
         lu = lu.scalar
         if not (isinstance(lu, CyclicBanded) and lu.band.kind == "banded-cholesky"):
             return None
-        from .compiled import composition_loop
+        from .compiled import composition_run
 
-        kernel, kdata = compiled
         f_ext = m.free_part(self.asm.external_force(self.x, 0.0)).reshape(-1, m.dim).copy()
-        mass = (lu.band.cholesky_band, lu.cols.astype(np.intp), np.ascontiguousarray(lu.Y), lu.S)
-        return composition_loop(kernel), kdata, f_ext, mass, m.free[::m.dim] // m.dim
+        mass = (np.ascontiguousarray(lu.band.cholesky_band), lu.cols.astype(np.intp), np.ascontiguousarray(lu.Y),
+                np.ascontiguousarray(lu.S))
+        return composition_run, compiled, f_ext, mass, m.free[::m.dim] // m.dim
 
     def _step_impl(self):
         remaining = self.n_steps - self.step_index

@@ -42,6 +42,7 @@ from ...framework import Fixed, Model, NodalForce, chain_connectivity, create_in
 from ...framework.core.linalg import factorize
 from ...framework.meta.semidiscrete import solve_with_scipy
 from ...materials import Quadratic
+from ...framework.solvers import integrator_class
 from ..catenary import Catenary
 from ..rotating_circle import RotatingCircle
 from . import peers
@@ -218,37 +219,40 @@ def ring_work_precision(target, repeats, log, t_end=20.0):
     """The fastest full 3-D configuration at ``target`` against the numpy Verlet peer."""
     exact = peers.breathing_exact(t_end)
     n_peer = _peer_cheapest(target, exact, t_end)
-    peer_time, _ = _timed(lambda: peers.verlet_ring(n_peer, t_end), repeats)
     peer_err = _peer_error(n_peer, exact, t_end)
-    found = []
+    found = []  # (work, error, problem): work = force evaluations x points, a noise-free cost
     n0 = {1e-4: 18, 1e-6: 56}.get(target, 16)
     for integrator in WP_INTEGRATORS:
+        stages = len(integrator_class(integrator)[0].weights)
         best, worse = None, 0
         for n in range(n0, 4 * n0, 2 if n0 < 40 else 4):
             base = RotatingCircle(n_points=n, t_end=t_end, integrator=integrator, **WP_RING)
             stable = base.time_step(base.build()) / 0.9  # the integrator's own stable step
             for frac in (0.95, 0.8, 0.66, 0.55, 0.45, 0.37, 0.3, 0.25, 0.2):
                 p = base.with_settings(dt=frac * stable)
-                start = time.perf_counter()
                 err = _ours_error(p, exact)
-                wall = time.perf_counter() - start
                 if err <= target:
-                    found.append((wall, err, p))
+                    work = n * stages * math.ceil(t_end / p.dt)
+                    found.append((work, err, p))
                     break
             else:
                 continue
-            if best is not None and wall >= best:
+            if best is not None and work >= best:
                 worse += 1
                 if worse >= 2:
                     break
-            best = wall if best is None else min(best, wall)
+            best = work if best is None else min(best, work)
     if not found:
         raise RuntimeError(f"no configuration met {target:g}")
-    timed = []
-    for _, err, p in sorted(found, key=lambda r: r[0])[:4]:
-        wall, _ = _timed(p.solve, max(repeats, 5))
-        timed.append((wall, err, p))
-    wall, err, p = min(timed, key=lambda r: r[0])
+    # the cheapest few by work, timed against the peer in alternation (the machine is noisy)
+    candidates = [r[1:] for r in sorted(found, key=lambda r: r[0])[:3]]
+    ours_times, peer_times = [[] for _ in candidates], []
+    for _ in range(max(repeats, 5)):
+        for k, (_, p) in enumerate(candidates):
+            ours_times[k].append(_timed(p.solve, 1)[0])
+        peer_times.append(_timed(lambda: peers.verlet_ring(n_peer, t_end), 1)[0])
+    k = min(range(len(candidates)), key=lambda i: statistics.median(ours_times[i]))
+    (err, p), wall, peer_time = candidates[k], statistics.median(ours_times[k]), statistics.median(peer_times)
     name = f"ring-work-precision-{target:.0e}".replace("e-0", "e-")
     log(f"  {name}: {p.integrator}, N={p.n_points}, dt={p.dt:.4g}: {wall * 1e3:.2f} ms (error {err:.2e}); "
         f"numpy Verlet peer N={n_peer}: {peer_time * 1e3:.2f} ms (error {peer_err:.2e}); ratio {wall / peer_time:.3f}")
