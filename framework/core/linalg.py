@@ -13,9 +13,9 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 @jit.jit
-def band_cholesky_solve(cb, b):
+def band_cholesky_solve(cb, inv, b):
     """Solve ``L L^T y = b`` in place for every column of ``b (n, m)``, ``L`` in LAPACK lower
-    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``."""
+    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``; ``inv = 1 / cb[0]``."""
     u, n = cb.shape[0] - 1, cb.shape[1]
     m = b.shape[1]
     tiny = 1e-290  # flushed to zero: solutions that decay away from a corner (the low-rank
@@ -26,7 +26,7 @@ def band_cholesky_solve(cb, b):
             for q in range(m):
                 b[j, q] -= c * b[j - k, q]
         for q in range(m):
-            b[j, q] /= cb[0, j]
+            b[j, q] *= inv[j]
             if abs(b[j, q]) < tiny:
                 b[j, q] = 0.0
     for j in range(n - 1, -1, -1):
@@ -35,7 +35,7 @@ def band_cholesky_solve(cb, b):
             for q in range(m):
                 b[j, q] -= c * b[j + k, q]
         for q in range(m):
-            b[j, q] /= cb[0, j]
+            b[j, q] *= inv[j]
             if abs(b[j, q]) < tiny:
                 b[j, q] = 0.0
 
@@ -203,7 +203,8 @@ class Factorization:
         what would be subnormal to zero, which LAPACK does not (and slows to a crawl)."""
         if self.kind == "banded-cholesky" and jit.available():
             Y = np.array(B, dtype=float, order="C", copy=True)
-            band_cholesky_solve(np.ascontiguousarray(self.cholesky_band), Y)
+            cb = np.ascontiguousarray(self.cholesky_band)
+            band_cholesky_solve(cb, 1.0 / cb[0], Y)
             return Y
         return self.solve(B)
 

@@ -16,9 +16,10 @@ from ..core.linalg import band_cholesky_solve
 @jit.jit
 def cyclic_solve(mass, b, z):
     """:class:`~cosserat_strings.framework.core.linalg.CyclicBanded` solve in place for every
-    column of ``b (n, m)``: ``mass = (cb, cols, Y, S)``; ``z (r, m)`` is work space."""
-    cb, cols, Y, S = mass
-    band_cholesky_solve(cb, b)
+    column of ``b (n, m)``: ``mass = (cb, inv, cols, Y, S)`` (``inv = 1 / cb[0]``); ``z (r, m)``
+    is work space."""
+    cb, inv, cols, Y, S = mass
+    band_cholesky_solve(cb, inv, b)
     r = cols.size
     if r == 0:
         return
@@ -66,7 +67,7 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     f = np.zeros_like(x)
     nf = free.size
     rhs = np.empty((nf, dim))
-    z = np.empty((mass[1].size, dim))
+    z = np.empty((mass[2].size, dim))
     for s in range(1, n_steps + 1):
         for c in weights:
             h = c * dt

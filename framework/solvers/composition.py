@@ -128,8 +128,8 @@ class Composition(TimeIntegrator):
         from .compiled import composition_run
 
         f_ext = m.free_part(self.asm.external_force(self.x, 0.0)).reshape(-1, m.dim).copy()
-        mass = (np.ascontiguousarray(lu.band.cholesky_band), lu.cols.astype(np.intp), np.ascontiguousarray(lu.Y),
-                np.ascontiguousarray(lu.S))
+        cb = np.ascontiguousarray(lu.band.cholesky_band)
+        mass = (cb, 1.0 / cb[0], lu.cols.astype(np.intp), np.ascontiguousarray(lu.Y), np.ascontiguousarray(lu.S))
         return composition_run, compiled, f_ext, mass, m.free[::m.dim] // m.dim
 
     def _step_impl(self):
