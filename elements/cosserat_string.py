@@ -199,7 +199,7 @@ class CosseratString(ElementGroup):
 
         ``out = (f, K)`` are optional preallocated arrays of the returned shapes; the
         assembler passes its own so that large chains allocate nothing per call. Laws with a
-        compiled form take the compiled kernel (:func:`_tangent_kernel`); this numpy body
+        compiled form take the compiled kernel (:func:`_string_tangent`); this numpy body
         is its reference.
         """
         data = self._compiled_data() if out is not None and self.n_elems >= 256 else None

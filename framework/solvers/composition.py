@@ -14,7 +14,6 @@ are constant, whole runs between records go through one compiled loop
 """
 from __future__ import annotations
 
-import math
 from typing import ClassVar
 
 import numpy as np

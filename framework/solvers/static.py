@@ -9,7 +9,7 @@ from ..core.linalg import positive_semidefinite
 from ..core.validation import integer, real
 from ..services.results import State, StaticResult
 from .base import Solver
-from .newton import NewtonOptions, newton
+from .newton import newton
 
 
 class StaticSolver(Solver):

@@ -38,7 +38,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from ...elements import CosseratString
-from ...framework import Fixed, Model, NodalForce, chain_connectivity, create_integrator
+from ...framework import Fixed, Model, NodalForce, chain_connectivity
 from ...framework.core.linalg import factorize
 from ...framework.meta.semidiscrete import solve_with_scipy
 from ...materials import Quadratic
