@@ -6,7 +6,7 @@ from cosserat_strings import materials
 from conftest import fd_derivative
 from cosserat_strings.elements import CosseratString, PointMass
 from cosserat_strings.framework import (Assembler, BodyForce, Fixed, Gravity, Model, NodalForce, RotatingFrame,
-                       chain_connectivity)
+                                        StaticSolver, chain_connectivity)
 from cosserat_strings.framework.core.errors import InputError
 
 
@@ -107,3 +107,23 @@ def test_model_refuses_orphan_nodes_and_bad_shapes():
         Model(X, [g])
     with pytest.raises(InputError):
         Model(np.zeros((3, 4)), [g])
+
+
+@pytest.mark.parametrize("nodes, force", [([16], [1.0, 0.0, 0.0]), ([-12], [1.0, 0.0, 0.0]),
+                                          ([1, 2], [[1.0, 0.0]])])
+def test_nodal_force_out_of_range_or_misshapen_is_refused(nodes, force):
+    """Node 16 of an 11-node chain used to load node 5 (numbers wrapped modulo the count)."""
+    X = np.zeros((11, 3))
+    X[:, 0] = np.linspace(0.0, 1.0, 11)
+    rope = CosseratString(chain_connectivity(11), P=1.0, rho0=1.0, material=materials.Linear())
+    with pytest.raises(InputError):
+        Model(X, [rope], constraints=[Fixed([0])], loads=[NodalForce(nodes, force)])
+
+
+def test_an_unloaded_stress_free_string_is_its_own_equilibrium():
+    X = np.zeros((11, 3))
+    X[:, 0] = np.linspace(0.0, 1.0, 11)
+    rope = CosseratString(chain_connectivity(11), P=1.0, rho0=1.0, material=materials.Linear())
+    result = StaticSolver(Model(X, [rope], constraints=[Fixed([0, -1])])).solve()
+    np.testing.assert_array_equal(result.x, X)
+    assert result.counters.newton_iterations == 0

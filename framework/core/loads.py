@@ -51,6 +51,9 @@ class Load:
         """Whether this load keeps a scene in the plane normal to coordinate ``axis`` (unknown: no)."""
         return False
 
+    def bind(self, model) -> None:
+        """Check this load against the model it is declared on (node numbers, shapes)."""
+
 
 class NodalForce(Load):
     """Dead forces at nodes, e.g. an end force, optionally scaled by ``scale(t)``.
@@ -68,6 +71,14 @@ class NodalForce(Load):
         self.force = finite_array("force", force)
         self.scale = scale
         self.constant_force = scale is None
+
+    def bind(self, model):
+        n = model.n_nodes
+        if self.nodes.size == 0 or self.nodes.min() < -n or self.nodes.max() >= n:
+            raise InputError("nodes", self.nodes.tolist(), f"node numbers in [-{n}, {n}) (the model has {n} nodes)")
+        if self.force.shape not in ((model.dim,), (len(self.nodes), model.dim)):
+            raise InputError("force", f"array of shape {self.force.shape}",
+                             f"shape ({model.dim},) or ({len(self.nodes)}, {model.dim})")
 
     def nodal_forces(self, model, x, t):
         f = np.zeros((model.n_nodes, model.dim))

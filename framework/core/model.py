@@ -72,6 +72,7 @@ class Model:
         for ld in self.loads:
             if not isinstance(ld, Load):
                 raise InputError("loads", ld, "Load instances")
+            ld.bind(self)
         self._number_dofs()
         self.x0 = X.copy() if x0 is None else finite_array("x0", x0, shape=X.shape)
         self.v0 = np.zeros_like(X) if v0 is None else finite_array("v0", v0, shape=X.shape)
