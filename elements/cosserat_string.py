@@ -32,12 +32,15 @@ def _string_force(x, data, out):
         for k in range(dim):
             d = x[j, k] - x[i, k]
             l2 += d * d
+        if not l2 > 0.0:
+            return e  # the director vanished (eqn 1c): the caller names the element
         length = np.sqrt(l2)
         s = data.P[e] * compiled_laws.law(data.law, data.slack, length * data.inv_D[e])[0] / length
         for k in range(dim):
             f = s * (x[j, k] - x[i, k])
             out[i, k] -= f
             out[j, k] += f
+    return -1
 
 
 @jit.jit
@@ -75,7 +78,7 @@ if jit.available():
     from numba import types
     from numba.extending import overload
 
-    from ..framework.solvers.compiled import element_force
+    from ..framework.core.compiled import element_force
 
     @overload(element_force)
     def _element_force(x, data, out):

@@ -104,3 +104,23 @@ def test_compiled_tangent_kernel_matches_numpy(monkeypatch, material, rng):
     with pytest.raises(DomainError) as info:
         g.force_and_stiffness(x, out=buffers)
     assert info.value.element == 7
+
+
+@pytest.mark.parametrize("no_jit", [False, True])
+def test_a_vanished_director_is_named_by_both_routes(monkeypatch, no_jit):
+    """The compiled assembled force checks the domain as the numpy one does (eqn 1c)."""
+    from cosserat_strings.framework import Model
+    from cosserat_strings.framework.core.errors import DomainError, SolverError
+
+    if no_jit:
+        monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    model = RotatingCircle(n_points=8, alpha=2.0).build()
+    x0 = model.x0.copy()
+    x0[3] = x0[2]  # element 2 has no length
+    with pytest.raises(DomainError) as info:
+        model.assembler().internal_force(x0)
+    assert info.value.element == 2
+    broken = Model(model.X, model.groups, x0=x0, v0=model.v0, xi=model.xi)
+    with pytest.raises(SolverError) as info:
+        create_integrator(broken, "yoshida-4", dt=1e-3, t_end=0.01).solve()
+    assert info.value.element == 2  # refused when the integrator is built (its critical step)

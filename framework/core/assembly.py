@@ -12,6 +12,8 @@ import numpy as np
 import scipy.sparse
 
 from . import jit, linalg
+from .compiled import add_element_force
+from .errors import DomainError
 from .loads import Load
 
 
@@ -213,11 +215,28 @@ class Assembler:
     def internal_force(self, x, with_scale: bool = False):
         """``f_int = d Psi / d x``, shape (n_dofs,); with ``with_scale`` also the largest element
         force before assembly (the scale of the assembled force's round-off)."""
+        compiled = self._compiled_forces() if not with_scale else None
+        if compiled is not None:  # every group with a force has a compiled one: assembled at once
+            f = np.zeros((self.model.n_nodes, self.model.dim))
+            for data in compiled:
+                bad = add_element_force(x, data, f)
+                if bad >= 0:
+                    raise DomainError("the state left the element's domain (a vanished director, "
+                                      "stretch a <= 0)", element=int(bad))
+            return f.reshape(-1)
         parts = [g.internal_force(x) for g in self.model.groups]
         f = self.vector(parts)
         if not with_scale:
             return f
         return f, max(float(np.abs(p).max(initial=0.0)) for p in parts)
+
+    def _compiled_forces(self):
+        """The compiled-force records of the groups with internal force, or None unless all have one."""
+        if "compiled_forces" not in self._work:
+            groups = [g for g in self.model.groups if g.has_internal_force]
+            data = [g.compiled_force() for g in groups] if jit.available() else [None]
+            self._work["compiled_forces"] = None if any(d is None for d in data) else data
+        return self._work["compiled_forces"]
 
     def _buffers(self, g):
         """Per-group output arrays reused across calls (large chains then allocate nothing)."""

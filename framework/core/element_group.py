@@ -144,7 +144,7 @@ class ElementGroup:
         """A data record for compiled integrators, or None (the numpy route is the reference).
 
         The group registers, for the record's type, an implementation of
-        ``framework.solvers.compiled.element_force(x, data, out)`` (``numba.extending.overload``)
+        ``framework.core.compiled.element_force(x, data, out)`` (``numba.extending.overload``)
         that adds :meth:`internal_force` of every element, assembled, into ``out``; ``x`` and
         ``out`` have shape (n_nodes, dim). Groups without internal force
         (``has_internal_force = False``) need none.

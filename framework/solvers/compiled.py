@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
+from ..core.compiled import element_force
 from ..core.linalg import band_cholesky_solve
 
 
@@ -36,17 +37,6 @@ def cyclic_solve(mass, b, z):
                 b[k, q] -= c * z[i, q]
 
 
-def element_force(x, data, out):
-    """Add the internal force of the element group described by ``data`` into ``out``.
-
-    A stub for compiled code: an element group that offers a compiled route returns a
-    ``data`` record of its own type from :meth:`ElementGroup.compiled_force` and registers
-    the implementation for that type with ``numba.extending.overload(element_force)``.
-    Compiled loops are module-level functions, so numba caches them across processes.
-    """
-    raise NotImplementedError("no compiled force is registered for this element data")
-
-
 @jit.jit
 def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     """Composed velocity-Verlet steps, compiled.
@@ -59,6 +49,7 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
     Constrained nodes stay fixed. After step ``s`` (counted from ``offset``), a multiple of
     ``every``, the state is copied into the next row of ``rec (n, 3, n_nodes, dim)``.
+    Returns 0, or the step (from 1) at which a state left an element's domain.
     """
     x, v, acc = state
     dt, n_steps, every, offset = steps
@@ -77,7 +68,8 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
                     v[k, q] += 0.5 * h * acc[k, q]
                     x[k, q] += h * v[k, q]
             f[:] = 0.0
-            element_force(x, kdata, f)
+            if element_force(x, kdata, f) >= 0:
+                return s  # a state outside an element's domain: the caller reports the step
             for i in range(nf):
                 for q in range(dim):
                     rhs[i, q] = f_ext[i, q] - f[free[i], q]
@@ -92,3 +84,4 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
             rec[row, 1] = v
             rec[row, 2] = acc
             row += 1
+    return 0

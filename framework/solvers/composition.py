@@ -20,6 +20,7 @@ import numpy as np
 
 from ..core import jit
 from ..core.constraints import Fixed
+from ..core.errors import DomainError
 from ..core.linalg import CyclicBanded, factorize_cyclic
 from .base import TimeIntegrator
 
@@ -157,8 +158,12 @@ class Composition(TimeIntegrator):
         every = self.record_every if n_steps > 1 else 10**18
         rows = (first + n_steps) // every - first // every
         rec = np.empty((rows, 3) + self.x.shape)
-        run((self.x, self.v, self.acc), free_nodes, np.asarray(self.weights, dtype=float),
-            (float(dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, rec)
+        failed = run((self.x, self.v, self.acc), free_nodes, np.asarray(self.weights, dtype=float),
+                     (float(dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, rec)
+        if failed:
+            self.t = (first + failed) * dt
+            raise DomainError("a state left an element's domain (a vanished director, stretch a <= 0)",
+                              step=first + failed)
         self.counters.n_fev += len(self.weights) * n_steps  # as the numpy route counts them
         self.counters.n_solve += len(self.weights) * n_steps
         steps = (first // every + 1 + np.arange(rows)) * every
