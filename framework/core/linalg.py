@@ -13,13 +13,15 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 @jit.jit
-def band_cholesky_solve(cb, inv, b):
+def band_cholesky_solve(cb, inv, b, flush):
     """Solve ``L L^T y = b`` in place for every column of ``b (n, m)``, ``L`` in LAPACK lower
-    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``; ``inv = 1 / cb[0]``."""
+    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``; ``inv = 1 / cb[0]``. With ``flush``,
+    values below 1e-290 are set to zero: solutions that decay away from a corner (the
+    low-rank correction of a ring) would otherwise run on subnormal numbers, a hundred
+    times slower."""
     u, n = cb.shape[0] - 1, cb.shape[1]
     m = b.shape[1]
-    tiny = 1e-290  # flushed to zero: solutions that decay away from a corner (the low-rank
-    # correction of a ring) would otherwise run on subnormal numbers, a hundred times slower
+    tiny = 1e-290 if flush else 0.0
     for j in range(n):
         for k in range(1, min(u, j) + 1):
             c = cb[k, j - k]
@@ -204,7 +206,7 @@ class Factorization:
         if self.kind == "banded-cholesky" and jit.available():
             Y = np.array(B, dtype=float, order="C", copy=True)
             cb = np.ascontiguousarray(self.cholesky_band)
-            band_cholesky_solve(cb, 1.0 / cb[0], Y)
+            band_cholesky_solve(cb, 1.0 / cb[0], Y, True)
             return Y
         return self.solve(B)
 

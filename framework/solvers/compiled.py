@@ -20,7 +20,7 @@ def cyclic_solve(mass, b, z):
     column of ``b (n, m)``: ``mass = (cb, inv, cols, Y, S)`` (``inv = 1 / cb[0]``); ``z (r, m)``
     is work space."""
     cb, inv, cols, Y, S = mass
-    band_cholesky_solve(cb, inv, b)
+    band_cholesky_solve(cb, inv, b, False)
     r = cols.size
     if r == 0:
         return
