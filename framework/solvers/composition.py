@@ -111,7 +111,9 @@ class Composition(TimeIntegrator):
 
     # -- the compiled route -----------------------------------------------------------------
     def _compiled_route(self):
-        """``(run, kdata, f_ext, mass)`` when the whole step compiles, else None."""
+        """``(run, kdata, f_ext, mass, free_nodes)`` when the whole step compiles, else None: whole
+        free nodes, fixed supports, constant loads, one group with a compiled force, an
+        isotropic mass with a banded Cholesky factor."""
         m = self.model
         if not jit.available() or any(not isinstance(c, Fixed) for c in m.constraints):
             return None
@@ -151,7 +153,8 @@ class Composition(TimeIntegrator):
 
     def _fast_run(self, n_steps, dt):
         """``n_steps`` compiled steps of ``dt``; the states it passes at recorded steps are
-        recorded, and (conservative models) checked for energy growth, as they come back."""
+        recorded. Energy growth is then checked at the recorded states when the run ends
+        (``checks_records``), and a non-finite state by the driver after the batch."""
         run, kdata, f_ext, mass, free_nodes = self._fast
         self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
         first = self.step_index
