@@ -89,11 +89,14 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
         return self.with_settings(stretch0=level, spin0=level, alpha=1.0)
 
     def study_methods(self) -> dict:
-        """Work-precision sweep: implicit Newmark (and HHT) for alpha = 1, 2, 3, and the
-        classical lumped-mass (alpha = 3) central difference."""
+        """Work-precision sweep: implicit Newmark (and HHT) for alpha = 1, 2, 3, the classical
+        lumped-mass (alpha = 3) central difference, and the higher-order explicit compositions
+        with alpha = 2 (fourth order in N, so that the time order can keep up)."""
         methods = {f"{i}, alpha={a:g}": {"integrator": i, "alpha": a}
                    for i in ("average-acceleration", "hht-alpha") for a in (1.0, 2.0, 3.0)}
         methods["central-difference, alpha=3 (lumped)"] = {"integrator": "central-difference", "alpha": 3.0}
+        for i in ("yoshida-4", "suzuki-4", "yoshida-6"):
+            methods[f"{i}, alpha=2"] = {"integrator": i, "alpha": 2.0}
         return methods
 
     def study_refinements(self) -> list:
