@@ -40,7 +40,7 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
     amplitude: float = attrs.field(default=1e-3, validator=attrs_validator(real))
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
 
-    quantities = ("frequencies", "midpoint_displacement")
+    quantities = ("midpoint_displacement", "first_frequency")
     knob_values = (1.0, 2.0)
     study_errors = ("first_frequency", "max_frequency")
 
@@ -110,16 +110,22 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
 
     def frequencies(self, k=4, mode=None, model=None):
         """The Cosserat model's ``k`` lowest frequencies of one family (transverse or longitudinal),
-        about the reference state of ``model`` (built if not given)."""
+        about the reference state of ``model`` (built if not given). The lowest modes of both
+        families are searched, more of them until ``k`` of the family are found (fewer only
+        where the model has fewer: N - 1 per family and direction)."""
         model = self.build() if model is None else model
-        omega, shapes = modes(model, model.X, k=min(3 * k + 2, model.n_free - 1))
         longitudinal = (mode or self.mode) == "longitudinal"
-        out = []
-        for w, sh in zip(omega, shapes):
-            axial = np.abs(sh[:, 0]).max() > 0.5 * np.abs(sh).max()
-            if axial == longitudinal and not (out and abs(w - out[-1]) <= 1e-8 * w):  # 3-D: transverse pairs
-                out.append(w)
-        return np.asarray(out[:k])
+        count = min(3 * k + 2, model.n_free - 1)
+        while True:
+            omega, shapes = modes(model, model.X, k=count)
+            out = []
+            for w, sh in zip(omega, shapes):
+                axial = np.abs(sh[:, 0]).max() > 0.5 * np.abs(sh).max()
+                if axial == longitudinal and not (out and abs(w - out[-1]) <= 1e-8 * w):  # 3-D: transverse pairs
+                    out.append(w)
+            if len(out) >= k or count >= model.n_free - 1:
+                return np.asarray(out[:k])
+            count = min(2 * count, model.n_free - 1)
 
     def time_step(self, model=None):
         if self.dt is not None:
@@ -133,7 +139,8 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
         mid = self.n_points // 2
         return {"t": result.t.tolist(),
                 "midpoint_displacement": (result.x[:, mid, axis] - result.model.X[mid, axis]).tolist(),
-                "frequencies": self.frequencies(model=result.model).tolist(),
+                "frequencies": (freq := self.frequencies(model=result.model)).tolist(),
+                "first_frequency": float(freq[0]),
                 "total_energy": result.total_energy.tolist()}
 
     def references(self, result):

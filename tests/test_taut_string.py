@@ -64,3 +64,11 @@ def test_modal_series_reproduces_the_initial_pluck():
     p = TautString(shape="pluck", pluck_at=0.25, amplitude=0.01)
     s = np.linspace(0.0, 1.0, 41)
     np.testing.assert_allclose(p.modal_series(s, 0.0, terms=4000)[0], p._profile(s), atol=2e-6)
+
+
+def test_longitudinal_frequencies_in_3d_are_all_found():
+    """In 3-D the transverse pairs crowd the spectrum: k longitudinal modes are still returned."""
+    p = TautString(mode="longitudinal", stretch0=1.02, n_points=40)
+    f = p.frequencies(k=4)
+    assert len(f) == 4
+    np.testing.assert_allclose(f, p.exact_frequencies(np.arange(1, 5)), rtol=1e-2)

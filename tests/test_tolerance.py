@@ -87,3 +87,18 @@ def test_cli_chooses_alpha_per_quantity(capsys):
     for key, rec in per.items():
         assert rec["true_error"] <= 1e-3 and rec["alpha_used"] in RotatingStraight.knob_values
     assert per["root_tension"]["alpha_used"] == 2.0  # the contact-force-like quantity prefers alpha = 2
+
+
+@pytest.mark.parametrize("name", ["catenary", "whirling-rope", "taut-string", "tethered-mass"])
+def test_gallery_problems_take_tol_through_their_capabilities(name):
+    """Every gallery problem with n_points is Refinable; the estimate (never the exact answer)
+    chooses N, and where an exact answer exists it confirms the tolerance."""
+    from cosserat_strings.framework import registry
+
+    problem = registry.problems.get(name)()
+    out = solve_to_tolerance(problem, 1e-2)
+    assert max(out.estimate.values()) <= 1e-2 and out.n_points_used >= 4
+    exact, reduced = out.problem.references(out.result)
+    if exact is not None and name != "taut-string":  # the string's exact record has its own keys
+        true = out.problem.errors(out.summary, exact, reduced)
+        assert all(true[k] <= 1e-2 for k in out.estimate if k in true)
