@@ -102,3 +102,16 @@ def test_gallery_problems_take_tol_through_their_capabilities(name):
     if exact is not None and name != "taut-string":  # the string's exact record has its own keys
         true = out.problem.errors(out.summary, exact, reduced)
         assert all(true[k] <= 1e-2 for k in out.estimate if k in true)
+
+
+def test_a_quantity_whose_shape_follows_n_is_refused():
+    import attrs
+
+    from cosserat_strings.framework.core.errors import InputError
+
+    @attrs.frozen
+    class Profile(RotatingStraight):
+        quantities = ("tension",)  # one value per node: its length changes with N
+
+    with pytest.raises(InputError, match="same shape"):
+        solve_to_tolerance(Profile(gamma=1.0), 1e-3, alpha=None)

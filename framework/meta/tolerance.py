@@ -55,6 +55,10 @@ def _estimates(values, nominal_order, ratio=2.0):
     observed order is plausible (between 0.5 and the nominal order + 2)."""
     est, orders, asymptotic = {}, {}, True
     for k in values[-1]:
+        shapes = {np.shape(v[k]) for v in values}
+        if len(shapes) > 1:
+            raise InputError("quantities", k, f"a quantity of the same shape at every refinement (got shapes "
+                             f"{sorted(shapes)}): a list whose length follows N cannot be compared level to level")
         diffs = [_relative(values[i][k], values[i - 1][k]) for i in range(max(1, len(values) - 3), len(values))]
         d1 = diffs[-1]
         p = nominal_order
