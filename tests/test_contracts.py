@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from cosserat_strings.elements import CosseratString
-from cosserat_strings.framework import Fixed, Model, NewtonOptions, TimeIntegrator, chain_connectivity, registry
+from cosserat_strings.framework import (Fixed, Model, NewtonOptions, TimeIntegrator, chain_connectivity,
+                                        create_integrator, registry)
 from cosserat_strings.framework.core.errors import InputError, SolverError
 from cosserat_strings.framework.core.validation import attrs_validator, boolean, integer, positive, real
 from cosserat_strings.framework.meta import Dynamic, Problem, Refinable, Studyable
@@ -75,8 +76,6 @@ class AxialString(Problem, Refinable, Dynamic, Studyable):
         return Model(X, [string], constraints=[Fixed([0, -1])], x0=x0, xi=np.linspace(0.0, 1.0, n + 1))
 
     def solve(self, model=None, callbacks=()):
-        from cosserat_strings.framework import create_integrator
-
         model = self.build() if model is None else model
         return create_integrator(model, self.integrator, dt=self.time_step(model), t_end=self.t_end,
                                  record_every=self.record_every, force=self.force).solve(callbacks)

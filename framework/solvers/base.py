@@ -47,7 +47,7 @@ import numpy as np
 from ..core import registry
 from ..core.constraints import Prescribed
 from ..core.errors import InputError, SolverError, StabilityError
-from ..core.linalg import SingularMatrixError, factorize, factorize_cyclic
+from ..core.linalg import SingularMatrixError, factorize
 from ..core.validation import integer, positive, real
 from ..services.results import Counters, State, Trajectory
 from .critical_step import critical_time_step
@@ -204,12 +204,15 @@ class Recorder:
         self.states = np.empty((3, max(capacity, 2)) + tuple(shape))
         self.n = 0
 
+    def _reserve(self, k: int) -> None:
+        while self.n + k > len(self.t):  # double: no per-record allocation
+            self.t = np.concatenate([self.t, np.empty_like(self.t)])
+            self.states = np.concatenate([self.states, np.empty_like(self.states)], axis=1)
+
     def add(self, t, x, v, acc) -> None:
         if self.n and self.t[self.n - 1] == t:
             return
-        if self.n == len(self.t):
-            self.t = np.concatenate([self.t, np.empty_like(self.t)])
-            self.states = np.concatenate([self.states, np.empty_like(self.states)], axis=1)
+        self._reserve(1)
         self.t[self.n] = t
         self.states[0, self.n], self.states[1, self.n], self.states[2, self.n] = x, v, acc
         self.n += 1
@@ -219,9 +222,7 @@ class Recorder:
         k = len(t)
         if not k:
             return
-        while self.n + k > len(self.t):
-            self.t = np.concatenate([self.t, np.empty_like(self.t)])
-            self.states = np.concatenate([self.states, np.empty_like(self.states)], axis=1)
+        self._reserve(k)
         self.t[self.n:self.n + k] = t
         self.states[:, self.n:self.n + k] = np.moveaxis(states, 1, 0)
         self.n += k
@@ -314,10 +315,7 @@ class TimeIntegrator(Solver):
         corner correction for closed rings, where the pattern allows)."""
         if self._mass_lu is None:
             try:
-                if self.asm.storage == "sparse":
-                    self._mass_lu = factorize_cyclic(self.asm.csr(self.asm.mass()), symmetric=True)
-                else:
-                    self._mass_lu = factorize(self.asm.as_matrix(self.asm.mass()))
+                self._mass_lu = factorize(self.asm.as_matrix(self.asm.mass()))
             except SingularMatrixError:
                 notes = "; ".join(n for n in (g.singular_mass_note() for g in self.model.groups) if n)
                 raise StabilityError(

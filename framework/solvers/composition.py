@@ -72,8 +72,9 @@ class Composition(TimeIntegrator):
         isotropic mass over whole free nodes is factorised as its scalar part ``M_s``."""
         if self._mass_lu is None:
             scalar = self._scalar_mass()
-            self._mass_lu = (_Isotropic(scalar, self.model.dim) if scalar is not None else
-                             factorize_cyclic(self.asm.csr(self.asm.mass()), symmetric=True))
+            if scalar is None:
+                return super().mass_factor()
+            self._mass_lu = _Isotropic(scalar, self.model.dim)
         return self._mass_lu
 
     def _scalar_mass(self):

@@ -41,6 +41,7 @@ from ...elements import CosseratString
 from ...framework import Fixed, Model, NodalForce, chain_connectivity
 from ...framework.core.linalg import factorize
 from ...framework.meta.semidiscrete import solve_with_scipy
+from ...framework.meta.studies.stability_map import exact_critical_step
 from ...materials import Quadratic
 from ...framework.solvers import integrator_class
 from ..catenary import Catenary
@@ -49,13 +50,7 @@ from . import peers
 
 
 def _median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        gc.collect()
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return _timed(fn, repeats)[0]
 
 
 def tensioned_chain(n_points: int):
@@ -131,15 +126,6 @@ def peak_memory_newton(n_points):
     return peak
 
 
-def _critical_step(model):
-    """2 / omega_max of the linearised system at the initial state (dense, small models only)."""
-    asm = model.assembler()
-    K = asm.csr(asm.internal_force_and_stiffness(model.x0).stiffness).toarray()
-    M = asm.csr(asm.mass()).toarray()
-    omega2 = scipy.linalg.eigh(K, M, eigvals_only=True)
-    return 2.0 / math.sqrt(max(omega2.max(), 1e-300))
-
-
 def ring_cases(repeats, log, t_end=5.0):
     cases = []
     p = RotatingCircle(n_points=8, t_end=t_end, dt=1e-3, record_every=50)
@@ -162,7 +148,7 @@ def ring_cases(repeats, log, t_end=5.0):
         wall = _median_time(run, max(1, repeats if method != "Radau" else 1))
         runs[f"solve_ivp-{method}"] = (wall, error(p, holder["traj"]), p)
     lumped = attrs.evolve(p, alpha=3.0)
-    dt = 0.9 * _critical_step(lumped.build())
+    dt = 0.9 * exact_critical_step(lumped.build())
     lumped = attrs.evolve(lumped, integrator="central-difference", dt=dt, record_every=max(1, round(0.05 / dt)))
     traj = lumped.solve()
     runs[f"lumped-central-difference(dt={dt:.2e})"] = (_median_time(lumped.solve, repeats),
@@ -177,9 +163,10 @@ def ring_cases(repeats, log, t_end=5.0):
 
 
 def _timed(fn, repeats):
-    """Median wall time of ``repeats`` calls and the last result."""
+    """Median wall time of ``repeats`` calls (garbage collected before each) and the last result."""
     times, out = [], None
     for _ in range(max(1, repeats)):
+        gc.collect()
         start = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - start)
