@@ -16,13 +16,11 @@ from scipy.integrate import solve_ivp
 
 from ..elements.cosserat_string import CosseratString
 from ..framework import Model, chain_connectivity
-from ..framework.solvers import critical_time_step
-from ..framework.core.errors import InputError
+from ..framework.core.errors import InputError, SolverError
 from ..framework.core.validation import attrs_validator, integer, positive, real
 from ..framework.meta.problem import Refinable, Studyable
-from ..framework.services.results import trajectory_from_states
-
-from ..framework.solvers import integrator_class
+from ..framework.services.results import Counters, LazyStates, State, Trajectory
+from ..framework.solvers import critical_time_step, integrator_class
 from .base import DynamicStringProblem
 
 
@@ -147,8 +145,10 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
 
     def solve(self, model=None, callbacks=()):
         """The generic run, or with ``representation="reduced"`` the symmetry-reduced model:
-        (35a, b) for a(t) and theta(t), every node then placed on the circle (eqn 28) and
-        the energies and momenta evaluated by the same assembler as a full run."""
+        (35a, b) for a(t) and theta(t). Its nodes (on the circle, eqn 28) are placed only where
+        they are read (:class:`LazyStates`), and its energies and momenta follow from the
+        symmetry: every element alike, ``(M v)_I = mu v_I``. The model's own assembler
+        evaluates them on the full states of the first and last records as a check."""
         if self.representation == "full":
             return super().solve(model, callbacks)
         import time as _time
@@ -160,31 +160,64 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
         b3 = self.stretch0**2 * self.spin0
         law = self.law()
 
-        def rhs(_, y):
-            return [y[1], b3**2 / y[0] ** 3 - self.omega0_sq * f * law(np.array([y[0]]))[0], b3 / y[0] ** 2]
+        def a_ddot(a):
+            return b3**2 / a**3 - self.omega0_sq * f * law(np.asarray(a, dtype=float))[0]
 
-        sol = solve_ivp(rhs, (0.0, float(t[-1])), [self.stretch0, self.stretch_rate0, 0.0], method="DOP853",
-                        rtol=1e-12, atol=1e-14, t_eval=t)
+        sol = solve_ivp(lambda _, y: [y[1], a_ddot(y[0:1])[0], b3 / y[0] ** 2], (0.0, float(t[-1])),
+                        [self.stretch0, self.stretch_rate0, 0.0], method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t)
+        if not sol.success:
+            raise SolverError(f"the reduced ODE (35a) failed: {sol.message}", time=float(sol.t[-1]))
         a, a_dot, theta = sol.y
         N, D = self.n_points, self.length / self.n_points
         c = D / (2.0 * math.sin(math.pi / N))  # radius per unit stretch, eqn (29a)
-        phi = theta[:, None] + 2.0 * math.pi * np.arange(N)[None, :] / N
-        er = np.zeros((len(t), N, self.dim))
-        et = np.zeros_like(er)
-        er[..., 0], er[..., 1] = np.cos(phi), np.sin(phi)
-        et[..., 0], et[..., 1] = -np.sin(phi), np.cos(phi)
-        r, r_dot = c * a[:, None, None], c * a_dot[:, None, None]
-        theta_dot = (b3 / a**2)[:, None, None]
-        a_ddot = np.array([rhs(0.0, y)[1] for y in sol.y.T])[:, None, None]
-        x = r * er
-        v = r_dot * er + r * theta_dot * et
-        acc = (c * a_ddot - r * theta_dot**2) * er  # the tangential part vanishes (35b)
-        return trajectory_from_states(model, t, (x, v, acc), scheme="reduced (35a, b)", dt=float("nan"),
-                                      wall_time_s=_time.perf_counter() - start)
+        r, r_dot, theta_dot = c * a, c * a_dot, b3 / a**2
+        radial = c * a_ddot(a) - r * theta_dot**2  # the tangential acceleration vanishes (35b)
+        dim = self.dim
+
+        def placed(coef_r, coef_t):
+            def make(records, nodes):
+                phi = theta[records, None] + 2.0 * math.pi * nodes[None, :] / N
+                out = np.zeros((len(records), len(nodes), dim))
+                cr, ct = coef_r[records, None], coef_t[records, None]
+                out[..., 0] = cr * np.cos(phi) - ct * np.sin(phi)
+                out[..., 1] = cr * np.sin(phi) + ct * np.cos(phi)
+                return out
+            return LazyStates(make, (len(t), N, dim))
+
+        zero = np.zeros_like(a)
+        x, v, acc = placed(r, zero), placed(r_dot, r * theta_dot), placed(radial, zero)
+        ring = model.groups[0]
+        m, alpha, beta = float(ring.m[0]), float(ring.alpha[0]), 2.0 * math.pi / N
+        mu = m / 6.0 * ((3.0 + alpha) + (3.0 - alpha) * math.cos(beta))  # (M v)_I = mu v_I
+        angular = np.zeros((len(t), 3))
+        angular[:, 2] = N * mu * r**2 * theta_dot
+        diag = {"strain_energy": N * float(ring.D[0] * ring.P[0]) * law.energy(a),
+                "kinetic_energy": 0.5 * N * mu * (r_dot**2 + (r * theta_dot) ** 2),
+                "linear_momentum": np.zeros((len(t), dim)), "angular_momentum": angular}
+        ends = [0, len(t) - 1]
+        check = model.assembler().diagnostics(x[ends], v[ends])
+        speed = np.hypot(r_dot, r * theta_dot)[ends]
+        for key, value in diag.items():
+            scale = N * mu * speed.max() if key == "linear_momentum" else np.abs(value[ends]).max()
+            if not np.allclose(check[key], value[ends], rtol=1e-9, atol=1e-12 * max(float(scale), 1e-300)):
+                raise RuntimeError(f"the reduced ring's {key} disagrees with the assembler's: "
+                                   f"{value[ends]} against {check[key]}")
+        traj = Trajectory(model=model, scheme="reduced (35a, b)", dt=float("nan"), t=t, x=x, v=v, acc=acc,
+                          **diag, counters=Counters(n_steps=len(t) - 1, n_fev=int(sol.nfev)),
+                          wall_time_s=_time.perf_counter() - start)
+        for k in range(len(t) if callbacks else 0):
+            state = State(x[k], v[k], acc[k], k)
+            for cb in callbacks:
+                cb(model, float(t[k]), state)
+        for cb in callbacks:
+            close = getattr(cb, "close", None)
+            if close is not None:
+                close(model, float(t[-1]), State(x[-1], v[-1], acc[-1], len(t) - 1))
+        return traj
 
     def summary(self, result) -> dict:
         ring = result.model.groups[0]
-        stretch = np.array([ring.stretch(x) for x in result.x])
+        stretch = ring.stretch(np.asarray(result.x))
         angle = np.unwrap(np.arctan2(result.x[:, 0, 1], result.x[:, 0, 0]))
         return {
             "t": result.t.tolist(),

@@ -50,3 +50,21 @@ def test_reduced_ring_matches_the_full_3d_model():
     traj = reduced.solve()
     exact, red = reduced.references(traj)
     assert reduced.errors(reduced.summary(traj), exact, red)["stretch_vs_reduced"] < 1e-10
+
+
+def test_reduced_ring_places_nodes_on_demand_and_its_diagnostics_are_the_assembler_s():
+    p = RotatingCircle(n_points=16, alpha=1.5, t_end=0.3, stretch_rate0=0.4, representation="reduced")
+    traj = p.solve()
+    x = np.asarray(traj.x)
+    assert x.shape == traj.x.shape == (len(traj.t), 16, 3)
+    for key in (5, -1, (slice(None), 0, 1), (slice(2, 9, 3), [1, 4]), (3, slice(None), 0), ([0, -1],)):
+        np.testing.assert_array_equal(traj.x[key], x[key])
+    # every node on the circle of the reduced stretch, and the assembler's energies on every record
+    chord = np.linalg.norm(x[:, 1] - x[:, 0], axis=1)
+    np.testing.assert_allclose(chord / (p.length / 16), p.reduced(t=traj.t)["stretch"], rtol=1e-9)
+    diag = traj.model.assembler().diagnostics(x, np.asarray(traj.v))
+    for key in ("strain_energy", "kinetic_energy", "angular_momentum"):
+        np.testing.assert_allclose(getattr(traj, key), diag[key], rtol=1e-10, atol=1e-12)
+    seen = []
+    p.solve(callbacks=[lambda model, t, state: seen.append((t, state.x.copy()))])
+    assert [t for t, _ in seen] == list(traj.t) and np.array_equal(seen[7][1], x[7])

@@ -107,6 +107,42 @@ class Trajectory:
         return self.x - self.model.X
 
 
+class LazyStates:
+    """Recorded nodal arrays, shape (n_rec, n_nodes, dim), made on demand.
+
+    ``make(records, nodes)`` returns the states of the given record and node indices (1-D
+    integer arrays), shape (len(records), len(nodes), dim). A symmetry-reduced run keeps
+    a few variables per record and places the nodes only where they are read: indexing by
+    record and node (``x[k]``, ``x[:, 0, 1]``) makes just those; ``np.asarray`` makes all.
+    """
+
+    __array_priority__ = 10.0
+
+    def __init__(self, make, shape):
+        self._make, self.shape = make, tuple(int(n) for n in shape)
+        self.ndim, self.dtype = 3, np.dtype(float)
+
+    def __len__(self):
+        return self.shape[0]
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
+
+    def __array__(self, dtype=None, copy=None):
+        out = self._make(np.arange(self.shape[0]), np.arange(self.shape[1]))
+        return out if dtype is None else out.astype(dtype)
+
+    def __getitem__(self, key):
+        key = key if isinstance(key, tuple) else (key,)
+        if any(k is None or k is Ellipsis for k in key) or len(key) > 3:
+            return np.asarray(self)[key]
+        picks = [np.arange(n)[k] if i < len(key) else np.arange(n)
+                 for i, (n, k) in enumerate(zip(self.shape[:2], key + (slice(None),) * 2))]
+        out = self._make(np.atleast_1d(picks[0]), np.atleast_1d(picks[1]))
+        index = tuple(0 if np.ndim(p) == 0 else slice(None) for p in picks)
+        return out[index + key[2:]]
+
+
 def trajectory_from_states(model, t, states, *, scheme: str, dt: float, counters=None,
                            wall_time_s: float = 0.0, **extra) -> Trajectory:
     """A :class:`Trajectory` from recorded ``states = (x, v, acc)`` (each of shape
