@@ -13,6 +13,7 @@ import numpy as np
 from ..framework.core import jit, registry
 from ..framework.core.element_group import ElementGroup
 from ..framework.core.errors import DomainError, InputError
+from ..framework.core.linalg import SingularMatrixError
 from ..materials import compiled as compiled_laws
 from ..materials.base import Material
 
@@ -251,6 +252,20 @@ class CosseratString(ElementGroup):
         if law is None:
             return None
         return StringData(self._c0, self._c1, self._inv_D, self.P, int(law[0]), bool(law[1]))
+
+    def frequency_bound(self, x):
+        """Closed form of the element eigenproblem: ``K_e = [[1, -1], [-1, 1]] (x) K_d`` and
+        ``M_e = m/12 [[3+alpha, 3-alpha], [3-alpha, 3+alpha]] (x) I`` share the rigid and the
+        stretching directions, so ``omega_max^2 = 2 lambda_max(K_d) / (m alpha / 6)`` with
+        ``lambda(K_d)`` the axial ``P g*'/D`` and the transverse ``T/|d|``."""
+        if np.any(self.alpha == 0):
+            raise SingularMatrixError(f"element masses of {self.name} are singular")
+        _, length, a, _ = self._kinematics(x)
+        g, dg = self.material.response(a)
+        lam = self.P * dg / self.D
+        if self.dim > 1:
+            lam = np.maximum(lam, self.P * g / length)
+        return float((12.0 * lam / (self.m * self.alpha)).max())
 
     def singular_mass_note(self):
         if np.any(self.alpha == 0):

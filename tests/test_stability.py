@@ -27,6 +27,19 @@ def test_element_bound_is_safe_and_close(alpha):
     assert bound <= exact and bound > 0.8 * exact
 
 
+@pytest.mark.parametrize("material, alpha, dim", [("quadratic", 1.0, 3), ("logarithmic", 2.5, 3), ("linear", 0.5, 2)])
+def test_string_frequency_bound_closed_form_matches_the_element_eigenproblems(material, alpha, dim):
+    """The string's closed form against the general route (every element's eigenproblem),
+    at a perturbed state with stretched and compressed elements."""
+    from cosserat_strings.framework.core.element_group import ElementGroup
+
+    model = RotatingCircle(n_points=12, alpha=alpha, material=material, dim=dim).build()
+    ring = model.groups[0]
+    x = model.X * np.linspace(0.9, 1.2, 12)[:, None] + 0.02 * np.random.default_rng(3).normal(size=model.X.shape)
+    assert np.ptp(np.sign(ring.tension(x))) == 2  # both signs present
+    assert ring.frequency_bound(x) == pytest.approx(ElementGroup.frequency_bound(ring, x), rel=1e-12)
+
+
 def test_consistent_mass_lowers_the_limit_by_about_sqrt3():
     lumped = critical_time_step(RotatingCircle(n_points=12, alpha=3.0).build())
     consistent = critical_time_step(RotatingCircle(n_points=12, alpha=1.0).build())

@@ -69,9 +69,10 @@ class Assembler:
                 bandwidth = max(bandwidth, int(np.max(hi[some] - lo[some])))
             n_entries += red.shape[0] * red.shape[1] ** 2
         self.bandwidth = bandwidth
-        corners, near_width = self._corners(reduced, n)
+        dense = storage == "dense" or (storage is None and n <= linalg.DENSE_MAX)
+        corners, near_width = (None, 0) if dense else self._corners(reduced, n)
         if storage is None:
-            if n <= linalg.DENSE_MAX:
+            if dense:
                 storage = "dense"
             elif (2 * bandwidth + 1) * n <= 4 * n_entries:
                 storage = "banded"

@@ -13,6 +13,7 @@ import numpy as np
 
 from . import registry
 from .errors import InputError
+from .linalg import SingularMatrixError
 
 
 class ElementGroup:
@@ -150,6 +151,23 @@ class ElementGroup:
         (``has_internal_force = False``) need none.
         """
         return None
+
+    def frequency_bound(self, x: np.ndarray) -> float:
+        """``max_e omega_max^2`` of the element pairs ``(K_e(x), M_e)``: the square of an upper
+        bound on the assembled system's highest frequency (Irons' element eigenvalue
+        theorem). The general route solves every element's eigenproblem at once; a group
+        with a closed form overrides it. Raises :class:`SingularMatrixError` where an
+        element mass is singular and some motion has no inertia."""
+        K = self.force_and_stiffness(x)[1]
+        if not np.any(K):
+            return 0.0
+        try:
+            L = np.linalg.cholesky(self.mass())
+        except np.linalg.LinAlgError:
+            raise SingularMatrixError(f"element masses of {self.name} are singular") from None
+        # eigenvalues of L^-1 K L^-T, all elements at once
+        A = np.linalg.solve(L, np.linalg.solve(L, K).transpose(0, 2, 1))
+        return float(np.linalg.eigvalsh(0.5 * (A + A.transpose(0, 2, 1))).max())
 
     def singular_mass_note(self) -> str:
         """Why this group's element masses may be singular, and the remedy (for error messages)."""

@@ -10,31 +10,23 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..core.errors import StabilityError
+from ..core.linalg import SingularMatrixError
 
 
 def element_frequency_bound(model, x=None) -> float:
-    """Upper bound on ``omega_max`` of the linearised system at ``x`` (default the initial state)."""
+    """Upper bound on ``omega_max`` of the linearised system at ``x`` (default the initial
+    state): the largest of the groups' :meth:`~ElementGroup.frequency_bound`."""
     x = model.x0 if x is None else x
     omega2 = 0.0
     for g in model.groups:
-        K = g.force_and_stiffness(x)[1]
-        if not np.any(K):
-            continue
-        M = g.mass()
         try:
-            L = np.linalg.cholesky(M)
-        except np.linalg.LinAlgError:
+            omega2 = max(omega2, g.frequency_bound(x))
+        except SingularMatrixError:
             note = g.singular_mass_note()
             raise StabilityError(f"element masses of {g.name} are singular"
                                  + (f" ({note})" if note else "")
                                  + ": every explicit step is unstable for the mode without inertia") from None
-        # eigenvalues of L^-1 K L^-T, all elements at once
-        A = np.linalg.solve(L, np.linalg.solve(L, K).transpose(0, 2, 1))
-        lam = np.linalg.eigvalsh(0.5 * (A + A.transpose(0, 2, 1)))
-        omega2 = max(omega2, float(lam.max()))
     return math.sqrt(max(omega2, 0.0))
 
 
