@@ -49,6 +49,47 @@ def test_compiled_route_handles_supports_point_masses_and_gravity(monkeypatch):
     np.testing.assert_array_equal(compiled.x[:, 0], np.broadcast_to(X[0], compiled.x[:, 0].shape))
 
 
+@needs_numba
+@pytest.mark.parametrize("integrator", ["average-acceleration", "hht-alpha", "linear-acceleration"])
+@pytest.mark.parametrize("n_points, storage", [(7, "dense"), (90, "cyclic")])
+def test_compiled_newmark_matches_the_numpy_route(monkeypatch, integrator, n_points, storage):
+    """Implicit steps with modified Newton, compiled, against the numpy Newton: same states
+    to Newton's tolerance, same counts (the kept tangent is reused the same way)."""
+    p = RotatingCircle(n_points=n_points, alpha=1.5, material="logarithmic", stretch0=1.3, spin0=2.0, t_end=0.3,
+                       dt=2e-3, integrator=integrator, record_every=7)
+    model = p.build()
+    run = create_integrator(model, integrator, dt=p.dt, t_end=p.t_end, record_every=p.record_every)
+    compiled = run.solve()
+    assert run._fast is not None and run.asm.storage == storage
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = p.solve()
+    np.testing.assert_array_equal(compiled.t, reference.t)
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-8)
+    assert compiled.counters == reference.counters
+
+
+@needs_numba
+def test_compiled_newmark_hands_hard_steps_to_the_numpy_route(monkeypatch):
+    """A chain swinging down from the horizontal under gravity: large rotations make the
+    kept tangent stale, and the compiled run hands those steps back for a fresh one."""
+    from cosserat_strings.framework import Fixed, Gravity, Model, chain_connectivity
+    from cosserat_strings.elements import CosseratString
+
+    n = 10
+    X = np.zeros((n, 2))
+    X[:, 0] = np.linspace(0.0, 1.0, n)
+    chain = CosseratString(chain_connectivity(n), P=200.0, rho0=1.0, alpha=1.0, material="quadratic")
+    model = Model(X, [chain], constraints=[Fixed([0])], loads=[Gravity([0.0, -9.81])])
+    run = create_integrator(model, "average-acceleration", dt=2e-3, t_end=0.6, record_every=10)
+    compiled = run.solve()
+    assert run._fast is not None and compiled.counters.n_factor > 1  # fresh tangents were formed
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = create_integrator(model, "average-acceleration", dt=2e-3, t_end=0.6, record_every=10).solve()
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-8)
+    assert compiled.x[-1, -1, 1] < -0.5  # it did swing down
+
+
 def test_triple_jump_weights_and_stability():
     w = triple_jump(4)
     assert sum(w) == pytest.approx(1.0, abs=1e-15) and sum(x**3 for x in w) == pytest.approx(0.0, abs=1e-14)

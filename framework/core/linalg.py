@@ -133,12 +133,23 @@ def _check_pivots(pivots, what):
             raise SingularMatrixError(f"vanishing pivot in {what}")
 
 
+def _empty_lu():
+    return np.zeros((0, 0)), np.zeros(0, dtype=np.int32)
+
+
+def _band_only(cb):
+    """The compiled form of a banded Cholesky factor without corners."""
+    cb = np.ascontiguousarray(cb)
+    return cb, 1.0 / cb[0], np.zeros(0, dtype=np.intp), np.zeros((cb.shape[1], 0)), np.zeros((0, 0))
+
+
 class Factorization:
     """A factorisation with ``solve(b)``; build it with :func:`factorize`. ``kind`` says which."""
 
     def __init__(self, A):
         n = A.shape[0]
         self.n = n
+        self._compiled = None
         if n == 0:
             self.kind = "empty"
             self._solve = lambda b: np.zeros_like(b)
@@ -146,6 +157,8 @@ class Factorization:
             cyclic = _woodbury(Factorization(BandedMatrix(A.ab, A.u, A.symmetric)), A.corner_rows, A.corner_cols,
                                A.corner_vals)
             self.kind, self._solve = cyclic.kind, cyclic.solve
+            parts = cyclic.compiled()
+            self._compiled = None if parts is None else (*_empty_lu(), parts)
         elif isinstance(A, BandedMatrix):
             self._banded(A)
         elif scipy.sparse.issparse(A) and n > DENSE_MAX:
@@ -159,6 +172,7 @@ class Factorization:
         if info != 0:
             raise SingularMatrixError(f"dense LU: zero pivot at row {info}")
         _check_pivots(np.diag(lu), "dense LU")
+        self._compiled = (np.ascontiguousarray(lu), piv.astype(np.int32), _band_only(np.ones((1, 0))))
         getrs = lapack.dgetrs
         self._solve = lambda b: getrs(lu, piv, b)[0]
 
@@ -183,6 +197,7 @@ class Factorization:
                 _check_pivots(cb[0] ** 2, "banded Cholesky")
                 self.kind = "banded-cholesky"
                 self.cholesky_band = cb  # L in LAPACK lower band storage, for compiled solvers
+                self._compiled = (*_empty_lu(), _band_only(cb))
                 self._solve = lambda b: lapack.dpbtrs(cb, b, lower=1)[0]
                 return
         # general band LU: LAPACK wants u extra rows on top for the fill-in
@@ -198,6 +213,12 @@ class Factorization:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
+
+    def compiled(self):
+        """``(lu, piv, cyclic)`` for :func:`~cosserat_strings.framework.solvers.compiled.tangent_solve`:
+        a dense LU, or a banded Cholesky factor with its corner correction; None for the
+        kinds compiled code does not solve with (banded or sparse LU)."""
+        return self._compiled
 
     def solve_decaying(self, B: np.ndarray) -> np.ndarray:
         """``A^-1 B`` for right-hand sides whose solutions decay by hundreds of orders of
@@ -231,6 +252,14 @@ class CyclicBanded:
         self.band, self.cols, self.Y, self.S = band, cols, Y, S
         self.kind = f"cyclic-{band.kind}"
         self.n = band.n
+
+    def compiled(self):
+        """``(cb, inv, cols, Y, S)`` for compiled solvers (``inv = 1 / cb[0]``), or None unless
+        the band part is a banded Cholesky factor."""
+        if self.band.kind != "banded-cholesky":
+            return None
+        cb = np.ascontiguousarray(self.band.cholesky_band)
+        return cb, 1.0 / cb[0], self.cols.astype(np.intp), np.ascontiguousarray(self.Y), np.ascontiguousarray(self.S)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         y = self.band.solve(b)

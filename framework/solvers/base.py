@@ -44,8 +44,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..core import registry
-from ..core.constraints import Prescribed
+from ..core import jit, registry
+from ..core.constraints import Fixed, Prescribed
 from ..core.errors import InputError, SolverError, StabilityError
 from ..core.linalg import SingularMatrixError, factorize
 from ..core.validation import integer, positive, real
@@ -310,6 +310,17 @@ class TimeIntegrator(Solver):
         return self.name or type(self).__name__
 
     # -- shared pieces of every time integrator ---------------------------------------------
+    def compiled_force(self):
+        """The compiled force record of the one group with internal force, where a whole step
+        can run compiled (numba present, fixed supports only, constant loads); else None."""
+        m = self.model
+        if not jit.available() or any(not isinstance(c, Fixed) for c in m.constraints) \
+                or any(not ld.constant_force for ld in m.loads):
+            return None
+        forced = [g for g in m.groups if g.has_internal_force]
+        return forced[0].compiled_force() if len(forced) == 1 else None
+
+
     def mass_factor(self):
         """The factorised free-dof mass matrix, computed once (banded, or banded with a low-rank
         corner correction for closed rings, where the pattern allows)."""
@@ -371,11 +382,13 @@ class TimeIntegrator(Solver):
         if self._E0 is None:
             self._E0 = self.asm.strain_energy(self.model.x0) + self.asm.kinetic_energy(self.model.v0)
         if E > self._E0 * (1.0 + self.energy_growth) + 1e-300:
-            hint = (f" (dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})" if self.dt_crit
-                    else f" (dt = {self.dt:.4g})")
             raise StabilityError(f"total energy grew from {self._E0:.6g} to {E:.6g} "
-                                 f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{hint}",
+                                 f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{self._hint()}",
                                  energy=E, initial_energy=self._E0)
+
+    def _hint(self) -> str:
+        return (f" (dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})" if self.dt_crit
+                else f" (dt = {self.dt:.4g})")
 
     def _check_recorded_energy(self, t, diag):
         """Energy growth at the recorded states, for integrators that step many states at once
@@ -388,8 +401,7 @@ class TimeIntegrator(Solver):
             k = int(bad[0])
             self.status = "failed"
             raise StabilityError(f"total energy grew from {E[0]:.6g} to {E[k]:.6g} "
-                                 f"({100 * (E[k] / E[0] - 1):.3g} %): the integration is unstable "
-                                 f"(dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})",
+                                 f"({100 * (E[k] / E[0] - 1):.3g} %): the integration is unstable{self._hint()}",
                                  time=float(t[k]), step=int(round(t[k] / self.dt)), energy=float(E[k]))
 
     # -- record ---------------------------------------------------------------------------

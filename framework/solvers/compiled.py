@@ -85,3 +85,182 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
             rec[row, 2] = acc
             row += 1
     return 0
+
+
+@jit.jit
+def matvec(mass, x, y):
+    """``y = M x`` for the free-dof matrix ``mass = (dense, ab, rows, cols, vals)``: a dense
+    ``(n, n)`` array, or else LAPACK general band storage ``ab[u + i - j, j] = M[i, j]``
+    plus corner entries (an empty dense array selects the band)."""
+    dense, ab, rows, cols, vals = mass
+    n = x.size
+    if dense.shape[0] == n:
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += dense[i, j] * x[j]
+            y[i] = s
+        return
+    u = (ab.shape[0] - 1) // 2
+    y[:] = 0.0
+    for j in range(n):
+        for k in range(max(-u, -j), min(u, n - 1 - j) + 1):
+            y[j + k] += ab[u + k, j] * x[j]
+    for e in range(rows.size):
+        y[rows[e]] += vals[e] * x[cols[e]]
+
+
+@jit.jit
+def tangent_solve(tangent, b, z):
+    """Solve with a factorised step tangent in place: ``tangent = (lu, piv, cyclic)``, a dense
+    LU (LAPACK ``getrf``, 0-based pivots) when ``lu`` is square, else the banded Cholesky
+    factor with its corner correction ``cyclic`` as in :func:`cyclic_solve`; ``b (n, 1)``."""
+    lu, piv, cyclic = tangent
+    n = b.shape[0]
+    if lu.shape[0] != n:
+        cyclic_solve(cyclic, b, z)
+        return
+    for i in range(n):
+        p = piv[i]
+        if p != i:
+            b[i, 0], b[p, 0] = b[p, 0], b[i, 0]
+    for i in range(n):
+        s = b[i, 0]
+        for j in range(i):
+            s -= lu[i, j] * b[j, 0]
+        b[i, 0] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i, 0]
+        for j in range(i + 1, n):
+            s -= lu[i, j] * b[j, 0]
+        b[i, 0] = s / lu[i, i]
+
+
+@jit.jit
+def _step_residual(xw, free, kdata, f, fi, q, x_pred, c, w, mass, f_ext, old, r, work):
+    """The Newmark residual at free positions ``q``: ``w (f_int - f_ext) + c M (q - x_pred) - old``,
+    evaluated in the work state ``xw`` (its free entries set to ``q``); the free internal
+    force goes to ``fi``. Returns the element outside its domain, or -1."""
+    flat = xw.reshape(-1)
+    for i in range(free.size):
+        flat[free[i]] = q[i]
+    f[:] = 0.0
+    bad = element_force(xw, kdata, f)
+    if bad >= 0:
+        return bad
+    ff = f.reshape(-1)
+    for i in range(free.size):
+        fi[i] = ff[free[i]]
+        work[i] = c * (q[i] - x_pred[i])
+    matvec(mass, work, r)
+    for i in range(free.size):
+        r[i] += w * (fi[i] - f_ext[i]) - old[i]
+    return -1
+
+
+@jit.jit
+def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton, memory, rec, counts):
+    """Implicit Newmark (and HHT) steps with modified Newton, compiled.
+
+    The compiled twin of :meth:`Newmark.advance` for fixed supports and constant loads:
+    ``scheme = (beta, gamma, alpha_hht)``, ``steps = (dt, n_steps, every, offset)`` as in
+    :func:`composition_run`; ``f_ext`` and ``mass`` (see :func:`matvec`) over the free dofs
+    ``free`` (indices into ``x.ravel()``); ``tangent`` (see :func:`tangent_solve`) the
+    factorised ``c M + K`` kept from an earlier step of this ``dt``; ``newton = (atol, rtol,
+    xtol, max_iter, contraction, mass_norm)`` as :class:`NewtonOptions`, the tolerance
+    ``atol + rtol scale`` with the step's force scale of :func:`step_force_scale`.
+    ``memory = (f_int, acc_prev)``, free arrays, carry the internal force at the current
+    state and the previous acceleration (the predictor's) from step to step. ``counts``
+    (iterations, residuals, solves) is incremented.
+
+    Returns ``(status, steps_done)``: status 0 when every step converged; 1 when step
+    ``steps_done + 1`` needs what only the numpy route does (a fresh tangent, a line search,
+    a state outside the domain); the state is then that of step ``steps_done``.
+    """
+    x, v, acc = state
+    beta, gamma, alpha_hht = scheme
+    dt, n_steps, every, offset = steps
+    atol, rtol, xtol, max_iter, contraction, mass_norm = newton
+    f_int, acc_prev = memory
+    nf = free.size
+    c = 1.0 / (beta * dt * dt)
+    w = 1.0 + alpha_hht
+    xw, f = x.copy(), np.zeros_like(x)
+    fi, fi_trial, q, trial = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    x_pred, v_pred, old, work = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    r, r_trial = np.empty(nf), np.empty(nf)
+    dq = np.empty((nf, 1))
+    z = np.empty((tangent[2][2].size, 1))
+    fe = 0.0
+    for i in range(nf):
+        fe = max(fe, abs(f_ext[i]))
+    xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
+    row = 0
+    for s in range(1, n_steps + 1):
+        vmax, fmax, x_size = 0.0, 0.0, 0.0
+        for i in range(nf):
+            k = free[i]
+            x_pred[i] = xf[k] + dt * vf[k] + dt * dt * (0.5 - beta) * af[k]
+            v_pred[i] = vf[k] + dt * (1.0 - gamma) * af[k]
+            q[i] = x_pred[i] + dt * dt * beta * (2.0 * af[k] - acc_prev[i])
+            old[i] = alpha_hht * (f_int[i] - f_ext[i])
+            vmax = max(vmax, abs(vf[k]))
+            fmax = max(fmax, abs(f_int[i]))
+            x_size = max(x_size, abs(q[i]))
+        tol = atol + rtol * max(fmax, fe, mass_norm * vmax / dt, 1e-300)
+        if _step_residual(xw, free, kdata, f, fi, q, x_pred, c, w, mass, f_ext, old, r, work) >= 0:
+            return 1, s - 1
+        counts[1] += 1
+        norm = 0.0
+        for i in range(nf):
+            norm = max(norm, abs(r[i]))
+        it, ok = 0, norm <= tol
+        while not ok:
+            it += 1
+            if it > max_iter or not np.isfinite(norm):
+                return 1, s - 1
+            for i in range(nf):
+                dq[i, 0] = r[i]
+            tangent_solve(tangent, dq, z)
+            counts[2] += 1
+            step_max, l2, l2_trial, new_norm = 0.0, 0.0, 0.0, 0.0
+            for i in range(nf):
+                trial[i] = q[i] - dq[i, 0]
+                step_max = max(step_max, abs(dq[i, 0]))
+                l2 += r[i] * r[i]
+            if _step_residual(xw, free, kdata, f, fi_trial, trial, x_pred, c, w, mass, f_ext, old, r_trial,
+                              work) >= 0:
+                return 1, s - 1
+            counts[1] += 1
+            for i in range(nf):
+                l2_trial += r_trial[i] * r_trial[i]
+                new_norm = max(new_norm, abs(r_trial[i]))
+            small = step_max <= xtol * (1.0 + x_size)
+            floor = norm <= 1e3 * tol
+            if floor and not l2_trial < l2:
+                break  # the round-off floor: q stands
+            if not (floor or small) and not l2_trial <= (1.0 - 1e-4) * l2:
+                return 1, s - 1  # a stale tangent that does not decrease the residual
+            q[:] = trial
+            r[:] = r_trial
+            fi[:] = fi_trial
+            if new_norm <= tol or (small and new_norm <= 1e3 * tol):
+                break
+            if new_norm > contraction * norm:
+                return 1, s - 1  # contracting too slowly: a fresh tangent is needed
+            norm = new_norm
+        counts[0] += it
+        for i in range(nf):  # the step converged at q, with internal force fi
+            k = free[i]
+            a1 = c * (q[i] - x_pred[i])
+            acc_prev[i] = af[k]
+            f_int[i] = fi[i]
+            xf[k] = q[i]
+            vf[k] = v_pred[i] + gamma * dt * a1
+            af[k] = a1
+        if (offset + s) % every == 0 and row < rec.shape[0]:
+            rec[row, 0] = x
+            rec[row, 1] = v
+            rec[row, 2] = acc
+            row += 1
+    return 0, n_steps

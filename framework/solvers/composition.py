@@ -17,9 +17,8 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+import scipy.sparse
 
-from ..core import jit
-from ..core.constraints import Fixed
 from ..core.errors import DomainError
 from ..core.linalg import CyclicBanded, factorize_cyclic
 from .base import TimeIntegrator
@@ -84,9 +83,18 @@ class Composition(TimeIntegrator):
         if free is None or not all(g.isotropic_mass for g in m.groups) \
                 or np.any(free != free[:, :1] + np.arange(m.dim)):
             return None
-        M = self.asm.as_matrix(self.asm.mass())
-        M = M if isinstance(M, np.ndarray) else self.asm.csr(self.asm.mass())
-        return factorize_cyclic(M[::m.dim, ::m.dim], symmetric=True)
+        nodes = free[:, 0] // m.dim
+        rows, cols, vals = [], [], []
+        for g in m.groups:  # M_e = M_s,e (x) I_dim: the scalar part is every dim-th entry
+            local = g.mass()[:, ::m.dim, ::m.dim]
+            rows.append(np.repeat(g.conn, g.n_nodes_e, axis=1).ravel())
+            cols.append(np.tile(g.conn, (1, g.n_nodes_e)).ravel())
+            vals.append(local.ravel())
+        Ms = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                                     shape=(m.n_nodes, m.n_nodes))
+        if nodes.size != m.n_nodes:
+            Ms = Ms[nodes][:, nodes]
+        return factorize_cyclic(Ms.toarray() if nodes.size <= 200 else Ms, symmetric=True)
 
     def _start(self):
         super()._start()
@@ -116,23 +124,16 @@ class Composition(TimeIntegrator):
         free nodes, fixed supports, constant loads, one group with a compiled force, an
         isotropic mass with a banded Cholesky factor."""
         m = self.model
-        if not jit.available() or any(not isinstance(c, Fixed) for c in m.constraints):
-            return None
-        if any(not ld.constant_force for ld in m.loads):
-            return None
-        forced = [g for g in m.groups if g.has_internal_force]
-        compiled = forced[0].compiled_force() if len(forced) == 1 else None
+        compiled = self.compiled_force()
         lu = self.mass_factor()
         if compiled is None or not isinstance(lu, _Isotropic):
             return None  # the compiled route solves whole free nodes with the scalar mass
-        lu = lu.scalar
-        if not (isinstance(lu, CyclicBanded) and lu.band.kind == "banded-cholesky"):
+        mass = lu.scalar.compiled() if isinstance(lu.scalar, CyclicBanded) else None
+        if mass is None:
             return None
         from .compiled import composition_run
 
         f_ext = m.free_part(self.asm.external_force(self.x, 0.0)).reshape(-1, m.dim).copy()
-        cb = np.ascontiguousarray(lu.band.cholesky_band)
-        mass = (cb, 1.0 / cb[0], lu.cols.astype(np.intp), np.ascontiguousarray(lu.Y), np.ascontiguousarray(lu.S))
         return composition_run, compiled, f_ext, mass, m.free[::m.dim] // m.dim
 
     def _step_impl(self):
@@ -145,7 +146,8 @@ class Composition(TimeIntegrator):
                 self._fast_run(1, t1 - self.t)
                 self.t = t1
             taken = 1
-            self.check_energy()
+            if self._fast is None or self.per_step:  # else checked at the records when the run ends
+                self.check_energy()
         else:
             taken = remaining - 1  # every full step up to the last in one compiled run
             self._fast_run(taken, self.dt)

@@ -13,6 +13,7 @@ import attrs
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.linalg import CyclicBandedMatrix
 from ..core.validation import attrs_validator, real
 from .base import TimeIntegrator
 from .implicit import Tangent, roundoff_options, solve_step, step_force_scale
@@ -102,8 +103,20 @@ class Newmark(TimeIntegrator):
         return self.scheme.name
 
     # -- one step -----------------------------------------------------------------------
+    def _start(self):
+        super()._start()
+        self._fast = self._compiled_route()
+        self._numpy_next = False
+
     def _step_impl(self):
+        remaining = self.n_steps - self.step_index
+        if self._fast is not None and not self.per_step and remaining > 1 and not self._numpy_next:
+            taken = self._fast_run(remaining - 1)  # every full step up to the last, compiled
+            if taken:
+                return taken
+        self._numpy_next = False
         self.advance(self.next_time())
+        return 1
 
     def advance(self, t1):
         """One step from ``self.t`` to ``t1``."""
@@ -174,6 +187,63 @@ class Newmark(TimeIntegrator):
         f_int = cache["f"].copy()
         self.memory = StepMemory(f_int, float(np.abs(f_int).max(initial=0.0)), m.free_part(self.acc).copy(), tangent)
         return c * (q - x_pred), m.expand(q, xp)
+
+    # -- the compiled route -----------------------------------------------------------------
+    def _compiled_route(self):
+        """``(kdata, f_ext, mass, free)`` when implicit steps compile (see
+        :meth:`compiled_force`; no damping; dense, banded or cyclic storage), else None."""
+        kdata = self.compiled_force()
+        if kdata is None or self.scheme.explicit or self.damping or self.asm.storage == "sparse":
+            return None
+        m = self.model
+        M = self.asm.as_matrix(self.asm.mass())
+        none = np.zeros(0, dtype=np.intp)
+        if isinstance(M, np.ndarray):
+            mass = (np.ascontiguousarray(M), np.zeros((1, 0)), none, none, np.zeros(0))
+        else:
+            corners = ((M.corner_rows.astype(np.intp), M.corner_cols.astype(np.intp), np.asarray(M.corner_vals))
+                       if isinstance(M, CyclicBandedMatrix) else (none, none, np.zeros(0)))
+            mass = (np.zeros((0, 0)), np.ascontiguousarray(M.ab), *corners)
+        f_ext = m.free_part(self.asm.external_force(self.x, 0.0)).copy()
+        return kdata, f_ext, mass, m.free.astype(np.intp)
+
+    def _fast_run(self, n_steps):
+        """Up to ``n_steps`` compiled steps of ``dt`` with the tangent kept from the last step
+        (:func:`.compiled.newmark_run`); returns how many were taken: 0 where the next step
+        needs the numpy route (no tangent for this dt yet, or one that no longer contracts).
+        Energy growth is checked at the recorded states when the run ends."""
+        memory = self.memory
+        fac = memory.tangent.reusable(self.dt) if memory.tangent is not None else None
+        parts = fac.compiled() if fac is not None else None
+        if parts is None or memory.f_int is None:
+            return 0
+        from .compiled import newmark_run
+
+        kdata, f_ext, mass, free = self._fast
+        m, s = self.model, self.scheme
+        f_int = memory.f_int.copy()
+        acc_prev = (memory.acc_prev if memory.acc_prev is not None else m.free_part(self.acc)).copy()
+        opts = self._options_for(self.dt, 1.0 / (s.beta * self.dt**2), m.free_part(self.x))
+        self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
+        first, every = self.step_index, self.record_every
+        rec = np.empty(((first + n_steps) // every - first // every, 3) + self.x.shape)
+        counts = np.zeros(3, dtype=np.int64)
+        status, done = newmark_run(
+            (self.x, self.v, self.acc), free, (s.beta, s.gamma, s.alpha_hht),
+            (float(self.dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, parts,
+            (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.contraction, self.asm.mass_norm()),
+            (f_int, acc_prev), rec, counts)
+        self.counters.newton_iterations += int(counts[0])
+        self.counters.n_fev += int(counts[1])
+        self.counters.n_solve += int(counts[2])
+        self._numpy_next = status != 0
+        if done:
+            self.memory = StepMemory(f_int, float(np.abs(f_int).max(initial=0.0)), acc_prev, memory.tangent)
+            self.t = (first + done) * self.dt
+            kept = (first + done) // every - first // every
+            self.recorder.extend((first // every + 1 + np.arange(kept)) * every * self.dt, rec[:kept])
+            self.checks_records = True
+        return done
 
     def _options_for(self, dt, c, q):
         """Newton options with the round-off floor, cached per step size."""

@@ -20,6 +20,8 @@ Cases (medians over repeats; the machine is shared and noisy):
 - ``step-N8-implicit``, ``step-N8-explicit``: wall time per step of the N = 8 ring
   (average acceleration; the compiled fourth-order composition) over the peer's step.
 - ``ring-newton-N100000``: one Newton iteration on a closed 3-D ring against COO + splu.
+- ``ring-reduced-N2048``: the symmetry-reduced ring (``representation="reduced"``) at
+  N = 2048, 1001 records, against its three-variable ODE (35a, b) alone.
 - ``catenary-N1000``: the catenary problem solved against a minimal banded Newton from a
   tensioned parabola (:func:`.peers.catenary_newton`).
 """
@@ -314,6 +316,19 @@ def ring_newton_case(repeats, log, n_points=100_000):
                  ratio_to_baseline=wall / base)]
 
 
+def reduced_ring_case(repeats, log, n_points=2048):
+    """The symmetry-reduced ring at N = 2048 (1001 records), against the three-variable ODE
+    (35a, b) alone, integrated as tightly: what the representation adds to the ODE."""
+    p = RotatingCircle(n_points=n_points, representation="reduced")
+    wall, traj = _timed(p.solve, repeats)
+    base, _ = _timed(lambda: p.reduced(t=traj.t), repeats)
+    log(f"  ring-reduced-N{n_points}: {wall * 1e3:.1f} ms for {len(traj.t)} records, the ODE alone "
+        f"{base * 1e3:.1f} ms; ratio {wall / base:.2f}")
+    return [dict(name=f"ring-reduced-N{n_points}", n_points=n_points, wall_time_s=wall, records=len(traj.t),
+                 us_per_point_per_iteration=None, baseline="reduced-ode-alone", baseline_wall_time_s=base,
+                 ratio_to_baseline=wall / base)]
+
+
 def catenary_case(repeats, log, n_points=1000):
     """The catenary problem at N = 1000 against a minimal banded Newton from a tensioned parabola."""
     p = Catenary(n_points=n_points, dim=2)
@@ -329,7 +344,7 @@ def catenary_case(repeats, log, n_points=1000):
 
 
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
-         "step-N8-explicit", "ring-newton-N100000", "catenary-N1000")
+         "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "catenary-N1000")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -366,6 +381,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += [c for c in step_cases(repeats, log) if wanted(c["name"])]
     if wanted("ring-newton-N100000"):
         out["cases"] += ring_newton_case(min(repeats, 3), log)
+    if wanted("ring-reduced-N2048"):
+        out["cases"] += reduced_ring_case(repeats, log)
     if wanted("catenary-N1000"):
         out["cases"] += catenary_case(repeats, log)
     out["wall_time_s"] = time.perf_counter() - start
