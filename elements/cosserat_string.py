@@ -44,34 +44,47 @@ def _string_force(x, data, out):
     return -1
 
 
+@jit.jit(inline=True)
+def _string_element(x, data, e, fe, Ke):
+    """Element ``e``'s force ``fe (2, dim)`` and tangent ``Ke (2 dim, 2 dim)``, compiled
+    (:meth:`CosseratString.force_and_stiffness` is the reference): ``k = P g* d/|d|`` and
+    ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``. False where the director vanished."""
+    dim = x.shape[1]
+    i, j = data.c0[e], data.c1[e]
+    l2 = 0.0
+    for k in range(dim):
+        d = x[j, k] - x[i, k]
+        fe[1, k] = d  # the director, scaled to the force below
+        l2 += d * d
+    if not l2 > 0.0:
+        return False
+    length = np.sqrt(l2)
+    g, dg = compiled_laws.law(data.law, data.slack, length * data.inv_D[e])
+    geo = data.P[e] * g / length
+    axial = (data.P[e] * dg * data.inv_D[e] - geo) / l2
+    for p in range(dim):
+        dp = fe[1, p]
+        for q in range(dim):
+            kd = axial * (dp * fe[1, q])  # bitwise symmetric
+            if p == q:
+                kd += geo
+            Ke[p, q] = kd
+            Ke[dim + p, dim + q] = kd
+            Ke[p, dim + q] = -kd
+            Ke[dim + p, q] = -kd
+    for p in range(dim):
+        fe[1, p] *= geo
+        fe[0, p] = -fe[1, p]
+    return True
+
+
 @jit.jit
 def _string_tangent(x, data, f, K):
-    """Element forces and tangents, compiled (:meth:`CosseratString.force_and_stiffness` is
-    the reference): ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``. Returns the first element
-    whose director vanished, or -1."""
-    dim = x.shape[1]
-    d = np.empty(dim)
+    """Element forces and tangents of every element into ``f (n, 2, dim)``, ``K (n, 2 dim, 2 dim)``;
+    the first element whose director vanished, or -1."""
     for e in range(data.c0.size):
-        i, j = data.c0[e], data.c1[e]
-        l2 = 0.0
-        for k in range(dim):
-            d[k] = x[j, k] - x[i, k]
-            l2 += d[k] * d[k]
-        if not l2 > 0.0:
+        if not _string_element(x, data, e, f[e], K[e]):
             return e
-        length = np.sqrt(l2)
-        g, dg = compiled_laws.law(data.law, data.slack, length * data.inv_D[e])
-        geo = data.P[e] * g / length
-        axial = (data.P[e] * dg * data.inv_D[e] - geo) / l2
-        for p in range(dim):
-            f[e, 1, p] = geo * d[p]
-            f[e, 0, p] = -geo * d[p]
-            for q in range(dim):
-                kd = axial * (d[p] * d[q]) + (geo if p == q else 0.0)  # bitwise symmetric
-                K[e, p, q] = kd
-                K[e, dim + p, dim + q] = kd
-                K[e, p, dim + q] = -kd
-                K[e, dim + p, q] = -kd
     return -1
 
 
@@ -79,13 +92,18 @@ if jit.available():
     from numba import types
     from numba.extending import overload
 
-    from ..framework.core.compiled import element_force
+    from ..framework.core.compiled import element_force, element_matrix
+
+    def _is_string(data):
+        return isinstance(data, types.BaseNamedTuple) and data.instance_class is StringData
 
     @overload(element_force)
     def _element_force(x, data, out):
-        if isinstance(data, types.BaseNamedTuple) and data.instance_class is StringData:
-            return lambda x, data, out: _string_force(x, data, out)
-        return None
+        return (lambda x, data, out: _string_force(x, data, out)) if _is_string(data) else None
+
+    @overload(element_matrix, inline="always")
+    def _element_matrix(x, data, e, fe, Ke):
+        return (lambda x, data, e, fe, Ke: _string_element(x, data, e, fe, Ke)) if _is_string(data) else None
 
 
 class CosseratString(ElementGroup):

@@ -13,7 +13,7 @@ from ..framework.core import jit
 LINEAR, QUADRATIC, LOGARITHMIC = 0, 1, 2
 
 
-@jit.jit
+@jit.jit(inline=True)
 def law(code, slack, a):
     if slack and a < 1.0:
         return 0.0, 0.0

@@ -90,6 +90,67 @@ def test_compiled_newmark_hands_hard_steps_to_the_numpy_route(monkeypatch):
     assert compiled.x[-1, -1, 1] < -0.5  # it did swing down
 
 
+@needs_numba
+@pytest.mark.parametrize("storage", ["dense", "banded", "cyclic"])
+def test_compiled_assembly_of_force_and_tangent_matches_the_numpy_route(monkeypatch, storage, rng):
+    """The one-pass compiled assembly against element matrices scattered by numpy, with
+    constrained dofs (a fixed node) and a point mass that carries no stiffness."""
+    from cosserat_strings.elements import PointMass
+    from cosserat_strings.framework import Assembler, Fixed, Model
+
+    base = RotatingCircle(n_points=70, alpha=1.5, material="logarithmic").build()
+    model = Model(base.X, [*base.groups, PointMass([3], m=0.2)], constraints=[Fixed([5, 30])])
+    x = base.x0 * 1.02 + 1e-3 * rng.normal(size=base.x0.shape)
+    asm = Assembler(model, storage)
+    f, K, scale = asm.internal_force_and_stiffness(x)
+    f, K = f.copy(), asm.csr(K.copy()).toarray()
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    ref = Assembler(model, storage)
+    f_ref, K_ref, scale_ref = ref.internal_force_and_stiffness(x)
+    np.testing.assert_allclose(f, f_ref, rtol=1e-14, atol=1e-14 * np.abs(f_ref).max())
+    np.testing.assert_allclose(K, ref.csr(K_ref).toarray(), rtol=1e-14, atol=1e-14 * np.abs(K).max())
+    assert scale == scale_ref
+
+
+@needs_numba
+def test_compiled_assembly_names_the_element_whose_director_vanished():
+    from cosserat_strings.framework.core.errors import DomainError
+
+    model = RotatingStraight(n_points=30).build()
+    x = model.X.copy()
+    x[8] = x[7]
+    with pytest.raises(DomainError) as info:
+        model.assembler().internal_force_and_stiffness(x)
+    assert info.value.element == 7
+
+
+@needs_numba
+@pytest.mark.parametrize("u", [1, 5, 12])
+def test_compiled_band_cholesky_matches_lapack(u, rng):
+    import scipy.linalg.lapack as lapack
+    from cosserat_strings.framework.core.linalg import BandedMatrix, band_cholesky_factor
+
+    n = 400
+    B = rng.normal(size=(n, 2 * u + 1))
+    A = sum(np.diag(B[: n - abs(k), k + u], k) for k in range(-u, u + 1))
+    A = A @ A.T + n * np.eye(n)  # symmetric positive definite, half-bandwidth 2u
+    w = 2 * u
+    ab = np.zeros((2 * w + 1, n))
+    for k in range(-w, w + 1):
+        ab[w - k, max(k, 0): n + min(k, 0)] = np.diag(A, k)
+    cb = np.array(ab[w:], order="C")
+    assert band_cholesky_factor(cb) == -1
+    ref, info = lapack.dpbtrf(ab[w:], lower=1)
+    assert info == 0
+    np.testing.assert_allclose(cb, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    f = factorize(BandedMatrix(ab, w, symmetric=True))
+    b = rng.normal(size=(n, 2))
+    np.testing.assert_allclose(A @ f.solve(b), b, atol=1e-10)
+    not_definite = ab.copy()
+    not_definite[w, 17] = -1.0
+    assert band_cholesky_factor(np.array(not_definite[w:], order="C")) == 17
+
+
 def test_triple_jump_weights_and_stability():
     w = triple_jump(4)
     assert sum(w) == pytest.approx(1.0, abs=1e-15) and sum(x**3 for x in w) == pytest.approx(0.0, abs=1e-14)

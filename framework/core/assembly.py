@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse
 
 from . import jit, linalg
-from .compiled import add_element_force
+from .compiled import add_element_force, add_element_tangent
 from .errors import DomainError
 from .loads import Load
 
@@ -254,12 +254,32 @@ class Assembler:
         The ``K`` array is a buffer of this assembler, overwritten by the next call:
         copy it to keep it.
         """
-        pairs = [g.force_and_stiffness(x, out=self._buffers(g)) for g in self.model.groups]
-        scale = max(float(np.abs(p[0]).max(initial=0.0)) for p in pairs)
         if "K" not in self._work:
             self._work["K"] = np.empty(self.size + 1)
+        compiled = self._compiled_forces() if self.storage != "sparse" else None
+        if compiled is not None:  # one compiled pass per group: each element scattered as it is formed
+            f, K, scale = np.zeros(self.model.n_dofs), self._work["K"], np.zeros(1)
+            K.fill(0.0)
+            forced = [g for g in self.model.groups if g.has_internal_force]
+            for g, data in zip(forced, compiled):
+                bad = add_element_tangent(x, data, g.conn, self.model.eq, self._layout(), f, K, scale)
+                if bad >= 0:
+                    raise DomainError("the state left the element's domain (a vanished director, "
+                                      "stretch a <= 0)", element=int(bad))
+            return Assembled(f, K[:self.size], float(scale[0]))
+        pairs = [g.force_and_stiffness(x, out=self._buffers(g)) for g in self.model.groups]
+        scale = max(float(np.abs(p[0]).max(initial=0.0)) for p in pairs)
         return Assembled(self.vector([p[0] for p in pairs]),
                          self.matrix([p[1] for p in pairs], out=self._work["K"]), scale)
+
+    def _layout(self):
+        """The storage as :func:`~cosserat_strings.framework.core.compiled.add_element_tangent` reads it."""
+        if "layout" not in self._work:
+            kind = {"dense": 0, "banded": 1, "cyclic": 2}[self.storage]
+            keys = self._corner_keys if self.storage == "cyclic" else np.zeros(0, dtype=np.int64)
+            u = 0 if self.storage == "dense" else self.bandwidth
+            self._work["layout"] = (kind, int(self.model.n_free), int(u), np.ascontiguousarray(keys, dtype=np.int64))
+        return self._work["layout"]
 
     def algorithmic_force(self, x0, x1) -> np.ndarray:
         """Discrete gradient of the strain energy between two states, shape (n_dofs,)."""

@@ -7,6 +7,8 @@ functions are module-level (numba caches them across processes) and call the stu
 """
 from __future__ import annotations
 
+import numpy as np
+
 from . import jit
 
 
@@ -22,8 +24,74 @@ def element_force(x, data, out):
     raise NotImplementedError("no compiled force is registered for this element data")
 
 
+def element_matrix(x, data, e, fe, Ke):
+    """Write element ``e``'s internal force ``fe (n_nodes_e, dim)`` and tangent
+    ``Ke (n_nodes_e dim, n_nodes_e dim)`` (the layout of :meth:`ElementGroup.force_and_stiffness`);
+    return False where its state is outside the element's domain.
+
+    A stub for compiled code, like :func:`element_force`: a group whose compiled data record
+    has an :func:`element_force` implementation registers this one for the same type.
+    """
+    raise NotImplementedError("no compiled element matrix is registered for this element data")
+
+
 @jit.jit
 def add_element_force(x, data, out):
     """``out += f_int`` of the group described by ``data`` (nodal arrays (n_nodes, dim)); the
     first element outside its domain, or -1."""
     return element_force(x, data, out)
+
+
+@jit.jit(inline=True)
+def _entry(kind, n, u, keys, band, r, c):
+    """The place of free-dof entry ``(r, c)`` in flat matrix data (see :func:`add_element_tangent`)."""
+    if kind == 0:
+        return r * n + c
+    if kind == 2 and abs(r - c) > n // 2:
+        return band + np.searchsorted(keys, r * n + c)
+    return (u + r - c) * n + c
+
+
+@jit.jit
+def add_element_tangent(x, data, conn, eq, layout, f, K, scale):
+    """Assemble, in one pass, the group's internal force into ``f (n_dofs,)`` and its free-dof
+    tangent into the flat matrix data ``K`` of the assembler's storage; ``scale[0]`` is raised
+    to the largest element force entry. No element matrix is stored: each is scattered as
+    it is formed (:meth:`Assembler.matrix` is the reference).
+
+    ``layout = (kind, n, u, corner_keys)``: ``kind`` 0 dense (``K[r n + c]``), 1 banded
+    (``K[(u + r - c) n + c]``), 2 band plus corners (the entries with ``|r - c| > n // 2``
+    after the band, in the order of the sorted keys ``r n + c``). ``eq`` numbers the free
+    dofs (-1 for constrained ones). Returns the first element outside its domain, or -1.
+    """
+    kind, n, u, keys = layout
+    n_e, n_n = conn.shape
+    dim = x.shape[1]
+    nd = n_n * dim
+    fe = np.empty((n_n, dim))
+    Ke = np.empty((nd, nd))
+    dofs = np.empty(nd, dtype=np.int64)
+    free = np.empty(nd, dtype=np.int64)
+    band = (2 * u + 1) * n
+    top = scale[0]
+    for e in range(n_e):
+        if not element_matrix(x, data, e, fe, Ke):
+            scale[0] = top
+            return e
+        for a in range(n_n):
+            for p in range(dim):
+                i = a * dim + p
+                dofs[i] = conn[e, a] * dim + p
+                free[i] = eq[dofs[i]]
+                f[dofs[i]] += fe[a, p]
+                top = max(top, abs(fe[a, p]))
+        for i in range(nd):
+            r = free[i]
+            if r < 0:
+                continue
+            for j in range(nd):
+                c = free[j]
+                if c >= 0:
+                    K[_entry(kind, n, u, keys, band, r, c)] += Ke[i, j]
+    scale[0] = top
+    return -1

@@ -4,10 +4,17 @@
 that later processes skip the compile); without numba it returns None and callers keep
 their numpy route, which stays the reference the tests hold the compiled one against.
 Set ``COSSERAT_NO_JIT=1`` to take the numpy route everywhere.
+
+The disk cache lives in one folder per state of the package's sources: numba checks only
+the file that defines a cached function, so a kernel inlined from another file (a law, an
+element's overload) would otherwise be served stale after that file changed.
+``NUMBA_CACHE_DIR``, where set, is left to the user.
 """
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 try:  # pragma: no cover - depends on the platform
     import numba
@@ -15,13 +22,46 @@ except ImportError:  # pragma: no cover
     numba = None
 
 
+def _sources_fingerprint() -> str:
+    """A digest of the path, size and modification time of every module of the package."""
+    root = Path(__file__).resolve().parents[2]
+    digest = hashlib.sha1()
+    for part in ("framework", "elements", "materials", "problems"):
+        for path in sorted((root / part).rglob("*.py")):
+            st = path.stat()
+            digest.update(f"{path.relative_to(root)}:{st.st_size}:{st.st_mtime_ns};".encode())
+    return digest.hexdigest()[:16]
+
+
+def _use_versioned_cache() -> None:
+    if numba is None or os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cosserat-strings" / "numba"
+    folder = base / _sources_fingerprint()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:  # pragma: no cover - an unwritable home: numba's default place
+        return
+    numba.config.CACHE_DIR = str(folder)
+
+
+_use_versioned_cache()
+
+
 def available() -> bool:
     return numba is not None and not os.environ.get("COSSERAT_NO_JIT")
 
 
-def jit(fn):
+def jit(fn=None, *, inline: bool = False):
     """``numba.njit(cache=True)`` of ``fn``, or ``fn`` itself when numba is missing (callers check
-    :func:`available` before they choose the compiled route)."""
+    :func:`available` before they choose the compiled route).
+
+    ``@jit(inline=True)`` inlines a small function into its callers at numba's level
+    (``inline="always"``): a law or one element's kernel called per element. Measured: a
+    law called through one more function level cost 60 ns an element, inlined 1 ns.
+    """
+    if fn is None:
+        return lambda f: jit(f, inline=inline)
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True)(fn)
+    return numba.njit(cache=True, nogil=True, inline="always" if inline else "never")(fn)

@@ -23,26 +23,49 @@ def band_cholesky_solve(cb, inv, b, flush):
     m = b.shape[1]
     tiny = 1e-290 if flush else 0.0
     for j in range(n):
-        for k in range(1, min(u, j) + 1):
-            c = cb[k, j - k]
-            for q in range(m):
-                b[j, q] -= c * b[j - k, q]
-        for q in range(m):
-            b[j, q] *= inv[j]
-            if abs(b[j, q]) < tiny:
-                b[j, q] = 0.0
+        for q in range(m):  # a local sum: no store-to-load chain through b
+            s = b[j, q]
+            for k in range(1, min(u, j) + 1):
+                s -= cb[k, j - k] * b[j - k, q]
+            s *= inv[j]
+            b[j, q] = 0.0 if abs(s) < tiny else s
     for j in range(n - 1, -1, -1):
-        for k in range(1, min(u, n - 1 - j) + 1):
-            c = cb[k, j]
-            for q in range(m):
-                b[j, q] -= c * b[j + k, q]
         for q in range(m):
-            b[j, q] *= inv[j]
-            if abs(b[j, q]) < tiny:
-                b[j, q] = 0.0
+            s = b[j, q]
+            for k in range(1, min(u, n - 1 - j) + 1):
+                s -= cb[k, j] * b[j + k, q]
+            s *= inv[j]
+            b[j, q] = 0.0 if abs(s) < tiny else s
 
 
+@jit.jit
+def band_cholesky_factor(cb):
+    """``A = L L^T`` in place for a symmetric band matrix given by its lower band
+    ``cb[k, j] = A[j + k, j]`` (row-major, the layout of LAPACK's ``dpbtrf`` lower storage):
+    afterwards ``cb[k, j] = L[j + k, j]``. Returns -1, or the first column whose pivot is not
+    positive. For narrow bands this beats ``dpbtrf``, which makes BLAS calls per column
+    (and wants column-major storage, a copy); ``dpbtrf`` is the reference the tests hold
+    it against."""
+    u, n = cb.shape[0] - 1, cb.shape[1]
+    for j in range(n):
+        d = cb[0, j]
+        if not d > 0.0:
+            return j
+        d = np.sqrt(d)
+        cb[0, j] = d
+        m = min(u, n - 1 - j)
+        inv = 1.0 / d
+        for k in range(1, m + 1):
+            cb[k, j] *= inv
+        for a in range(1, m + 1):
+            la = cb[a, j]
+            for b in range(a, m + 1):
+                cb[b - a, j + a] -= cb[b, j] * la
+    return -1
 
+
+#: Band half-widths up to this are factorised by the compiled banded Cholesky.
+COMPILED_BAND_MAX = 32
 
 #: Systems up to this size are assembled and solved densely: faster there.
 DENSE_MAX = 200
@@ -192,13 +215,18 @@ class Factorization:
     def _banded(self, A):
         u, ab = A.u, A.ab
         if A.symmetric:
-            cb, info = lapack.dpbtrf(ab[u:], lower=1)
+            compiled = jit.available() and u <= COMPILED_BAND_MAX
+            if compiled:
+                cb = np.array(ab[u:], dtype=float, order="C")
+                info = band_cholesky_factor(cb) + 1
+            else:
+                cb, info = lapack.dpbtrf(ab[u:], lower=1)
             if info == 0:
                 _check_pivots(cb[0] ** 2, "banded Cholesky")
                 self.kind = "banded-cholesky"
                 self.cholesky_band = cb  # L in LAPACK lower band storage, for compiled solvers
                 self._compiled = (*_empty_lu(), _band_only(cb))
-                self._solve = lambda b: lapack.dpbtrs(cb, b, lower=1)[0]
+                self._solve = self._band_solver(cb) if compiled else (lambda b: lapack.dpbtrs(cb, b, lower=1)[0])
                 return
         # general band LU: LAPACK wants u extra rows on top for the fill-in
         n = A.shape[0]
@@ -210,6 +238,16 @@ class Factorization:
         _check_pivots(lub[2 * u], "banded LU")
         self.kind = "banded-lu"
         self._solve = lambda b: lapack.dgbtrs(lub, u, u, b, piv)[0]
+
+    @staticmethod
+    def _band_solver(cb):
+        inv = 1.0 / cb[0]
+
+        def solve(b):
+            y = np.array(b, dtype=float, order="C")
+            band_cholesky_solve(cb, inv, y.reshape(y.shape[0], -1), False)
+            return y
+        return solve
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
