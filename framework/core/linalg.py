@@ -13,29 +13,75 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 @jit.jit
-def band_cholesky_solve(cb, inv, b, flush):
+def band_cholesky_solve(cb, inv, b):
     """Solve ``L L^T y = b`` in place for every column of ``b (n, m)``, ``L`` in LAPACK lower
-    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``; ``inv = 1 / cb[0]``. With ``flush``,
-    values below 1e-290 are set to zero: solutions that decay away from a corner (the
-    low-rank correction of a ring) would otherwise run on subnormal numbers, a hundred
-    times slower."""
+    band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``; ``inv = 1 / cb[0]``."""
     u, n = cb.shape[0] - 1, cb.shape[1]
     m = b.shape[1]
-    tiny = 1e-290 if flush else 0.0
     for j in range(n):
         for q in range(m):  # a local sum: no store-to-load chain through b
             s = b[j, q]
             for k in range(1, min(u, j) + 1):
                 s -= cb[k, j - k] * b[j - k, q]
-            s *= inv[j]
-            b[j, q] = 0.0 if abs(s) < tiny else s
+            b[j, q] = s * inv[j]
     for j in range(n - 1, -1, -1):
         for q in range(m):
             s = b[j, q]
             for k in range(1, min(u, n - 1 - j) + 1):
                 s -= cb[k, j] * b[j + k, q]
+            b[j, q] = s * inv[j]
+
+
+@jit.jit
+def band_cholesky_solve_decaying(cb, inv, b, spans):
+    """:func:`band_cholesky_solve` for right-hand sides nonzero in a few rows whose solutions
+    decay away from them (the corner columns of a ring): values below ``1e-18`` of the
+    column's largest so far are set to zero (they change a solution that uses them by less
+    than its round-off, and subnormal numbers would be a hundred times slower), and each
+    substitution stops once ``u`` rows in a row are zero past the right-hand side, so the
+    cost is the length of the decay, not ``n``. ``spans[q] = (first, last + 1)`` receives the
+    rows where column ``q`` of the solution is nonzero."""
+    u, n = cb.shape[0] - 1, cb.shape[1]
+    drop = 1e-18
+    for q in range(b.shape[1]):
+        lo, hi = n, -1
+        for j in range(n):
+            if b[j, q] != 0.0:
+                lo, hi = min(lo, j), j
+        if hi < 0:
+            spans[q, 0] = spans[q, 1] = 0
+            continue
+        zeros, last, big = 0, lo, 0.0
+        for j in range(lo, n):
+            s = b[j, q]
+            for k in range(1, min(u, j - lo) + 1):
+                s -= cb[k, j - k] * b[j - k, q]
             s *= inv[j]
-            b[j, q] = 0.0 if abs(s) < tiny else s
+            big = max(big, abs(s))
+            if abs(s) <= drop * big:
+                s = 0.0
+            b[j, q] = s
+            zeros = zeros + 1 if s == 0.0 else 0
+            if s != 0.0:
+                last = j
+            if j > hi and zeros >= u:
+                break
+        first, zeros, big = last, 0, 0.0
+        for j in range(last, -1, -1):
+            s = b[j, q]
+            for k in range(1, min(u, last - j) + 1):
+                s -= cb[k, j] * b[j + k, q]
+            s *= inv[j]
+            big = max(big, abs(s))
+            if abs(s) <= drop * big:
+                s = 0.0
+            b[j, q] = s
+            zeros = zeros + 1 if s == 0.0 else 0
+            if s != 0.0:
+                first = j
+            if j < lo and zeros >= u:
+                break
+        spans[q, 0], spans[q, 1] = first, last + 1
 
 
 @jit.jit
@@ -163,7 +209,8 @@ def _empty_lu():
 def _band_only(cb):
     """The compiled form of a banded Cholesky factor without corners."""
     cb = np.ascontiguousarray(cb)
-    return cb, 1.0 / cb[0], np.zeros(0, dtype=np.intp), np.zeros((cb.shape[1], 0)), np.zeros((0, 0))
+    return (cb, 1.0 / cb[0], np.zeros(0, dtype=np.intp), np.zeros((cb.shape[1], 0)), np.zeros((0, 0)),
+            np.zeros((0, 2), dtype=np.intp))
 
 
 class Factorization:
@@ -245,7 +292,7 @@ class Factorization:
 
         def solve(b):
             y = np.array(b, dtype=float, order="C")
-            band_cholesky_solve(cb, inv, y.reshape(y.shape[0], -1), False)
+            band_cholesky_solve(cb, inv, y.reshape(y.shape[0], -1))
             return y
         return solve
 
@@ -258,16 +305,24 @@ class Factorization:
         kinds compiled code does not solve with (banded or sparse LU)."""
         return self._compiled
 
-    def solve_decaying(self, B: np.ndarray) -> np.ndarray:
+    def solve_decaying(self, B: np.ndarray):
         """``A^-1 B`` for right-hand sides whose solutions decay by hundreds of orders of
-        magnitude (the corner columns of a ring): the compiled banded Cholesky solve flushes
-        what would be subnormal to zero, which LAPACK does not (and slows to a crawl)."""
+        magnitude (the corner columns of a ring), and the span ``(first, last + 1)`` of each
+        solution column's nonzero rows: the compiled banded Cholesky solve flushes what
+        would be subnormal to zero and stops where the solution has vanished, which LAPACK
+        does not (and slows to a crawl)."""
         if self.kind == "banded-cholesky" and jit.available():
             Y = np.array(B, dtype=float, order="C", copy=True)
             cb = np.ascontiguousarray(self.cholesky_band)
-            band_cholesky_solve(cb, 1.0 / cb[0], Y, True)
-            return Y
-        return self.solve(B)
+            spans = np.zeros((Y.shape[1], 2), dtype=np.intp)
+            band_cholesky_solve_decaying(cb, 1.0 / cb[0], Y, spans)
+            return Y, spans
+        Y = self.solve(B)
+        spans = np.zeros((Y.shape[1], 2), dtype=np.intp)
+        for q in range(Y.shape[1]):
+            rows = np.flatnonzero(Y[:, q])
+            spans[q] = (rows[0], rows[-1] + 1) if rows.size else (0, 0)
+        return Y, spans
 
 
 def factorize(A) -> Factorization:
@@ -282,12 +337,15 @@ class CyclicBanded:
     ``W = A[:, cols] - B[:, cols]`` (Sherman-Morrison-Woodbury). A solve is one banded
     solve and a rank-``r`` correction, ``O(n (u + r))``.
 
-    Build it with :func:`factorize_cyclic`; ``band`` (the factor of ``B``), ``cols``, ``Y = B^-1 W``
-    and ``S = (I + Z^T Y)^-1`` are kept for compiled solvers.
+    Build it with :func:`factorize_cyclic`; ``band`` (the factor of ``B``), ``cols``, ``Y = B^-1 W``,
+    the rows ``spans[i] = (first, last + 1)`` where column ``i`` of ``Y`` is nonzero, and
+    ``S = (I + Z^T Y)^-1`` are kept for compiled solvers. The columns of ``Y`` decay away
+    from the corners, so the correction costs their spans, not ``n r``.
     """
 
-    def __init__(self, band: "Factorization", cols: np.ndarray, Y: np.ndarray, S: np.ndarray):
+    def __init__(self, band: "Factorization", cols: np.ndarray, Y: np.ndarray, S: np.ndarray, spans=None):
         self.band, self.cols, self.Y, self.S = band, cols, Y, S
+        self.spans = np.tile([0, band.n], (cols.size, 1)) if spans is None else np.asarray(spans, dtype=np.intp)
         self.kind = f"cyclic-{band.kind}"
         self.n = band.n
 
@@ -297,12 +355,16 @@ class CyclicBanded:
         if self.band.kind != "banded-cholesky":
             return None
         cb = np.ascontiguousarray(self.band.cholesky_band)
-        return cb, 1.0 / cb[0], self.cols.astype(np.intp), np.ascontiguousarray(self.Y), np.ascontiguousarray(self.S)
+        return (cb, 1.0 / cb[0], self.cols.astype(np.intp), np.ascontiguousarray(self.Y), np.ascontiguousarray(self.S),
+                self.spans)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         y = self.band.solve(b)
         if self.cols.size:
-            y = y - self.Y @ (self.S @ y[self.cols])
+            y = np.array(y, dtype=float)
+            z = self.S @ y[self.cols]
+            for i, (first, last) in enumerate(self.spans):  # each column of Y where it is nonzero
+                y[first:last] -= np.multiply.outer(self.Y[first:last, i], z[i]) if y.ndim > 1 else self.Y[first:last, i] * z[i]
         return y
 
 
@@ -349,12 +411,12 @@ def _woodbury(band, rows, cols_all, vals) -> CyclicBanded:
         return CyclicBanded(band, cols, np.zeros((n, 0)), np.zeros((0, 0)))
     W = np.zeros((n, cols.size))
     np.add.at(W, (rows, np.searchsorted(cols, cols_all)), vals)
-    Y = band.solve_decaying(W)
+    Y, spans = band.solve_decaying(W)
     try:
         S = np.linalg.inv(np.eye(cols.size) + Y[cols])
     except np.linalg.LinAlgError:
         raise SingularMatrixError("cyclic banded: singular capacitance matrix") from None
-    return CyclicBanded(band, cols, Y, S)
+    return CyclicBanded(band, cols, Y, S, spans)
 
 
 def add_to_diagonal(A, mu: float):

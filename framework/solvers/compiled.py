@@ -17,10 +17,10 @@ from ..core.linalg import band_cholesky_solve
 @jit.jit
 def cyclic_solve(mass, b, z):
     """:class:`~cosserat_strings.framework.core.linalg.CyclicBanded` solve in place for every
-    column of ``b (n, m)``: ``mass = (cb, inv, cols, Y, S)`` (``inv = 1 / cb[0]``); ``z (r, m)``
-    is work space."""
-    cb, inv, cols, Y, S = mass
-    band_cholesky_solve(cb, inv, b, False)
+    column of ``b (n, m)``: ``mass = (cb, inv, cols, Y, S, spans)`` (``inv = 1 / cb[0]``, column
+    ``i`` of ``Y`` nonzero in rows ``spans[i]``); ``z (r, m)`` is work space."""
+    cb, inv, cols, Y, S, spans = mass
+    band_cholesky_solve(cb, inv, b)
     r = cols.size
     if r == 0:
         return
@@ -30,8 +30,8 @@ def cyclic_solve(mass, b, z):
         for j in range(r):
             for q in range(m):
                 z[i, q] += S[i, j] * b[cols[j], q]
-    for k in range(b.shape[0]):
-        for i in range(r):
+    for i in range(r):
+        for k in range(spans[i, 0], spans[i, 1]):
             c = Y[k, i]
             for q in range(m):
                 b[k, q] -= c * z[i, q]
