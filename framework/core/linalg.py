@@ -41,8 +41,7 @@ def band_cholesky_solve_decaying(cb, inv, b, spans):
     substitution stops once ``u`` rows in a row are zero past the right-hand side, so the
     cost is the length of the decay, not ``n``. ``spans[q] = (first, last + 1)`` receives the
     rows where column ``q`` of the solution is nonzero."""
-    u, n = cb.shape[0] - 1, cb.shape[1]
-    drop = 1e-18
+    n = cb.shape[1]
     for q in range(b.shape[1]):
         lo, hi = n, -1
         for j in range(n):
@@ -51,37 +50,36 @@ def band_cholesky_solve_decaying(cb, inv, b, spans):
         if hi < 0:
             spans[q, 0] = spans[q, 1] = 0
             continue
-        zeros, last, big = 0, lo, 0.0
-        for j in range(lo, n):
-            s = b[j, q]
-            for k in range(1, min(u, j - lo) + 1):
-                s -= cb[k, j - k] * b[j - k, q]
-            s *= inv[j]
-            big = max(big, abs(s))
-            if abs(s) <= drop * big:
-                s = 0.0
-            b[j, q] = s
-            zeros = zeros + 1 if s == 0.0 else 0
-            if s != 0.0:
-                last = j
-            if j > hi and zeros >= u:
-                break
-        first, zeros, big = last, 0, 0.0
-        for j in range(last, -1, -1):
-            s = b[j, q]
-            for k in range(1, min(u, last - j) + 1):
-                s -= cb[k, j] * b[j + k, q]
-            s *= inv[j]
-            big = max(big, abs(s))
-            if abs(s) <= drop * big:
-                s = 0.0
-            b[j, q] = s
-            zeros = zeros + 1 if s == 0.0 else 0
-            if s != 0.0:
-                first = j
-            if j < lo and zeros >= u:
-                break
+        last = _decaying_pass(cb, inv, b, q, lo, 1, hi)  # forward: L z = b, from the first nonzero
+        first = _decaying_pass(cb, inv, b, q, last, -1, lo)  # backward: L^T y = z, from the last
         spans[q, 0], spans[q, 1] = first, last + 1
+
+
+@jit.jit(inline=True)
+def _decaying_pass(cb, inv, b, q, start, step, edge):
+    """One substitution of :func:`band_cholesky_solve_decaying` on column ``q``, from row ``start``
+    in direction ``step`` (1: forward with ``L``, -1: backward with ``L^T``), until ``u`` rows in
+    a row are zero beyond row ``edge``; returns the farthest nonzero row."""
+    u, n = cb.shape[0] - 1, cb.shape[1]
+    zeros, far, big = 0, start, 0.0
+    j = start
+    while 0 <= j < n:
+        s = b[j, q]
+        for k in range(1, min(u, abs(j - start)) + 1):
+            i = j - step * k  # a row done earlier in this pass; L[max(i, j), min(i, j)]
+            s -= cb[k, min(i, j)] * b[i, q]
+        s *= inv[j]
+        big = max(big, abs(s))
+        if abs(s) <= 1e-18 * big:
+            s = 0.0
+        b[j, q] = s
+        zeros = zeros + 1 if s == 0.0 else 0
+        if s != 0.0:
+            far = j
+        if (j - edge) * step > 0 and zeros >= u:
+            break
+        j += step
+    return far
 
 
 @jit.jit
