@@ -198,7 +198,11 @@ class CosseratString(ElementGroup):
 
     def stretch(self, x):
         """``a_I = |d_I| / D_I`` (eqn 25), shape (..., n_elems)."""
-        return self._kinematics(x)[2]
+        d = self.director(x)
+        length = np.sqrt(np.einsum("...i,...i->...", d, d))
+        if not length.min() > 0:
+            return self._kinematics(x)  # raises, naming the element
+        return length * self._inv_D
 
     def tension(self, x):
         """``T_I = P g*(a_I)`` (eqn 26), shape (n_elems,)."""

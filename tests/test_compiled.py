@@ -125,16 +125,14 @@ def test_compiled_assembly_names_the_element_whose_director_vanished():
 
 
 @needs_numba
-@pytest.mark.parametrize("u", [1, 5, 12])
-def test_compiled_band_cholesky_matches_lapack(u, rng):
+@pytest.mark.parametrize("w", [1, 2, 10, 24])
+def test_compiled_band_cholesky_matches_lapack(w, rng):
     import scipy.linalg.lapack as lapack
     from cosserat_strings.framework.core.linalg import BandedMatrix, band_cholesky_factor
 
     n = 400
-    B = rng.normal(size=(n, 2 * u + 1))
-    A = sum(np.diag(B[: n - abs(k), k + u], k) for k in range(-u, u + 1))
-    A = A @ A.T + n * np.eye(n)  # symmetric positive definite, half-bandwidth 2u
-    w = 2 * u
+    off = [rng.normal(size=n - k) for k in range(1, w + 1)]
+    A = 4 * (2 * w + 1) * np.eye(n) + sum(np.diag(d, k) + np.diag(d, -k) for k, d in enumerate(off, 1))
     ab = np.zeros((2 * w + 1, n))
     for k in range(-w, w + 1):
         ab[w - k, max(k, 0): n + min(k, 0)] = np.diag(A, k)

@@ -369,32 +369,48 @@ class Assembler:
         """Strain and kinetic energy, linear and angular momentum (about the origin).
 
         ``x`` and ``v`` may carry leading batch axes: shape (..., n_nodes, dim). The momenta
-        come from the nodal momentum ``M v``, assembled for every batch entry at once
-        (``sum_I x_I x (M v)_I`` is the angular momentum). Returns arrays of shape (...),
-        (...), (..., dim) and (..., 3).
+        come from the nodal momentum ``M v`` (the mass over all dofs, assembled once), for
+        every batch entry in one sparse product (``sum_I x_I x (M v)_I`` is the angular
+        momentum). Returns arrays of shape (...), (...), (..., dim) and (..., 3).
         """
         batch = x.shape[:-2]
         n, dim = self.model.n_nodes, self.model.dim
         rows = int(np.prod(batch, dtype=int))
         xf, vf = x.reshape(rows, n, dim), v.reshape(rows, n, dim)
         strain = np.zeros(rows)
-        momentum = np.zeros((dim, rows * n))
         for g in self.model.groups:
-            strain = strain + g.energy(xf).sum(axis=-1)
-            p = g.mass_times(vf)  # (rows, n_elems, n_nodes_e, dim)
-            index = (np.arange(rows)[:, None] * n + g.conn.reshape(1, -1)).ravel()
-            for c in range(dim):
-                momentum[c] += np.bincount(index, weights=p[..., c].ravel(), minlength=rows * n)
-        P = momentum.reshape(dim, rows, n)
-        X, V = np.moveaxis(xf, -1, 0), np.moveaxis(vf, -1, 0)
-        kinetic = 0.5 * sum((V[c] * P[c]).sum(axis=-1) for c in range(dim))
-        linear = P.sum(axis=-1).T
+            if g.has_internal_force:
+                strain = strain + g.energy(xf).sum(axis=-1)
+        V = vf.reshape(rows, n * dim)
+        P = (self._full_mass() @ V.T).T  # (rows, n dim): M v for every entry
+        kinetic = 0.5 * np.einsum("ri,ri->r", V, P)
+        P = P.reshape(rows, n, dim)
+        linear = P.sum(axis=1)
         angular = np.zeros((rows, 3))
         for k in ((2,) if dim == 2 else (0, 1, 2)):  # x_I x (M v)_I, component by component
             i, j = (k + 1) % 3, (k + 2) % 3
-            angular[:, k] = (X[i] * P[j] - X[j] * P[i]).sum(axis=-1)
+            angular[:, k] = np.einsum("rn,rn->r", xf[..., i], P[..., j]) - np.einsum("rn,rn->r", xf[..., j], P[..., i])
         return {"strain_energy": strain.reshape(batch), "kinetic_energy": kinetic.reshape(batch),
                 "linear_momentum": linear.reshape(batch + (dim,)), "angular_momentum": angular.reshape(batch + (3,))}
+
+    def _full_mass(self):
+        """The mass over all dofs, constrained ones included (dense or CSR, assembled once)."""
+        if "M_full" not in self._work:
+            rows, cols, vals = [], [], []
+            for dofs, g in zip(self._dofs, self.model.groups):
+                k = dofs.shape[1]
+                rows.append(np.repeat(dofs, k, axis=1).ravel())
+                cols.append(np.tile(dofs, (1, k)).ravel())
+                vals.append(g.mass().ravel())
+            n = self.model.n_dofs
+            vals, index = np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))
+            if n <= linalg.DENSE_MAX:  # small: dense (scipy's sparse constructors cost more here)
+                M = np.zeros((n, n))
+                np.add.at(M, index, vals)
+            else:
+                M = scipy.sparse.csr_matrix((vals, index), shape=(n, n))
+            self._work["M_full"] = M
+        return self._work["M_full"]
 
     def strain_energy(self, x) -> float:
         return float(sum(g.energy(x).sum() for g in self.model.groups))

@@ -18,6 +18,20 @@ def band_cholesky_solve(cb, inv, b):
     band storage (``dpbtrf``): ``L[j + k, j] = cb[k, j]``; ``inv = 1 / cb[0]``."""
     u, n = cb.shape[0] - 1, cb.shape[1]
     m = b.shape[1]
+    if u == 1:  # tridiagonal (the scalar mass of two-node elements): no inner loop
+        for q in range(m):
+            b[0, q] *= inv[0]
+        for j in range(1, n):
+            c, d = cb[1, j - 1], inv[j]
+            for q in range(m):
+                b[j, q] = (b[j, q] - c * b[j - 1, q]) * d
+        for q in range(m):
+            b[n - 1, q] *= inv[n - 1]
+        for j in range(n - 2, -1, -1):
+            c, d = cb[1, j], inv[j]
+            for q in range(m):
+                b[j, q] = (b[j, q] - c * b[j + 1, q]) * d
+        return
     for j in range(n):
         for q in range(m):  # a local sum: no store-to-load chain through b
             s = b[j, q]

@@ -90,11 +90,15 @@ class Composition(TimeIntegrator):
             rows.append(np.repeat(g.conn, g.n_nodes_e, axis=1).ravel())
             cols.append(np.tile(g.conn, (1, g.n_nodes_e)).ravel())
             vals.append(local.ravel())
-        Ms = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                                     shape=(m.n_nodes, m.n_nodes))
-        if nodes.size != m.n_nodes:
-            Ms = Ms[nodes][:, nodes]
-        return factorize_cyclic(Ms.toarray() if nodes.size <= 200 else Ms, symmetric=True)
+        entries = (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols)))
+        if m.n_nodes <= 200:  # small: dense (scipy's sparse constructors cost more here)
+            Ms = np.zeros((m.n_nodes, m.n_nodes))
+            np.add.at(Ms, entries[1], entries[0])
+            Ms = Ms[np.ix_(nodes, nodes)]
+        else:
+            Ms = scipy.sparse.csr_matrix(entries, shape=(m.n_nodes, m.n_nodes))
+            Ms = Ms[nodes][:, nodes] if nodes.size != m.n_nodes else Ms
+        return factorize_cyclic(Ms, symmetric=True)
 
     def _start(self):
         super()._start()

@@ -165,13 +165,20 @@ def ring_cases(repeats, log, t_end=5.0):
 
 
 def _timed(fn, repeats):
-    """Median wall time of ``repeats`` calls (garbage collected before each) and the last result."""
+    """Median wall time of ``repeats`` consecutive calls and the last result. Garbage is
+    collected once before them and the collector is paused during them: a collection walks
+    every object of the process and leaves the caches cold, which a run of a millisecond
+    or two then pays for in full (measured: 2.1 ms against 1.3 ms on the N = 22 ring)."""
     times, out = [], None
-    for _ in range(max(1, repeats)):
-        gc.collect()
-        start = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - start)
+    gc.collect()
+    gc.disable()
+    try:
+        for _ in range(max(1, repeats)):
+            start = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - start)
+    finally:
+        gc.enable()
     return statistics.median(times), out
 
 
@@ -236,10 +243,10 @@ def ring_work_precision(target, repeats, log, t_end=20.0):
     # the cheapest few by work, timed against the peer in alternation (the machine is noisy)
     candidates = [r[1:] for r in sorted(found, key=lambda r: r[0])[:3]]
     ours_times, peer_times = [[] for _ in candidates], []
-    for _ in range(max(repeats, 5)):
+    for _ in range(max(repeats, 5)):  # batches of three consecutive runs, each side alike
         for k, (_, p) in enumerate(candidates):
-            ours_times[k].append(_timed(p.solve, 1)[0])
-        peer_times.append(_timed(lambda: peers.verlet_ring(n_peer, t_end), 1)[0])
+            ours_times[k].append(_timed(p.solve, 3)[0])
+        peer_times.append(_timed(lambda: peers.verlet_ring(n_peer, t_end), 3)[0])
     k = min(range(len(candidates)), key=lambda i: statistics.median(ours_times[i]))
     (err, p), wall, peer_time = candidates[k], statistics.median(ours_times[k]), statistics.median(peer_times)
     name = f"ring-work-precision-{target:.0e}".replace("e-0", "e-")
