@@ -42,8 +42,8 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     """Composed velocity-Verlet steps, compiled.
 
     Advances ``state = (x, v, acc)`` (arrays (n_nodes, dim), updated in place) over the
-    free nodes ``free`` by ``steps = (dt, n_steps, every, offset)``: for each weight ``c``,
-    with ``h = c dt``: ``v += h/2 acc``, ``x += h v``, ``acc = M^-1 (f_ext - f_int(x))``,
+    free nodes ``free`` by ``steps = (dt, n_steps, every, offset, last)`` (the last step is
+    of ``last``, landing on the end time): for each weight ``c``, with ``h = c dt``: ``v += h/2 acc``, ``x += h v``, ``acc = M^-1 (f_ext - f_int(x))``,
     ``v += h/2 acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
     ``M = M_s (x) I_dim`` over whole free nodes, so ``mass`` is the factor of the scalar
     ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
@@ -52,7 +52,7 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     Returns 0, or the step (from 1) at which a state left an element's domain.
     """
     x, v, acc = state
-    dt, n_steps, every, offset = steps
+    dt_full, n_steps, every, offset, last = steps
     row = 0
     dim = x.shape[1]
     f = np.zeros_like(x)
@@ -60,6 +60,7 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     rhs = np.empty((nf, dim))
     z = np.empty((mass[2].size, dim))
     for s in range(1, n_steps + 1):
+        dt = last if s == n_steps else dt_full
         for c in weights:
             h = c * dt
             for i in range(nf):
@@ -163,8 +164,8 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
     """Implicit Newmark (and HHT) steps with modified Newton, compiled.
 
     The compiled twin of :meth:`Newmark.advance` for fixed supports and constant loads:
-    ``scheme = (beta, gamma, alpha_hht)``, ``steps = (dt, n_steps, every, offset)`` as in
-    :func:`composition_run`; ``f_ext`` and ``mass`` (see :func:`matvec`) over the free dofs
+    ``scheme = (beta, gamma, alpha_hht)``; ``steps = (dt, n_steps, every, offset)`` as in
+    :func:`composition_run`, every step of ``dt``; ``f_ext`` and ``mass`` (see :func:`matvec`) over the free dofs
     ``free`` (indices into ``x.ravel()``); ``tangent`` (see :func:`tangent_solve`) the
     factorised ``c M + K`` kept from an earlier step of this ``dt``; ``newton = (atol, rtol,
     xtol, max_iter, contraction, mass_norm)`` as :class:`NewtonOptions`, the tolerance

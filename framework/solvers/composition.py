@@ -141,27 +141,25 @@ class Composition(TimeIntegrator):
         return composition_run, compiled, f_ext, mass, m.free[::m.dim] // m.dim
 
     def _step_impl(self):
-        remaining = self.n_steps - self.step_index
-        if self._fast is None or self.per_step or remaining == 1:  # the last step may be shortened
-            t1 = self.next_time()
-            if self._fast is None:
-                self._numpy_step(t1)
-            else:
-                self._fast_run(1, t1 - self.t)
-                self.t = t1
-            taken = 1
-            if self._fast is None or self.per_step:  # else checked at the records when the run ends
-                self.check_energy()
+        if self._fast is not None and not self.per_step:  # every remaining step in one compiled run
+            taken = self.n_steps - self.step_index
+            self._fast_run(taken, self.dt, self.t_end - (self.n_steps - 1) * self.dt)
+            self.t = self.t_end
+            return taken
+        t1 = self.next_time()
+        if self._fast is None:
+            self._numpy_step(t1)
         else:
-            taken = remaining - 1  # every full step up to the last in one compiled run
-            self._fast_run(taken, self.dt)
-            self.t = min((self.step_index + taken) * self.dt, self.t_end)
-        return taken
+            self._fast_run(1, t1 - self.t, t1 - self.t)
+            self.t = t1
+        self.check_energy()
+        return 1
 
-    def _fast_run(self, n_steps, dt):
-        """``n_steps`` compiled steps of ``dt``; the states it passes at recorded steps are
-        recorded. Energy growth is then checked at the recorded states when the run ends
-        (``checks_records``), and a non-finite state by the driver after the batch."""
+    def _fast_run(self, n_steps, dt, last):
+        """``n_steps`` compiled steps, of ``dt`` but the last, of ``last`` (it lands on ``t_end``);
+        the states it passes at recorded steps are recorded. Energy growth is then checked at
+        the recorded states when the run ends (``checks_records``), and a non-finite state by
+        the driver after the batch."""
         run, kdata, f_ext, mass, free_nodes = self._fast
         self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
         first = self.step_index
@@ -169,7 +167,7 @@ class Composition(TimeIntegrator):
         rows = (first + n_steps) // every - first // every
         rec = np.empty((rows, 3) + self.x.shape)
         failed = run((self.x, self.v, self.acc), free_nodes, np.asarray(self.weights, dtype=float),
-                     (float(dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, rec)
+                     (float(dt), int(n_steps), int(every), int(first), float(last)), kdata, f_ext, mass, rec)
         if failed:
             self.t = (first + failed) * dt
             raise DomainError("a state left an element's domain (a vanished director, stretch a <= 0)",
