@@ -104,15 +104,23 @@ def run_problem(problem, callbacks=(), model=None):
     """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``."""
     result = problem.solve(model, callbacks=callbacks)
     summary = jsonable(problem.summary(result))
-    exact, reduced = (jsonable(r) for r in problem.references(result))
+    notes = []
+    try:
+        exact, reduced = (jsonable(r) for r in problem.references(result))
+    except (SolverError, ArithmeticError, RuntimeError, ValueError) as exc:
+        # the answer stands; only the check against the reference is lost
+        exact = reduced = None
+        notes.append(f"no reference to compare with: {exc}")
     record = {
         "problem": problem.name,
         "params": jsonable(problem.params()),
         "result": summary,
         "exact": exact,
         "reduced": reduced,
-        "error": jsonable(problem.errors(summary, exact, reduced)),
+        "error": jsonable(problem.errors(summary, exact, reduced)) if exact is not None or reduced is not None
+        else {},
         "solver": jsonable(problem.solver_summary(result)),
+        "notes": notes,
     }
     if isinstance(result, Trajectory) and result.accepted_dt is not None:
         record["solver"]["accepted_dt"] = jsonable(result.accepted_dt)
@@ -212,7 +220,7 @@ def cmd_run(args):
                                   label=problem.name + (" t" if dynamic else " load")))
     try:
         record, result = run_problem(problem, callbacks, model)
-        record["notes"] = [note] if note else []
+        record["notes"] = ([note] if note else []) + record["notes"]
     finally:
         for cb in callbacks:
             if isinstance(cb, Progress):
@@ -239,6 +247,7 @@ def cmd_run(args):
     for flag in record["solver"].get("flags", []):
         if args.json or args.quiet:
             print(f"cosserat: warning: {flag}", file=sys.stderr)
+    if not (args.json or args.quiet):
         for path in written:
             print(f"  wrote {path}")
     return 0
