@@ -15,6 +15,7 @@ import numpy as np
 
 from ..elements.cosserat_string import CosseratString
 from ..framework import Fixed, Gravity, Model, chain_connectivity
+from ..framework.core.errors import InputError
 from ..framework.core.validation import attrs_validator, integer, positive
 from ..framework.meta.problem import Refinable, redefined
 
@@ -46,6 +47,13 @@ class FallingChain(DynamicStringProblem, Refinable):
     record_every: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
 
     quantities = ("tip_speed",)
+
+    def __attrs_post_init__(self):
+        widest = 2.0 * self.length / math.pi  # the fold's half circle takes the whole chain
+        if not self.gap < widest:
+            raise InputError("gap", self.gap, f"a gap below 2 length / pi = {widest:.4g}: the fold, a half circle "
+                             f"of diameter gap, must leave two legs of positive length (and the reference "
+                             f"speed assumes a fold narrow against the length {self.length:g})")
 
     def build(self) -> Model:
         N, L, r = self.n_points, self.length, 0.5 * self.gap

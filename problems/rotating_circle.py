@@ -193,6 +193,7 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
         angular[:, 2] = N * mu * r**2 * theta_dot
         diag = {"strain_energy": N * float(ring.D[0] * ring.P[0]) * law.energy(a),
                 "kinetic_energy": 0.5 * N * mu * (r_dot**2 + (r * theta_dot) ** 2),
+                "potential_energy": np.zeros(len(t)),  # no loads
                 "linear_momentum": np.zeros((len(t), dim)), "angular_momentum": angular}
         ends = [0, len(t) - 1]
         check = model.assembler().diagnostics(x[ends], v[ends])

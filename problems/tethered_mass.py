@@ -62,14 +62,7 @@ class TetheredMass(DynamicStringProblem, Refinable):
 
     def total_energy(self, result) -> np.ndarray:
         """Kinetic + strain + gravitational potential, per recorded time."""
-        g = np.zeros(self.dim)
-        g[-1] = -self.gravity
-        model = result.model
-        weights = np.zeros(model.n_nodes)  # M g: each node's share of the weight
-        weights[model.groups[0].conn] += 0.5 * model.groups[0].m[:, None]
-        weights[-1] += self.mass
-        potential = -np.einsum("n,rnd,d->r", weights, result.x, g)
-        return result.kinetic_energy + result.strain_energy + potential
+        return result.total_energy
 
     def summary(self, result) -> dict:
         tip = result.x[:, -1]

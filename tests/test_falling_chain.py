@@ -38,3 +38,12 @@ def test_fixed_implicit_steps_fail_at_the_whip_and_adaptive_steps_get_through():
                              record_every=5).solve()
     exact, _ = p.references(traj)
     assert traj.rejected and p.errors(p.summary(traj), exact)["tip_speed"] < 0.06
+
+
+@pytest.mark.parametrize("gap", [10.0, 0.64, 2.0 / 3.1415926535])
+def test_a_fold_wider_than_the_chain_can_make_is_bad_input(gap, capsys):
+    from cosserat_strings.framework.meta.cli import main
+
+    assert main(["run", "falling-chain", "--set", f"gap={gap}"]) == 2
+    assert "gap" in capsys.readouterr().err
+    FallingChain(gap=0.6)  # legs of 0.03 each: buildable

@@ -162,3 +162,27 @@ def test_progress_is_silent_off_a_terminal(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "cosserat_strings.framework.meta.cli", "run", "rotating-circle", "--set", "t_end=0.05",
                            "--set", "dt=0.01"], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+def test_energy_plot_total_includes_the_potential_of_gravity():
+    """The swinging tethered mass keeps strain + kinetic + gravity potential (the JSON's total)."""
+    from cosserat_strings.framework.services.plotting import energy_panel
+    from cosserat_strings.problems import TetheredMass
+
+    p = TetheredMass()
+    result = p.solve()
+    panel = energy_panel(result)
+    total = next(c for c in panel.curves if c.label == "total").y
+    np.testing.assert_allclose(total, p.summary(result)["total_energy"], rtol=1e-12)
+    assert np.ptp(total) < 1e-4 * np.abs(total).max()
+    assert np.ptp(result.strain_energy + result.kinetic_energy) > 0.1  # without the potential it swings
+
+
+def test_angular_momentum_panel_takes_the_component_that_is_there():
+    from cosserat_strings.framework.services.plotting import angular_momentum_panel
+    from cosserat_strings.problems import RotatingCircle, TetheredMass
+
+    swing = angular_momentum_panel(TetheredMass().solve())  # a scene in the x-z plane
+    assert "L_y" in swing.ylabel and "e+300" not in swing.title
+    ring = angular_momentum_panel(RotatingCircle(t_end=0.2).solve())
+    assert "L_z" in ring.ylabel and float(ring.title.split(": ")[1].split()[0]) < 1e-5  # kept to Newton's tolerance

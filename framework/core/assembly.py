@@ -366,12 +366,12 @@ class Assembler:
 
     # -- energies and momenta ----------------------------------------------------------
     def diagnostics(self, x, v) -> dict:
-        """Strain and kinetic energy, linear and angular momentum (about the origin).
+        """Strain, kinetic and dead-load potential energy, linear and angular momentum (about the origin).
 
         ``x`` and ``v`` may carry leading batch axes: shape (..., n_nodes, dim). The momenta
         come from the nodal momentum ``M v`` (the mass over all dofs, assembled once), for
         every batch entry in one sparse product (``sum_I x_I x (M v)_I`` is the angular
-        momentum). Returns arrays of shape (...), (...), (..., dim) and (..., 3).
+        momentum). Returns arrays of shape (...) for the energies, (..., dim) and (..., 3).
         """
         batch = x.shape[:-2]
         n, dim = self.model.n_nodes, self.model.dim
@@ -391,7 +391,19 @@ class Assembler:
             i, j = (k + 1) % 3, (k + 2) % 3
             angular[:, k] = np.einsum("rn,rn->r", xf[..., i], P[..., j]) - np.einsum("rn,rn->r", xf[..., j], P[..., i])
         return {"strain_energy": strain.reshape(batch), "kinetic_energy": kinetic.reshape(batch),
+                "potential_energy": self.potential_energy(xf).reshape(batch),
                 "linear_momentum": linear.reshape(batch + (dim,)), "angular_momentum": angular.reshape(batch + (3,))}
+
+    def potential_energy(self, x) -> np.ndarray:
+        """``-f . x`` of the dead loads (those with ``constant_force``: gravity, constant end
+        forces), for ``x`` of shape (..., n_nodes, dim); loads that vary in time or with the
+        state have no potential here."""
+        constant = [ld for ld in self.model.loads if ld.constant_force]
+        if not constant:
+            return np.zeros(x.shape[:-2])
+        if "fext_dead" not in self._work:
+            self._work["fext_dead"] = self._external(constant, self.model.X, 0.0)
+        return -(x.reshape(x.shape[:-2] + (-1,)) @ self._work["fext_dead"])
 
     def _full_mass(self):
         """The mass over all dofs, constrained ones included (dense or CSR, assembled once)."""

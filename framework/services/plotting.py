@@ -149,13 +149,33 @@ def plot_result(result, directory, name, exact=None) -> list:
             Panel(sc, "material coordinate xi [length]", "stretch a [-]", f"stretch{when}"),
             Panel(tc, "material coordinate xi [length]", "tension T = P g*(a) [units of P]", f"tension{when}")]))
     if dynamic:
-        t = result.t
-        ec = [Curve(t, result.kinetic_energy, "kinetic", "-"), Curve(t, result.strain_energy, "strain", "-"),
-              Curve(t, result.total_energy, "total", "k-")]
-        L = result.angular_momentum[:, 2]
-        lc = [Curve(t, L, "L_z about the origin", "-")]
-        paths.append(save_panels(directory / f"{name}_energy.png", [
-            Panel(ec, "time t", "energy [P x length]", "energies"),
-            Panel(lc, "time t", "angular momentum L_z [rho0 length^3 / time]",
-                  f"angular momentum (drift {np.ptp(L) / max(abs(L[0]), 1e-300):.2e} relative)")]))
+        paths.append(save_panels(directory / f"{name}_energy.png", [energy_panel(result),
+                                                                      angular_momentum_panel(result)]))
     return paths
+
+
+def energy_panel(result) -> Panel:
+    """Kinetic, strain and (where there are dead loads) potential energy, and their total: the
+    quantity a conservative run keeps."""
+    t = result.t
+    curves = [Curve(t, result.kinetic_energy, "kinetic", "-"), Curve(t, result.strain_energy, "strain", "-")]
+    if result.potential_energy is not None and np.any(result.potential_energy):
+        curves.append(Curve(t, result.potential_energy, "potential of the loads", "-"))
+    E = result.total_energy
+    curves.append(Curve(t, E, "total", "k-"))
+    drift = np.ptp(E) / max(float(np.abs(E).max()), 1e-300) if np.any(E) else 0.0
+    return Panel(curves, "time t", "energy [P x length]", f"energies (total drift {drift:.2e} relative)")
+
+
+def angular_momentum_panel(result) -> Panel:
+    """The component of the angular momentum (about the origin) that is largest over the run:
+    about the spin axis of a spinning scene, normal to the plane of a planar one. Its change
+    over the run is given relative to its largest value; a run with none says so instead."""
+    L = np.asarray(result.angular_momentum)
+    k = int(np.argmax(np.abs(L).max(axis=0)))
+    Lk, name = L[:, k], "L_" + "xyz"[k]
+    size = float(np.abs(Lk).max())
+    title = (f"angular momentum (max - min: {np.ptp(Lk) / size:.2e} of its largest)" if size > 0
+             else "angular momentum: zero throughout")
+    return Panel([Curve(result.t, Lk, f"{name} about the origin", "-")], "time t",
+                 f"angular momentum {name} [rho0 length^3 / time]", title)

@@ -97,10 +97,13 @@ class Trajectory:
     wall_time_s: float
     accepted_dt: np.ndarray | None = attrs.field(default=None, repr=False)  # adaptive runs: every step
     rejected: tuple = ()  # adaptive runs: (t, dt, reason) of every rejected step
+    potential_energy: np.ndarray | None = attrs.field(default=None, repr=False)  # (n_rec,): of the dead loads
 
     @property
     def total_energy(self) -> np.ndarray:
-        return self.strain_energy + self.kinetic_energy
+        """Strain + kinetic + the dead loads' potential (gravity): conserved by a conservative run."""
+        total = self.strain_energy + self.kinetic_energy
+        return total if self.potential_energy is None else total + self.potential_energy
 
     @property
     def displacement(self) -> np.ndarray:
@@ -152,5 +155,6 @@ def trajectory_from_states(model, t, states, *, scheme: str, dt: float, counters
     diag = model.assembler().diagnostics(x, v)
     return Trajectory(model=model, scheme=scheme, dt=dt, t=np.asarray(t), x=x, v=v, acc=acc,
                       strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
-                      linear_momentum=diag["linear_momentum"], angular_momentum=diag["angular_momentum"],
-                      counters=counters or Counters(), wall_time_s=wall_time_s, **extra)
+                      potential_energy=diag["potential_energy"], linear_momentum=diag["linear_momentum"],
+                      angular_momentum=diag["angular_momentum"], counters=counters or Counters(),
+                      wall_time_s=wall_time_s, **extra)

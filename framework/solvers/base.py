@@ -415,5 +415,6 @@ class TimeIntegrator(Solver):
         self._check_recorded_energy(t, diag)
         return Trajectory(model=self.model, scheme=self.label(), dt=self.dt, t=t, x=x, v=v, acc=acc,
                           strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
-                          linear_momentum=diag["linear_momentum"], angular_momentum=diag["angular_momentum"],
+                          potential_energy=diag["potential_energy"], linear_momentum=diag["linear_momentum"],
+                          angular_momentum=diag["angular_momentum"],
                           counters=self.counters, wall_time_s=wall_time_s, **extra)
