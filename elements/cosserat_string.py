@@ -79,6 +79,31 @@ def _string_element(x, data, e, fe, Ke):
 
 
 @jit.jit
+def _string_reversed(x0, x1, data):
+    """:meth:`CosseratString.reversed_element`, compiled."""
+    dim = x0.shape[1]
+    for e in range(data.c0.size):
+        i, j = data.c0[e], data.c1[e]
+        dot, de, ee = 0.0, 0.0, 0.0
+        for k in range(dim):
+            a, b = x0[j, k] - x0[i, k], x1[j, k] - x1[i, k]
+            dot += a * b
+            de += a * (b - a)
+            ee += (b - a) * (b - a)
+        if dot > 0.0:
+            continue
+        s = min(max(-de / max(ee, 1e-300), 0.0), 1.0)
+        closest = 0.0
+        for k in range(dim):
+            a, b = x0[j, k] - x0[i, k], x1[j, k] - x1[i, k]
+            c = a + s * (b - a)
+            closest += c * c
+        if not np.sqrt(closest) * data.inv_D[e] > 1e-2:
+            return e
+    return -1
+
+
+@jit.jit
 def _string_tangent(x, data, f, K):
     """Element forces and tangents of every element into ``f (n, 2, dim)``, ``K (n, 2 dim, 2 dim)``;
     the first element whose director vanished, or -1."""
@@ -92,7 +117,7 @@ if jit.available():
     from numba import types
     from numba.extending import overload
 
-    from ..framework.core.compiled import element_force, element_matrix
+    from ..framework.core.compiled import element_force, element_matrix, element_reversed
 
     def _is_string(data):
         return isinstance(data, types.BaseNamedTuple) and data.instance_class is StringData
@@ -100,6 +125,10 @@ if jit.available():
     @overload(element_force)
     def _element_force(x, data, out):
         return (lambda x, data, out: _string_force(x, data, out)) if _is_string(data) else None
+
+    @overload(element_reversed)
+    def _element_reversed(x0, x1, data):
+        return (lambda x0, x1, data: _string_reversed(x0, x1, data)) if _is_string(data) else None
 
     @overload(element_matrix, inline="always")
     def _element_matrix(x, data, e, fe, Ke):
@@ -274,6 +303,17 @@ class CosseratString(ElementGroup):
         if law is None:
             return None
         return StringData(self._c0, self._c1, self._inv_D, self.P, int(law[0]), bool(law[1]))
+
+    def reversed_element(self, x0, x1):
+        """A director that turned against itself within the step (``d0 . d1 <= 0``) on a straight
+        path that comes within 1 % of the natural length ``D`` of zero: the element went through
+        zero length (a spin of nearly half a turn in one step would read the same)."""
+        d0, d1 = self.director(x0), self.director(x1)
+        e = d1 - d0
+        s = np.clip(-np.einsum("ei,ei->e", d0, e) / np.maximum(np.einsum("ei,ei->e", e, e), 1e-300), 0.0, 1.0)
+        closest = np.linalg.norm(d0 + s[:, None] * e, axis=1)
+        bad = np.flatnonzero(~(np.einsum("ei,ei->e", d0, d1) > 0.0) & ~(closest > 1e-2 * self.D))
+        return int(bad[0]) if bad.size else -1
 
     def frequency_bound(self, x):
         """Closed form of the element eigenproblem: ``K_e = [[1, -1], [-1, 1]] (x) K_d`` and

@@ -85,7 +85,9 @@ def test_average_acceleration_energy_blow_up_is_detected_where_energy_momentum_h
 
 
 def test_energy_momentum_conserves_to_round_off_over_ten_thousand_steps():
-    p = RotatingCircle(n_points=8, stretch0=2.5, spin0=1.0, dt=2e-3, t_end=20.0, record_every=50,
+    # in tension throughout (stretch 1.28 to 2): at stretch0 = 2.5, spin0 = 1 the compressed ring
+    # loses its symmetry and an element passes through zero length near t = 16 (a run failure)
+    p = RotatingCircle(n_points=8, stretch0=2.0, spin0=3.0, dt=2e-3, t_end=20.0, record_every=50,
                        integrator="energy-momentum")
     traj = p.solve()
     assert traj.counters.n_steps == 10_000
@@ -185,3 +187,22 @@ def test_stability_study_needs_a_dynamic_problem(capsys, tmp_path):
 
     assert main(["study", "stability", "rotating-straight", "--out", str(tmp_path)]) == 2
     assert "dynamic" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("integrator", ["average-acceleration", "yoshida-4", "energy-momentum"])
+@pytest.mark.parametrize("jit_off", [False, True])
+def test_a_ring_driven_through_zero_stretch_is_a_reported_failure(integrator, jit_off, monkeypatch, capsys):
+    """Collapsing through its centre, every chord passes through zero length within a step:
+    the run stops (status 3) naming it, instead of carrying on through stretch 0.002."""
+    from cosserat_strings.framework.meta.cli import main
+
+    if jit_off:
+        monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    args = ["run", "rotating-circle", "--set", "stretch0=1.0", "--set", "stretch_rate0=-50", "--set", "spin0=0",
+            "--set", "t_end=0.5", "--set", f"integrator={integrator}"]
+    assert main(args) == 3
+    err = capsys.readouterr().err
+    assert "reversed" in err and "stretch a = 0" in err
+    # a ring spinning by a large angle in one long step is not flagged: its chords keep their length
+    p = RotatingCircle(n_points=8, spin0=3.0, integrator="energy-momentum", dt=0.5, t_end=2.0)
+    assert p.solve().counters.n_steps == 4

@@ -35,6 +35,16 @@ def element_matrix(x, data, e, fe, Ke):
     raise NotImplementedError("no compiled element matrix is registered for this element data")
 
 
+def element_reversed(x0, x1, data):
+    """The first element of the group described by ``data`` whose configuration reversed
+    between states ``x0`` and ``x1`` (it must have passed outside its domain on the way), or -1.
+
+    A stub for compiled code, like :func:`element_force`, registered for the same data type
+    (:meth:`ElementGroup.reversed_element` is the reference).
+    """
+    raise NotImplementedError("no compiled reversal check is registered for this element data")
+
+
 @jit.jit
 def add_element_force(x, data, out):
     """``out += f_int`` of the group described by ``data`` (nodal arrays (n_nodes, dim)); the

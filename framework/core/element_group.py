@@ -152,6 +152,12 @@ class ElementGroup:
         """
         return None
 
+    def reversed_element(self, x0: np.ndarray, x1: np.ndarray) -> int:
+        """The first element whose configuration reversed between two successive states of a
+        run, so that the motion between them passed outside the element's domain (a string's
+        director through zero length), or -1. Time integrators check every step with it."""
+        return -1
+
     def frequency_bound(self, x: np.ndarray) -> float:
         """``max_e omega_max^2`` of the element pairs ``(K_e(x), M_e)``: the square of an upper
         bound on the assembled system's highest frequency (Irons' element eigenvalue

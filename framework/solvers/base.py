@@ -46,7 +46,7 @@ import numpy as np
 
 from ..core import jit, registry
 from ..core.constraints import Fixed, Prescribed
-from ..core.errors import InputError, SolverError, StabilityError
+from ..core.errors import DomainError, InputError, SolverError, StabilityError
 from ..core.linalg import SingularMatrixError, factorize
 from ..core.validation import integer, positive, real
 from ..services.results import Counters, State, Trajectory
@@ -138,11 +138,13 @@ class Solver:
     def step(self) -> None:
         if self.status != "running":
             raise RuntimeError(f"cannot step a solver whose status is {self.status!r}")
+        before = self.x
         try:
             # overflow and NaN are not warned about: the state check below names them
             with np.errstate(over="ignore", invalid="ignore"):
                 taken = self._step_impl() or 1
             self._check_state()
+            self._check_step(before, taken)
         except SolverError as exc:
             self.status = "failed"
             raise exc.located(time=self.t, step=self.step_index + 1) from exc
@@ -184,6 +186,9 @@ class Solver:
 
     def _record(self) -> None:
         """Hook for subclasses that keep their own history."""
+
+    def _check_step(self, before, taken: int) -> None:
+        """Hook: a check of the step just taken from state ``before`` (``taken`` steps at once)."""
 
     def _check_state(self) -> None:
         # one reduction: any NaN or inf in the state makes the sum non-finite
@@ -389,6 +394,18 @@ class TimeIntegrator(Solver):
     def _hint(self) -> str:
         return (f" (dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})" if self.dt_crit
                 else f" (dt = {self.dt:.4g})")
+
+    def _check_step(self, before, taken):
+        """An element reversed within a single step passed outside its domain on the way; a
+        batch of compiled steps checks each of its steps itself."""
+        if taken != 1 or before is None:
+            return
+        for g in self.model.groups:
+            bad = g.reversed_element(before, self.x)
+            if bad >= 0:
+                raise DomainError(f"element {bad} of {g.name} reversed within the step: the motion passed "
+                                  "through a vanished director (stretch a = 0, eqn 1c), or the step is far "
+                                  "too long to follow it", element=bad)
 
     def _check_recorded_energy(self, t, diag):
         """Energy growth at the recorded states, for integrators that step many states at once

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
-from ..core.compiled import element_force
+from ..core.compiled import element_force, element_reversed
 from ..core.linalg import band_cholesky_solve
 
 
@@ -49,7 +49,8 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
     Constrained nodes stay fixed. After step ``s`` (counted from ``offset``), a multiple of
     ``every``, the state is copied into the next row of ``rec (n, 3, n_nodes, dim)``.
-    Returns 0, or the step (from 1) at which a state left an element's domain.
+    Returns 0, or the step (from 1) at which a state left an element's domain or an element
+    reversed (:func:`element_reversed`).
     """
     x, v, acc = state
     dt_full, n_steps, every, offset, last = steps
@@ -59,8 +60,10 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     nf = free.size
     rhs = np.empty((nf, dim))
     z = np.empty((mass[2].size, dim))
+    x_start = np.empty_like(x)
     for s in range(1, n_steps + 1):
         dt = last if s == n_steps else dt_full
+        x_start[:] = x
         for c in weights:
             h = c * dt
             for i in range(nf):
@@ -80,6 +83,8 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
                 for q in range(dim):
                     acc[k, q] = rhs[i, q]
                     v[k, q] += 0.5 * h * rhs[i, q]
+        if element_reversed(x_start, x, kdata) >= 0:
+            return s  # an element passed through its domain's edge within the step
         if (offset + s) % every == 0 and row < rec.shape[0]:
             rec[row, 0] = x
             rec[row, 1] = v
@@ -176,7 +181,8 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
 
     Returns ``(status, steps_done)``: status 0 when every step converged; 1 when step
     ``steps_done + 1`` needs what only the numpy route does (a fresh tangent, a line search,
-    a state outside the domain); the state is then that of step ``steps_done``.
+    a state outside the domain, an element reversed); the state is then that of step
+    ``steps_done``.
     """
     x, v, acc = state
     beta, gamma, alpha_hht = scheme
@@ -251,6 +257,11 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
                 return 1, s - 1  # contracting too slowly: a fresh tangent is needed
             norm = new_norm
         counts[0] += it
+        flat = xw.reshape(-1)
+        for i in range(nf):
+            flat[free[i]] = q[i]
+        if element_reversed(x, xw, kdata) >= 0:
+            return 1, s - 1  # the numpy route takes the step, and reports the element
         for i in range(nf):  # the step converged at q, with internal force fi
             k = free[i]
             a1 = c * (q[i] - x_pred[i])

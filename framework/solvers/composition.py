@@ -170,8 +170,8 @@ class Composition(TimeIntegrator):
                      (float(dt), int(n_steps), int(every), int(first), float(last)), kdata, f_ext, mass, rec)
         if failed:
             self.t = (first + failed) * dt
-            raise DomainError("a state left an element's domain (a vanished director, stretch a <= 0)",
-                              step=first + failed)
+            raise DomainError("a state left an element's domain, or an element reversed within the step "
+                              "(a director through zero length, stretch a = 0, eqn 1c)", step=first + failed)
         self.counters.n_fev += len(self.weights) * n_steps  # as the numpy route counts them
         self.counters.n_solve += len(self.weights) * n_steps
         steps = (first // every + 1 + np.arange(rows)) * every

@@ -272,7 +272,7 @@ def step_cases(repeats, log, t_end=5.0):
     ring = RotatingCircle(n_points=8, t_end=t_end, record_every=10**6, **WP_RING)
     cases = []
     for name, integrator, dt, horizon in (("step-N8-implicit", "average-acceleration", 1e-3, t_end),
-                                          ("step-N8-explicit", "yoshida-4", None, 40 * t_end)):
+                                          ("step-N8-explicit", "yoshida-4", None, 400 * t_end)):
         p = ring.with_settings(integrator=integrator, dt=dt)
         p.solve()  # warm-up (compiled kernels)
         per_step = _marginal_step(lambda t, p=p: p.with_settings(t_end=t).solve().counters.n_steps, horizon,
