@@ -65,17 +65,27 @@ class Tabulated(Material):
         """Read a CSV with a header row ``stretch,force`` (or ``stretch,g``)."""
         path = Path(path)
         try:
-            with path.open(newline="") as fh:
+            with path.open(newline="", encoding="utf-8") as fh:
                 rows = list(csv.reader(fh))
         except OSError as exc:
             raise InputError("path", str(path), f"a readable CSV file ({exc.strerror})") from None
+        except UnicodeDecodeError as exc:
+            raise InputError("path", str(path), f"a UTF-8 text file (byte {exc.object[exc.start]:#04x} at offset "
+                             f"{exc.start} is not UTF-8)") from None
         header = [h.strip().lower() for h in rows[0]] if rows else []
-        if len(header) < 2 or header[0] != "stretch" or header[1] not in ("force", "g"):
-            raise InputError("path", str(path), "a CSV whose header is 'stretch,force'")
-        try:
-            data = np.array([[float(c) for c in r[:2]] for r in rows[1:] if r], dtype=float)
-        except ValueError as exc:
-            raise InputError("path", str(path), f"numeric rows below the header ({exc})") from None
+        if len(header) != 2 or header[0] != "stretch" or header[1] not in ("force", "g"):
+            raise InputError("path", str(path), "a CSV whose header is 'stretch,force' (two columns)")
+        data = []
+        for line, r in enumerate(rows[1:], start=2):
+            if not r or all(not c.strip() for c in r):
+                continue
+            if len(r) != 2:
+                raise InputError("path", str(path), f"two values a row (row {line} has {len(r)}: {','.join(r)!r})")
+            try:
+                data.append([float(c) for c in r])
+            except ValueError:
+                raise InputError("path", str(path), f"numbers in every row (row {line}: {','.join(r)!r})") from None
+        data = np.array(data, dtype=float).reshape(-1, 2)
         if data.ndim != 2 or len(data) < 2:
             raise InputError("path", str(path), "at least two data rows")
         return cls(data[:, 0], data[:, 1])

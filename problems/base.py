@@ -13,13 +13,18 @@ from ..framework.meta.planar import planar_axis
 from ..framework.meta.problem import Dynamic, Problem
 from ..framework.solvers import create_integrator, integrator_class
 from ..materials.base import Material
+from ..materials.tabulated import Tabulated
 
 
 def _material(instance, attribute, value):
     if isinstance(value, Material):
         return
+    if isinstance(value, str) and value.lower().endswith(".csv"):
+        Tabulated.from_csv(value)  # a tabulated law: read now, so that a bad file is bad input
+        return
     if not isinstance(value, str) or value not in registry.materials:
-        raise InputError(attribute.name, value, "a registered material: " + ", ".join(registry.materials.names()))
+        raise InputError(attribute.name, value, "a registered material (" + ", ".join(registry.materials.names())
+                         + ") or a CSV file of the tabulated law, with the header 'stretch,force'")
 
 
 def _integrator(instance, attribute, value):
@@ -83,6 +88,8 @@ class StringProblem(Problem):
     def _law(self) -> Material:
         if isinstance(self.material, Material):
             return self.material
+        if self.material.lower().endswith(".csv"):
+            return Tabulated.from_csv(self.material)
         return registry.materials.get(self.material)()
 
     def law(self) -> Material:

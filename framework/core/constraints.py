@@ -11,6 +11,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import InputError
+from .validation import finite_array
 
 
 def chain_connectivity(n_nodes: int, closed: bool = False) -> np.ndarray:
@@ -68,6 +69,11 @@ class Fixed(Constraint):
         comps = np.arange(model.dim) if self.components is None else np.atleast_1d(self.components)
         if comps.min() < 0 or comps.max() >= model.dim:
             raise InputError("components", self.components, f"coordinates in [0, {model.dim})")
+        if self.at is not None:
+            at = finite_array("at", self.at)
+            if at.shape not in ((len(nodes), model.dim),) + (((model.dim,),) if len(nodes) == 1 else ()):
+                raise InputError("at", f"array of shape {at.shape}", f"positions of shape ({len(nodes)}, {model.dim}): "
+                                 "one point for each fixed node")
         return nodes, comps
 
     def dofs(self, model):

@@ -18,11 +18,11 @@ from pathlib import Path
 from ..core import registry
 from ..core.errors import InputError, SolverError
 from ..core.validation import boolean, positive
-from ..services.output import OutputError, VTUWriter, ensure_writable
+from ..services.output import OutputError, VTUWriter, ensure_writable, write_atomically
 from ..services.plotting import plot_result
 from ..services.progress import Progress
 from ..services.results import Trajectory
-from .problem import Dynamic, Problem, Refinable, jsonable, require
+from .problem import Dynamic, Problem, Refinable, check_memory, jsonable, require
 from .tolerance import per_quantity, solve_to_tolerance
 
 
@@ -82,11 +82,13 @@ def make_problem(spec: str, settings: dict):
         if key not in names:
             raise InputError(key, value, f"a parameter of {spec}: one of {', '.join(names)}")
     try:
-        return cls(**settings)
+        problem = cls(**settings)
     except InputError:
         raise
     except (TypeError, ValueError) as exc:
         raise InputError("--set", settings, str(exc)) from None
+    check_memory(problem)
+    return problem
 
 
 def _finite(obj, where="result"):
@@ -226,24 +228,17 @@ def cmd_run(args):
             if isinstance(cb, Progress):
                 cb.close()
     text = json.dumps(record, allow_nan=False)
-    written = []
-    if args.vtu or args.plot or args.out:
-        try:
-            target = out / f"{problem.name}.json"
-            tmp = target.with_name(target.name + ".tmp")
-            tmp.write_text(text)
-            tmp.replace(target)
-            written.append(target)
-            if args.plot:
-                written += plot_result(result, out, problem.name, exact=record["exact"])
-        except OSError as exc:
-            raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
-        if args.vtu:
-            written.append(out / f"{problem.name}.pvd")
-    if args.json:
-        print(text)
+    if args.json:  # the answer first: a file that cannot be written must not lose it
+        print(text, flush=True)
     elif not args.quiet:
         _print_human(record)
+    written = []
+    if args.vtu or args.plot or args.out:
+        written.append(write_atomically(out / f"{problem.name}.json", lambda tmp: tmp.write_text(text)))
+        if args.plot:
+            written += plot_result(result, out, problem.name, exact=record["exact"])
+        if args.vtu:
+            written.append(out / f"{problem.name}.pvd")
     for flag in record["solver"].get("flags", []):
         if args.json or args.quiet:
             print(f"cosserat: warning: {flag}", file=sys.stderr)
@@ -260,7 +255,12 @@ def cmd_paper(args):
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError("--out", str(out), f"a writable directory ({exc.strerror})") from None
-    report = reproduce(out, log=(lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True)))
+    try:
+        report = reproduce(out, log=(lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True)))
+    except OutputError:
+        raise
+    except OSError as exc:
+        raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
     if not args.quiet:
         print(f"report: {report}")
     return 0
@@ -338,6 +338,14 @@ def build_parser():
     return p
 
 
+def _origin(exc) -> str:
+    """``file:line`` of the innermost frame that raised ``exc`` (where a user's code failed)."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    return f"{Path(tb.tb_frame.f_code.co_filename).name}:{tb.tb_lineno}" if tb is not None else "?"
+
+
 def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
@@ -350,6 +358,9 @@ def main(argv=None) -> int:
         return 3
     except OutputError as exc:
         print(f"cosserat: output failed: {exc}", file=sys.stderr)
+        return 3
+    except (ArithmeticError, ValueError, RuntimeError) as exc:  # raised inside a computation (a user law or solve)
+        print(f"cosserat: solver failed: {type(exc).__name__}: {exc} (raised at {_origin(exc)})", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
         print("cosserat: interrupted", file=sys.stderr)

@@ -241,3 +241,49 @@ def jsonable(value):
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+#: Memory a Cosserat point takes in a solve: set-up plus one Newton iteration of a 3-D chain,
+#: measured at 1.14 GiB for 10^6 points (``cosserat bench``), with some room.
+BYTES_PER_POINT = 1500
+
+
+def memory_estimate(problem) -> int:
+    """Bytes a run of ``problem`` needs, roughly: its points, and for a dynamic run with a
+    fixed step the recorded states (positions, velocities, accelerations)."""
+    params = problem.params()
+    n = int(params.get("n_points") or 0)
+    need = BYTES_PER_POINT * n
+    dt = params.get("dt") if isinstance(problem, Dynamic) else None
+    if dt:
+        records = math.ceil(problem.t_end / dt) // max(1, int(problem.record_every)) + 2
+        need += records * (n + 1) * int(params.get("dim", 3)) * 3 * 8 * 2  # the recorder and the result
+    return need
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux ``MemAvailable``, else free pages), or None."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        import os
+
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(problem, available: int | None = None) -> None:
+    """Refuse (:class:`InputError`) a problem whose run would not fit in memory, before it starts."""
+    available = available_memory() if available is None else available
+    need = memory_estimate(problem)
+    if available and need > 0.8 * available:
+        n = problem.params().get("n_points")
+        raise InputError("n_points", n, f"a run that fits in memory: this one needs about {need / 2**30:.3g} GiB "
+                         f"and {available / 2**30:.3g} GiB is available (about {BYTES_PER_POINT} bytes a point, "
+                         "plus the recorded states: fewer points, or a larger record_every)")

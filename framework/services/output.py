@@ -23,6 +23,21 @@ class OutputError(CosseratError, OSError):
     """Writing a result file failed (disk full, permissions, ...)."""
 
 
+def write_atomically(path, write) -> Path:
+    """Write a file through ``write(tmp_path)`` under a temporary name unique to this process,
+    then rename it into place: a reader never sees it half-written. On failure the
+    temporary file is removed and :class:`OutputError` names the file that failed."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.part{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
 def _as3d(arr: np.ndarray) -> np.ndarray:
     """Pad the last axis of a (..., 2) array to (..., 3) with z = 0."""
     if arr.shape[-1] == 3:
@@ -82,9 +97,7 @@ def write_pvd(path: Path, entries) -> None:
         lines.append(f'    <DataSet timestep="{t:.17g}" group="" part="0" '
                      f'file={xml.sax.saxutils.quoteattr(name)}/>')
     lines += ["  </Collection>", "</VTKFile>", ""]
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text("\n".join(lines))
-    os.replace(tmp, path)
+    write_atomically(path, lambda tmp: tmp.write_text("\n".join(lines)))
 
 
 class VTUWriter:
@@ -127,14 +140,9 @@ class VTUWriter:
 
     def write(self, model, t, state):
         filename = f"{self.name}_{len(self.entries):06d}.vtu"
-        target = self.directory / filename
-        tmp = self.directory / (filename + ".tmp")
-        try:
-            meshio.write(tmp, mesh_of(model, state.x, state.v, state.acc, t), file_format="vtu")
-            os.replace(tmp, target)
-            self.bytes_written += target.stat().st_size
-            self.entries.append((float(t), filename))
-            write_pvd(self.pvd, self.entries)
-        except OSError as exc:
-            raise OutputError(f"cannot write {target}: {exc.strerror or exc}") from None
+        mesh = mesh_of(model, state.x, state.v, state.acc, t)
+        target = write_atomically(self.directory / filename, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+        self.bytes_written += target.stat().st_size
+        self.entries.append((float(t), filename))
+        write_pvd(self.pvd, self.entries)  # names the collection if it is the write that fails
         self._last_step = state.step

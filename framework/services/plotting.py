@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .output import write_atomically  # noqa: E402
 from .results import Trajectory  # noqa: E402
 
 
@@ -39,12 +40,10 @@ class Panel:
 
 def save_figure(fig, path, dpi=110) -> Path:
     """Write ``fig`` as a PNG under a temporary name and rename it into place; close it."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part.png")
-    fig.savefig(tmp, dpi=dpi)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    try:
+        return write_atomically(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
+    finally:
+        plt.close(fig)
 
 
 def save_panels(path, panels, suptitle=None, width=5.2, height=4.0) -> Path:

@@ -15,6 +15,7 @@ import attrs
 import numpy as np
 
 from ...framework import AverageAcceleration
+from ...framework.services.output import write_atomically
 from ...framework.services.plotting import Curve, Panel, save_panels
 from ..rotating_circle import RotatingCircle, f_factor, h_factor
 from ..rotating_straight import RotatingStraight, exact_by_quadrature
@@ -37,10 +38,13 @@ def _closed_form_n1(gamma, alpha, P=1.0, L=1.0):
 
 
 def _write_csv(path, header, rows):
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
+    def write(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(rows)
+
+    write_atomically(path, write)
 
 
 def table1(out: Path, log):
@@ -299,7 +303,6 @@ Director inertia is an accuracy knob: alpha = 2 gives fourth order.
 For the straight string the smallest tip error at N = {Ns[-1]} is given by alpha =
 {best[1.0]:g} (gamma = 1) and alpha = {best[10.0]:g} (gamma = 10).
 """
-    report = out / "report.md"
-    report.write_text(text)
+    report = write_atomically(out / "report.md", lambda tmp: tmp.write_text(text))
     log(f"done in {wall:.1f} s")
     return report

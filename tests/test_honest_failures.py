@@ -1,0 +1,152 @@
+"""Failures at the edges: each exits 2 (bad input) or 3 (solver or output failure) with one
+line naming the cause, and loses nothing already computed or written."""
+import errno
+import json
+
+import numpy as np
+import pytest
+
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.framework.meta.problem import check_memory, memory_estimate
+from cosserat_strings.problems import Catenary, RotatingCircle
+
+USER_PROBLEMS = '''
+import numpy as np
+import attrs
+from cosserat_strings.problems.catenary import Catenary
+from cosserat_strings.materials import from_callable
+
+
+def law(a):
+    if np.size(a) > 2:  # accepted when probed, raises in the solve
+        raise ZeroDivisionError("the law blew up")
+    return a - 1.0
+
+
+@attrs.frozen
+class RaisingLaw(Catenary):
+    name = "raising-law"
+
+    def law(self):
+        return from_callable(law)
+
+
+@attrs.frozen
+class RaisingSolve(Catenary):
+    name = "raising-solve"
+
+    def solve(self, model=None, callbacks=()):
+        raise ValueError("the solve went wrong")
+
+
+@attrs.frozen
+class SingularSolve(Catenary):
+    name = "singular-solve"
+
+    def solve(self, model=None, callbacks=()):
+        raise np.linalg.LinAlgError("Singular matrix")
+'''
+
+
+def one_line(text):
+    lines = [ln for ln in text.strip().splitlines() if ln.startswith("cosserat:")]
+    assert len(lines) == 1 and "Traceback" not in text, text
+    return lines[0]
+
+
+@pytest.mark.parametrize("cls, needle", [("RaisingLaw", "ZeroDivisionError: the law blew up"),
+                                         ("RaisingSolve", "ValueError: the solve went wrong"),
+                                         ("SingularSolve", "LinAlgError: Singular matrix")])
+def test_user_code_that_raises_is_a_solver_failure(cls, needle, tmp_path, capsys):
+    path = tmp_path / "mine.py"
+    path.write_text(USER_PROBLEMS)
+    assert main(["run", f"{path}:{cls}"]) == 3
+    line = one_line(capsys.readouterr().err)
+    assert needle in line and "mine.py:" in line  # where the user's code raised
+
+
+def test_a_run_that_cannot_fit_in_memory_is_refused_before_it_starts(capsys):
+    assert main(["run", "rotating-circle", "--set", "n_points=1000000000"]) == 2
+    assert "GiB" in one_line(capsys.readouterr().err)
+    assert main(["run", "catenary", "--set", "n_points=1000000000"]) == 2
+    capsys.readouterr()
+    # the estimate grows with the points and the recorded states; small runs pass
+    small, long = RotatingCircle(n_points=100, dt=1e-3), RotatingCircle(n_points=100, dt=1e-5)
+    assert memory_estimate(long) > 50 * memory_estimate(small)
+    check_memory(small)
+    with pytest.raises(Exception, match="fits in memory"):
+        check_memory(Catenary(n_points=10**6), available=10**8)
+
+
+@pytest.mark.parametrize("content, needle", [(b"stretch,force\n1.0,0.0\n1.1,0.\xff\n", "UTF-8"),
+                                             (b"stretch,force\n1.0,0.0\n1.1,0.1\n1.2\n", "row 4 has 1"),
+                                             (b"stretch,force\n1.0,0.0\n1.1,0.1,7\n", "row 3 has 3"),
+                                             (b"stretch,force\n1.0,0.0\n1.1,x\n", "row 3"),
+                                             (b"a,b\n1.0,0.0\n", "header")])
+def test_bad_tabulated_law_files_are_bad_input(content, needle, tmp_path, capsys):
+    path = tmp_path / "law.csv"
+    path.write_bytes(content)
+    assert main(["run", "catenary", "--set", f"material={path}"]) == 2
+    assert needle in one_line(capsys.readouterr().err)
+
+
+def test_a_tabulated_law_file_runs(tmp_path, capsys):
+    path = tmp_path / "law.csv"
+    path.write_text("stretch,force\n0.9,0\n1.0,0\n1.05,10\n1.1,30\n1.3,200\n")
+    assert main(["run", "catenary", "--set", f"material={path}", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["result"]["sag"] > 0
+
+
+@pytest.mark.parametrize("nodes, at", [([0], [1.0, 2.0]), ([0], [[1.0, 2.0, 3.0, 4.0]]), ([0, 1], np.zeros((2, 2))),
+                                       ([0, 1], np.zeros(3))])
+def test_fixed_at_of_the_wrong_shape_is_bad_input(nodes, at):
+    from cosserat_strings.elements import CosseratString
+    from cosserat_strings.framework import Fixed, Model, chain_connectivity
+    from cosserat_strings.framework.core.errors import InputError
+
+    X = np.zeros((5, 3))
+    X[:, 0] = np.arange(5.0)
+    chain = CosseratString(chain_connectivity(5), P=1.0, rho0=1.0, material="linear")
+    with pytest.raises(InputError, match="at"):
+        Model(X, [chain], constraints=[Fixed(nodes, at=at)])
+    Model(X, [chain], constraints=[Fixed([0], at=[1.0, 2.0, 3.0]), Fixed([1, 2], at=np.ones((2, 3)))])
+
+
+def _disk_fills_after(monkeypatch, directory, writes, only=""):
+    """Writes into ``directory`` (of files whose names contain ``only``) fail with ENOSPC
+    after the first ``writes`` of them."""
+    import builtins
+    import io
+
+    real = io.open
+    count = {"n": 0}
+
+    def full(file, mode="r", *args, **kwargs):
+        if any(c in mode for c in "wax") and str(directory) in str(file) and only in str(file):
+            count["n"] += 1
+            if count["n"] > writes:
+                raise OSError(errno.ENOSPC, "No space left on device", str(file))
+        return real(file, mode, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", full)
+    monkeypatch.setattr(io, "open", full)
+
+
+def test_paper_on_a_full_disk_fails_cleanly_and_keeps_what_it_wrote(monkeypatch, tmp_path, capsys):
+    out = tmp_path / "paper"
+    _disk_fills_after(monkeypatch, out, 2)
+    assert main(["paper", "--out", str(out), "--quiet"]) == 3
+    line = one_line(capsys.readouterr().err)
+    assert "No space left" in line and str(out) in line
+    files = sorted(p.name for p in out.iterdir())
+    assert len(files) == 2 and all((out / f).stat().st_size > 0 for f in files)  # complete, no debris
+
+
+def test_json_answer_is_printed_even_when_its_file_cannot_be_written(monkeypatch, tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    _disk_fills_after(monkeypatch, out, 0, only="catenary.json")
+    assert main(["run", "catenary", "--json", "--out", str(out)]) == 3
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["result"]["sag"] > 0
+    assert "catenary.json" in one_line(captured.err) and not list(out.iterdir())
