@@ -74,6 +74,10 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
     quantities = ("stretch",)
     knob_values = (1.0, 2.0)
 
+    def difference(self, a, b) -> float:
+        """Point by point, as :meth:`errors` measures: ``max |a / b - 1|``."""
+        return float(np.max(np.abs(np.asarray(a) / np.asarray(b) - 1.0)))
+
     def nominal_order(self) -> float:
         """Order in N of the breathing error: ``f = 1 + (2 - alpha) beta^2/12 + O(beta^4)``
         (the expansion of eqn 31b), so alpha = 2 is fourth order."""

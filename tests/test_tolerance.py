@@ -115,3 +115,36 @@ def test_a_quantity_whose_shape_follows_n_is_refused():
 
     with pytest.raises(InputError, match="same shape"):
         solve_to_tolerance(Profile(gamma=1.0), 1e-3, alpha=None)
+
+
+def test_estimator_refuses_a_sign_change_that_mimics_a_high_order():
+    """Errors e_N = N^-2 - 3 N^-3 change sign between coarse levels: the differences of the first
+    three levels show an 'order' of 4.6; the fourth level refutes it."""
+    from cosserat_strings.framework.meta.tolerance import _estimates
+
+    Ns = [2, 4, 8, 16, 32, 64, 128]
+    err = [1.0 / n**2 - 3.0 / n**3 for n in Ns]
+    values = [{"q": np.array([1.0 + e])} for e in err]
+    _, orders, asymptotic = _estimates(values[:4], 2.0)
+    assert not asymptotic
+    est, orders, asymptotic = _estimates(values, 2.0)
+    assert asymptotic and orders["q"] == pytest.approx(2.0, abs=0.3)
+    assert est["q"] == pytest.approx(abs(err[-1]), rel=0.3)  # the estimate holds the true error
+
+
+@pytest.mark.parametrize("gamma, tol", [(3.0, 1e-4), (2.0, 1e-5)])
+def test_the_straight_string_estimate_holds_where_it_did_not(gamma, tol):
+    from cosserat_strings.framework.meta.tolerance import per_quantity
+
+    p = RotatingStraight(gamma=gamma)
+    for key, rec in per_quantity(p, tol).items():
+        assert rec["true_error"] <= tol, key
+        assert rec["error_estimate"] == pytest.approx(rec["true_error"], rel=0.5), key
+
+
+def test_the_ring_estimate_is_in_the_measure_of_its_true_error():
+    p = RotatingCircle(stretch0=1.2, spin0=5.0, t_end=2.0)
+    out = solve_to_tolerance(p, 1e-4)
+    exact, reduced = out.problem.references(out.result)
+    true = out.problem.errors(out.summary, exact, reduced)["stretch_vs_exact"]
+    assert true <= 1e-4 and out.estimate["stretch"] == pytest.approx(true, rel=0.3)

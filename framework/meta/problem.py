@@ -141,6 +141,12 @@ class Refinable(Capability):
         """The order in N that the theory predicts for the quantities of interest."""
         return 2.0
 
+    def difference(self, a, b) -> float:
+        """The relative difference of a quantity between two refinements, in the measure the
+        problem's ``errors()`` uses (so that an estimate and a true error compare): by default
+        ``max |a - b| / max |b|``."""
+        return float(np.max(np.abs(np.asarray(a) - b)) / max(float(np.max(np.abs(b))), 1e-300))
+
     def knob_value(self):
         """The current value of the accuracy knob, or None."""
         return None if self.knob is None else self.params()[self.knob]

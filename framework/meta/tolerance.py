@@ -2,8 +2,9 @@
 
 The error of each quantity of interest is *estimated*, never taken from an exact solution:
 Richardson extrapolation between successive refinements, with the order observed from
-the last three levels; an answer is accepted only once the differences shrink steadily at
-a plausible order, so a chance agreement of two coarse levels cannot pass for convergence.
+the last levels; an answer is accepted only once three successive differences shrink
+steadily at one plausible order, so neither a chance agreement of two coarse levels nor a
+sign change of the error between them can pass for convergence.
 Static problems double N; dynamic problems first halve dt until the time error is below
 a quarter of the tolerance, then double N. Where the problem leaves its accuracy knob
 open (director inertia ``alpha`` for strings), the values it lists are compared on the
@@ -49,22 +50,31 @@ def _relative(a, b):
     return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
 
 
-def _estimates(values, nominal_order, ratio=2.0):
+def _estimates(values, nominal_order, ratio=2.0, measure=_relative):
     """Richardson estimate of the last level's error per key, the order used, and whether the
-    sequence looks asymptotic: the last (up to three) differences shrink steadily and the
-    observed order is plausible (between 0.5 and the nominal order + 2)."""
+    sequence looks asymptotic.
+
+    Asymptotic means: the last three differences between levels shrink steadily, the two
+    orders they show agree (within a quarter of their mean), and that order is plausible
+    (at least 1, at most the nominal order + 2.5). Two orders are needed because one can
+    mislead: a sign change of the error between coarse levels shows a chance "order" of 4
+    for a second-order method from three levels, and is then refuted by the fourth. The
+    estimate is the last difference over ``ratio^p - 1`` with ``p`` the last observed order
+    (differences in the problem's own error measure, ``measure(a, b)``)."""
     est, orders, asymptotic = {}, {}, True
     for k in values[-1]:
         shapes = {np.shape(v[k]) for v in values}
         if len(shapes) > 1:
             raise InputError("quantities", k, f"a quantity of the same shape at every refinement (got shapes "
                              f"{sorted(shapes)}): a list whose length follows N cannot be compared level to level")
-        diffs = [_relative(values[i][k], values[i - 1][k]) for i in range(max(1, len(values) - 3), len(values))]
+        diffs = [measure(values[i][k], values[i - 1][k]) for i in range(max(1, len(values) - 3), len(values))]
         d1 = diffs[-1]
         p = nominal_order
-        if len(diffs) >= 2 and diffs[-2] > 0 and d1 > 0:
-            p = math.log(diffs[-2] / d1) / math.log(ratio)
-            asymptotic &= 0.5 <= p <= nominal_order + 2.0 and all(a > b for a, b in zip(diffs, diffs[1:]))
+        if all(d > 0 for d in diffs) and len(diffs) >= 2:
+            ps = [math.log(a / b) / math.log(ratio) for a, b in zip(diffs, diffs[1:])]
+            p = ps[-1]
+            steady = len(ps) >= 2 and abs(ps[-1] - ps[-2]) <= 0.25 * abs(ps[-1] + ps[-2]) / 2
+            asymptotic &= steady and all(1.0 <= q <= nominal_order + 2.5 for q in ps[-2:])
             p = float(np.clip(p, 0.5, 8.0))
         else:
             asymptotic &= d1 == 0.0
@@ -102,10 +112,10 @@ def _static_levels(problem, keys, tol, n0, max_points, log, graded=False):
         values.append(_values(summary, keys))
         levels.append({"n_points": p.size(), "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders, asymptotic = _estimates(values, problem.nominal_order())
+            est, orders, asymptotic = _estimates(values, problem.nominal_order(), measure=problem.difference)
             levels[-1]["estimate"] = max(est.values())
             log(f"  N={p.size():<6d} estimated error {max(est.values()):.2e}")
-            if len(values) >= 3 and asymptotic and max(est.values()) <= tol:
+            if len(values) >= 4 and asymptotic and max(est.values()) <= tol:
                 return p, result, summary, est, orders, levels
         if p.size() * 2 > max_points:
             raise ConvergenceError(f"tolerance {tol:g} not met with up to {max_points} points")
@@ -114,16 +124,22 @@ def _static_levels(problem, keys, tol, n0, max_points, log, graded=False):
 
 def _time_converged(problem, keys, tol, log):
     """Halve dt at fixed N until the time error estimate (order 2) is below tol."""
-    values, dt = [], problem.t_end / 100.0
+    values, dt, history = [], problem.t_end / 100.0, []
     while True:
         p = problem.with_step(dt, records=50)
         result = p.solve()
         summary = p.summary(result)
         values.append(_values(summary, keys))
         if len(values) >= 2:
-            est = _estimates(values[-2:], 2.0)[0]
-            if max(est.values()) <= tol:
-                return p, result, summary, max(est.values())
+            est = max(_estimates(values[-2:], 2.0, measure=problem.difference)[0].values())
+            history.append(est)
+            if est <= tol:
+                return p, result, summary, est
+            if len(history) >= 4 and not history[-1] < 0.5 * history[-4]:
+                shown = ", ".join(f"{e:.2g}" for e in history[-4:])
+                raise ConvergenceError(f"the time error does not shrink as dt is halved at N = {p.size()} "
+                                       f"(estimates {shown} down to dt = {dt:g}): the motion is not smooth at this "
+                                       "resolution (an instability, e.g. compressed elements buckling?)")
         dt /= 2.0
         if dt < problem.t_end * 1e-6:
             raise ConvergenceError(f"time error above {tol:g} even at dt = {dt:g}")
@@ -139,11 +155,11 @@ def _dynamic_levels(problem, keys, tol, n0, max_points, log):
         levels.append({"n_points": n, "dt": p.time_step(), "time_estimate": time_est,
                        "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders, asymptotic = _estimates(values, problem.nominal_order())
+            est, orders, asymptotic = _estimates(values, problem.nominal_order(), measure=problem.difference)
             total = {k: v + time_est for k, v in est.items()}
             levels[-1]["estimate"] = max(total.values())
             log(f"  N={n:<5d} dt={p.time_step():.3g}  estimated error {max(total.values()):.2e}")
-            if len(values) >= 3 and asymptotic and max(total.values()) <= tol:
+            if len(values) >= 4 and asymptotic and max(total.values()) <= tol:
                 return p, result, summary, total, orders, levels
         if n * 2 > max_points:
             raise ConvergenceError(f"tolerance {tol:g} not met with up to {max_points} points")
@@ -189,7 +205,7 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
             if dynamic:
                 q = q.with_step(q.t_end / 200.0, records=50)
             vals = [_values(q.refined(n).summary(q.refined(n).solve()), keys) for n in (2 * n0, 4 * n0)]
-            scores[a] = max(_relative(vals[1][k], vals[0][k]) for k in keys)
+            scores[a] = max(problem.difference(vals[1][k], vals[0][k]) for k in keys)
         best = min(scores, key=scores.get)
         log(f"  {problem.knob} candidates {scores} -> {problem.knob} = {best:g}")
         problem = problem.with_knob(best)
