@@ -304,6 +304,14 @@ class CosseratString(ElementGroup):
             return None
         return StringData(self._c0, self._c1, self._inv_D, self.P, int(law[0]), bool(law[1]))
 
+    def force_roundoff(self, x):
+        """``eps P (a |g*'(a)| + |g*(a)|)``: the stretch ``a = |d|/D`` carries a relative round-off
+        ``eps``, which ``P g*`` multiplies; for a stiff cable (``P`` far above its tension) this
+        floor is far above ``eps T``."""
+        a = self.stretch(x)
+        g, dg = self.material.response(a)
+        return float(np.finfo(float).eps * np.max(self.P * (a * np.abs(dg) + np.abs(g))))
+
     def reversed_element(self, x0, x1):
         """A director that turned against itself within the step (``d0 . d1 <= 0``) on a straight
         path that comes within 1 % of the natural length ``D`` of zero: the element went through

@@ -76,6 +76,10 @@ def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
     return {"H": H, "V": V, "sag": sag, "x": x, "z": z, "T": T}
 
 
+#: ``P / (w L)`` above which the default start is a continuation in stiffness.
+STIFF = 1e3
+
+
 @attrs.frozen
 class Catenary(StringProblem, Refinable, Studyable):
     """String hanging between supports at equal height under gravity (Irvine's elastic catenary)."""
@@ -112,9 +116,11 @@ class Catenary(StringProblem, Refinable, Studyable):
 
     def tensioned_guess(self) -> np.ndarray:
         """A parabola through the supports slightly longer than the string (so every element
-        starts in tension), its nodes equally spaced in arc length."""
+        starts in tension), its nodes equally spaced in arc length. The stretch is about the
+        weight's over the stiffness, ``w L / P``, at most 0.1 %: a stiff cable started at 0.1 %
+        would carry a thousand times its equilibrium tension."""
         X = self._straight()
-        target = self.length * 1.001
+        target = self.length * (1.0 + min(1e-3, 0.5 * self.weight * self.length / self.P))
         if target <= self.span:
             return X
         t = np.linspace(0.0, 1.0, 4001)
@@ -158,6 +164,11 @@ class Catenary(StringProblem, Refinable, Studyable):
         guess = StaticSolver(model.with_state(x0=self.tensioned_guess()), strategy="tensioned-guess")
         if strategy == "tensioned-guess":
             return guess.solve(callbacks)
+        if self.P > STIFF * self.weight * self.length:  # auto, a stiff cable: continuation in P
+            try:
+                return self._stiffening(model, callbacks)
+            except SolverError:
+                pass
         try:  # auto: the tensioned guess, and dynamic relaxation if that fails or is flagged
             result = guess.solve(callbacks)
             if not result.flags:
@@ -165,6 +176,29 @@ class Catenary(StringProblem, Refinable, Studyable):
         except SolverError:
             pass
         return self._relax(model, callbacks)
+
+    def _stiffening(self, model, callbacks=()):
+        """Continuation in stiffness for a nearly inextensible cable: solved first at
+        ``P = STIFF w L`` from the tensioned guess, then with ``P`` raised tenfold at a time,
+        each solve started from the last shape. Newton at the full stiffness from a guess
+        fails: a lateral error of the shape changes the length at second order, which the
+        axial stiffness turns into forces that dwarf the weight."""
+        levels = [STIFF * self.weight * self.length]
+        while levels[-1] * 10.0 < self.P:
+            levels.append(levels[-1] * 10.0)
+        x, counters, wall = self.with_settings(P=levels[0]).tensioned_guess(), None, 0.0
+        stages = levels + [self.P]
+        for P in stages:
+            last = P == self.P
+            stage = model if last else self.with_settings(P=P).build()
+            res = StaticSolver(stage.with_state(x0=x), strategy="stiffness continuation").solve(
+                callbacks if last else ())
+            x, wall = res.x, wall + res.wall_time_s
+            counters = res.counters if counters is None else counters + res.counters
+        if res.flags:
+            raise ConvergenceError("stiffness continuation ended on a flagged state: " + "; ".join(res.flags))
+        return attrs.evolve(res, counters=counters, wall_time_s=wall,
+                            strategy=f"stiffness continuation ({len(stages)} stiffnesses)")
 
     def summary(self, result) -> dict:
         x, cf = result.x, result.contact_forces[0]

@@ -75,3 +75,19 @@ def test_json_contract(capsys):
     captured = capsys.readouterr()
     assert code == 0 and json.loads(captured.out)["solver"]["flags"] and "warning" in captured.err
     assert main(["run", "catenary", "--set", "strategy=guess"]) == 2
+
+
+@pytest.mark.parametrize("stiffness", [1e4, 1e6, 1e8])
+def test_near_inextensible_cables_solve_from_the_default_start(stiffness):
+    """Steel wire and chain have EA/(w L) from 1e4 to 1e8: each converges from the default start
+    to the elastic catenary within the discretisation error of a soft one at the same N."""
+    soft = Catenary(n_points=20)
+    p = Catenary(n_points=20, P=stiffness * soft.weight * soft.length)
+    res = p.solve()
+    assert not res.flags and "stiffness" in res.strategy
+    err = p.errors(p.summary(res), p.exact())
+    ref = soft.errors(soft.summary(soft.solve()), soft.exact())
+    for key in ("sag", "horizontal_tension", "support_tension"):
+        assert err[key] < 2.0 * ref[key] + 1e-6, key
+    # the residual reached its round-off floor, set by P eps, not by the tension alone
+    assert res.newton_results[-1].converged

@@ -231,6 +231,10 @@ class Assembler:
             return f
         return f, max(float(np.abs(p).max(initial=0.0)) for p in parts)
 
+    def force_roundoff(self, x) -> float:
+        """The largest round-off of an element force at ``x`` (:meth:`ElementGroup.force_roundoff`)."""
+        return max((g.force_roundoff(x) for g in self.model.groups), default=0.0)
+
     def _compiled_forces(self):
         """The compiled-force records of the groups with internal force, or None unless all have one."""
         if "compiled_forces" not in self._work:

@@ -152,6 +152,13 @@ class ElementGroup:
         """
         return None
 
+    def force_roundoff(self, x: np.ndarray) -> float:
+        """The absolute round-off of this group's element forces at ``x``: the floor below
+        which a residual built from them cannot be driven (default: ``eps max |f_e|``)."""
+        if not self.has_internal_force:
+            return 0.0
+        return float(np.finfo(float).eps * np.abs(self.internal_force(x)).max(initial=0.0))
+
     def reversed_element(self, x0: np.ndarray, x1: np.ndarray) -> int:
         """The first element whose configuration reversed between two successive states of a
         run, so that the motion between them passed outside the element's domain (a string's

@@ -101,7 +101,7 @@ class StaticSolver(Solver):
             def scale(q, base=base, cache=cache):  # grows with the element forces met on the way
                 return max(base, cache["scale"])
 
-            res = newton(fun, jac, self._predict(target), self.newton_options, scale=scale)
+            res = newton(fun, jac, self._predict(target), self._options(), scale=scale)
             self.counters.absorb(res)
             # keep the record, not the solution vector nor the factorisation (large models)
             self._newton_results.append(attrs.evolve(res, x=None, factorization=None))
@@ -120,6 +120,15 @@ class StaticSolver(Solver):
                     f"static solve stalled at load factor {self.load_factor:.6g} "
                     f"(increment below {self.min_increment:g}; last Newton: {res.message})",
                     load_factor=self.load_factor)
+
+    def _options(self):
+        """Newton's options with ``atol`` at least the residual's round-off floor: a few times
+        the largest element force round-off at the current state (a node sums two elements,
+        and each has ``dim`` components); without it a stiff cable's residual stalls above
+        a tolerance set by its tension alone."""
+        floor = 8.0 * self.asm.force_roundoff(self.x)
+        opts = self.newton_options
+        return opts if opts.atol >= floor else attrs.evolve(opts, atol=floor)
 
     def _predict(self, target):
         """Secant predictor along the load path (the current state on the first step)."""
