@@ -150,3 +150,17 @@ def test_json_answer_is_printed_even_when_its_file_cannot_be_written(monkeypatch
     captured = capsys.readouterr()
     assert json.loads(captured.out)["result"]["sag"] > 0
     assert "catenary.json" in one_line(captured.err) and not list(out.iterdir())
+
+
+@pytest.mark.parametrize("supports, needle", [([], "no supports"), ([0], "mechanism")])
+def test_a_mechanism_is_named_instead_of_a_failed_line_search(supports, needle):
+    from cosserat_strings.elements import CosseratString
+    from cosserat_strings.framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
+    from cosserat_strings.framework.core.errors import ConvergenceError
+
+    X = np.zeros((11, 2))
+    X[:, 0] = np.linspace(0.0, 1.0, 11)
+    rope = CosseratString(chain_connectivity(11), P=100.0, rho0=1.0, material="linear")
+    model = Model(X, [rope], constraints=[Fixed(supports)] if supports else [], loads=[Gravity([0.0, -9.81])])
+    with pytest.raises(ConvergenceError, match=needle):
+        StaticSolver(model).solve()

@@ -118,8 +118,24 @@ class StaticSolver(Solver):
             if self._increment < self.min_increment:
                 raise ConvergenceError(
                     f"static solve stalled at load factor {self.load_factor:.6g} "
-                    f"(increment below {self.min_increment:g}; last Newton: {res.message})",
+                    f"(increment below {self.min_increment:g}; last Newton: {res.message})" + self._mechanism(),
                     load_factor=self.load_factor)
+
+    def _mechanism(self) -> str:
+        """Why a static solve cannot succeed, where the model says so: motion nothing resists."""
+        m = self.model
+        if not m.constraints:
+            return (": the model has no supports, so it is free to move as a rigid body and a static "
+                    "equilibrium under load does not exist (hold some nodes with Fixed, or integrate in time)")
+        regularised = sum(r.n_regularized for r in self._newton_results)
+        if regularised:
+            slack = [msg for g in m.groups for msg in g.check(self.x)] if self.x is not None else []
+            return (f": the tangent was singular ({regularised} times regularised), a mechanism: motion that "
+                    "nothing resists at the start, such as string elements without tension, which carry no load "
+                    "across themselves (a rope laid straight under a transverse load). Start from a tensioned "
+                    "shape (x0), or reach the equilibrium by dynamic relaxation"
+                    + (f"; {slack[0]}" if slack else ""))
+        return ""
 
     def _options(self):
         """Newton's options with ``atol`` at least the residual's round-off floor: a few times
