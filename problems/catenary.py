@@ -158,7 +158,7 @@ class Catenary(StringProblem, Refinable, Studyable):
         model = self.build() if model is None else model
         strategy = self.strategy
         if strategy in ("newton", "load-stepping"):
-            return StaticSolver(model, load_steps=1 if strategy == "newton" else 20).solve(callbacks)
+            return StaticSolver(model, load_steps=1 if strategy == "newton" else 20, strategy=strategy).solve(callbacks)
         if strategy == "dynamic-relaxation":
             return self._relax(model, callbacks)
         guess = StaticSolver(model.with_state(x0=self.tensioned_guess()), strategy="tensioned-guess")

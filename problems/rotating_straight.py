@@ -185,7 +185,7 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
         # Stepping in omega^2 keeps the first step below the first axial resonance of the
         # unstretched string ((pi/2)^2 in gamma^2), past which Newton may find a folded branch.
         steps = self.load_steps or max(1, math.ceil(self.gamma**2 / 2.0))
-        solver = StaticSolver(model, load_steps=steps, newton=NewtonOptions(rtol=1e-12))
+        solver = StaticSolver(model, load_steps=steps, newton=NewtonOptions(rtol=1e-12), strategy="load-stepping")
         result = solver.solve(callbacks)
         d = np.diff(result.x, axis=0)
         if np.any(d[:, 0] <= 0):

@@ -73,7 +73,7 @@ def test_json_contract(capsys):
     assert rec["solver"]["strategy"] == "tensioned-guess" and rec["solver"]["flags"] == []
     code = main(["run", "catenary", "--set", "strategy=newton", "--json"])
     captured = capsys.readouterr()
-    assert code == 0 and json.loads(captured.out)["solver"]["flags"] and "warning" in captured.err
+    assert code == 4 and json.loads(captured.out)["solver"]["flags"] and "warning" in captured.err
     assert main(["run", "catenary", "--set", "strategy=guess"]) == 2
 
 

@@ -163,4 +163,54 @@ def test_a_mechanism_is_named_instead_of_a_failed_line_search(supports, needle):
     rope = CosseratString(chain_connectivity(11), P=100.0, rho0=1.0, material="linear")
     model = Model(X, [rope], constraints=[Fixed(supports)] if supports else [], loads=[Gravity([0.0, -9.81])])
     with pytest.raises(ConvergenceError, match=needle):
-        StaticSolver(model).solve()
+        StaticSolver(model, strategy="newton").solve()
+    if not supports:  # no static answer at all: relaxation cannot find one either, and says why
+        with pytest.raises(ConvergenceError, match="no supports"):
+            StaticSolver(model).solve()
+        return
+    hung = StaticSolver(model).solve()  # the default strategy relaxes it: it hangs straight down
+    assert "kinetic relaxation" in hung.strategy and not hung.flags
+    np.testing.assert_allclose(hung.x[:, 0], 0.0, atol=1e-8)
+    # each element carries the weight below it: a_I = 1 + w (L - s_I) / P, s_I at its upper end
+    w, D = 9.81, 0.1
+    stretch = 1.0 + w * D * (np.arange(10, 0, -1) - 0.5) / 100.0  # mid-element weight share, linear law
+    np.testing.assert_allclose(-np.diff(hung.x[:, 1]) / D, stretch, rtol=1e-3)
+
+
+def test_a_slack_rope_between_unequal_supports_solves_from_the_straight_chord():
+    """StaticSolver's default: Newton from the chord finds the compressed 'inverted arch'
+    (flagged), so kinetic relaxation takes over and finds the hanging rope. Checked against
+    Newton from a tensioned start, a second route to the same equilibrium."""
+    from cosserat_strings.elements import CosseratString
+    from cosserat_strings.framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
+
+    n, length = 20, 1.5
+    ends = np.array([[0.0, 0.0], [1.0, 0.4]])
+    X = ends[0] + np.linspace(0.0, 1.0, n + 1)[:, None] * (ends[1] - ends[0])
+    rope = CosseratString(chain_connectivity(n + 1), P=500.0, rho0=1.0, material="linear", D=length / n)
+    model = Model(X, [rope], constraints=[Fixed([0, -1])], loads=[Gravity([0.0, -9.81])])
+    explicit = StaticSolver(model, strategy="newton").solve()
+    assert explicit.flags and "compression" in explicit.flags[0]  # returned, flagged, when asked for
+    auto = StaticSolver(model).solve()
+    assert not auto.flags and "kinetic relaxation" in auto.strategy
+    # a tensioned start: a parabola through the supports, a little longer than the rope
+    s = np.linspace(0.0, 1.0, n + 1)
+    sag = brentq_sag(ends, length * 1.001)
+    start = X + np.outer(-4.0 * sag * s * (1.0 - s), [0.0, 1.0])
+    second = StaticSolver(model.with_state(x0=start), strategy="newton").solve()
+    assert not second.flags
+    np.testing.assert_allclose(auto.x, second.x, atol=1e-9)
+    assert auto.x[:, 1].min() < -0.25  # it hangs well below the lower support
+
+
+def brentq_sag(ends, target):
+    """The sag of the parabola over the chord of ``ends`` whose length is ``target``."""
+    from scipy.optimize import brentq
+
+    t = np.linspace(0.0, 1.0, 4001)
+
+    def length(f):
+        pts = ends[0] + np.outer(t, ends[1] - ends[0]) + np.outer(-4.0 * f * t * (1.0 - t), [0.0, 1.0])
+        return np.hypot(*np.diff(pts, axis=0).T).sum() - target
+
+    return brentq(length, 0.0, 10.0)

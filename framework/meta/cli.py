@@ -245,7 +245,9 @@ def cmd_run(args):
     if not (args.json or args.quiet):
         for path in written:
             print(f"  wrote {path}")
-    return 0
+    # a converged state with warnings (compressed elements, an unstable equilibrium) is no
+    # plain success: the default strategies take the robust path instead of returning one
+    return 4 if record["solver"].get("flags") else 0
 
 
 def cmd_paper(args):

@@ -43,3 +43,45 @@ def dynamic_relaxation(model, *, dt: float, damping: float, t_max: float, rest: 
     result = polish.solve(callbacks)
     return attrs.evolve(result, counters=solver.counters + result.counters,
                         wall_time_s=time.perf_counter() - start, model=model)
+
+
+def kinetic_relaxation(model, *, max_steps: int = 200_000, rtol: float = 1e-4,
+                       newton: NewtonOptions | None = None, callbacks=()):
+    """Dynamic relaxation with kinetic damping (Barnes), which needs no parameters: undamped
+    central-difference steps at 0.9 of the critical step, every velocity set to zero at each
+    peak of the kinetic energy, until the out-of-balance force is below ``rtol`` of the
+    largest force; then a Newton polish. It finds the equilibrium a string falls into from
+    any start (slack, compressed, inside out), where Newton has no definite tangent.
+
+    Returns the polished :class:`StaticResult` (``strategy = "kinetic-relaxation"``).
+    """
+    import numpy as np
+
+    from .critical_step import critical_time_step
+    from .newmark import CentralDifference
+
+    start = time.perf_counter()
+    dt = 0.9 * critical_time_step(model)
+    solver = CentralDifference(model, dt=dt, t_end=max_steps * dt, energy_growth=None, record_every=10**9)
+    solver.start()
+    asm, free = solver.asm, model.free
+    last_ke, settled = 0.0, False
+    while not solver.done:
+        solver.step()
+        ke = asm.kinetic_energy(solver.v)
+        if ke < last_ke:  # a peak of the kinetic energy: start again from rest here
+            solver.v = np.zeros_like(solver.v)
+            f_int, f_ext = asm.internal_force(solver.x), asm.external_force(solver.x, solver.t)
+            scale = max(float(np.abs(f_int[free]).max(initial=0.0)), float(np.abs(f_ext[free]).max(initial=0.0)), 1e-300)
+            if float(np.abs((f_int - f_ext)[free]).max(initial=0.0)) <= rtol * scale:
+                settled = True
+                break
+            ke = 0.0
+        last_ke = ke
+    if not settled:
+        raise ConvergenceError(f"kinetic relaxation did not settle in {max_steps} steps (dt {dt:.3g})",
+                               time=solver.t, step=solver.step_index)
+    polish = StaticSolver(model.with_state(x0=solver.x), load_steps=1, newton=newton, strategy="kinetic-relaxation")
+    result = polish.solve(callbacks)
+    return attrs.evolve(result, counters=solver.counters + result.counters,
+                        wall_time_s=time.perf_counter() - start, model=model)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from ..core.errors import ConvergenceError
+from ..core.errors import ConvergenceError, SolverError
 from ..core.linalg import positive_semidefinite
 from ..core.validation import integer, real
 from ..services.results import State, StaticResult
@@ -27,8 +27,12 @@ class StaticSolver(Solver):
     t : float
         Time at which constraints are evaluated.
     strategy : str
-        How the start was chosen, for the record (``"newton"``, ``"tensioned-guess"``, ...);
-        default ``"newton"`` for one load step, ``"load-stepping"`` otherwise.
+        ``"auto"`` (the default): Newton with load stepping from the model's start, and where
+        that fails or ends on a flagged state (compressed string elements, an indefinite
+        tangent) kinetic dynamic relaxation from the same start, polished by Newton
+        (:func:`~cosserat_strings.framework.solvers.relaxation.kinetic_relaxation`). Any other
+        value is Newton alone, and names how the start was chosen, for the record
+        (``"newton"``, ``"tensioned-guess"``, ...).
     storage : {"dense", "banded", "sparse"}, optional
         Matrix storage; chosen from the sparsity pattern by default.
 
@@ -47,7 +51,7 @@ class StaticSolver(Solver):
         self.min_increment = real("min_increment", min_increment, low=0.0, low_open=True)
         self.t = real("t", t)
         self.load_factor = 0.0
-        self.strategy = strategy or ("newton" if load_steps == 1 else "load-stepping")
+        self.strategy = strategy or "auto"
         self._newton_results = []
         self._factors = []
 
@@ -120,6 +124,29 @@ class StaticSolver(Solver):
                     f"static solve stalled at load factor {self.load_factor:.6g} "
                     f"(increment below {self.min_increment:g}; last Newton: {res.message})" + self._mechanism(),
                     load_factor=self.load_factor)
+
+    def solve(self, callbacks=()):
+        """Solve (see ``strategy``): with ``"auto"``, a failed or flagged Newton solve is taken
+        over by kinetic relaxation; the result's ``strategy`` says which path gave it."""
+        if self.strategy != "auto":
+            return super().solve(callbacks)
+        try:
+            result = super().solve(callbacks)
+            if not result.flags:
+                return attrs.evolve(result, strategy="auto: newton")
+            why, short = "; ".join(result.flags), "Newton alone ended on a flagged state"
+        except ConvergenceError as exc:
+            if not self.model.constraints:  # nothing to come to rest against
+                raise
+            why, short = str(exc), "Newton alone failed"
+        from .relaxation import kinetic_relaxation
+
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                result = kinetic_relaxation(self.model, newton=self.newton_options, callbacks=callbacks)
+        except SolverError as exc:
+            raise ConvergenceError(f"Newton from the start: {why}; then kinetic relaxation: {exc}") from None
+        return attrs.evolve(result, strategy=f"auto: kinetic relaxation ({short})")
 
     def _mechanism(self) -> str:
         """Why a static solve cannot succeed, where the model says so: motion nothing resists."""
