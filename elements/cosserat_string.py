@@ -304,6 +304,13 @@ class CosseratString(ElementGroup):
             return None
         return StringData(self._c0, self._c1, self._inv_D, self.P, int(law[0]), bool(law[1]))
 
+    def stiffness_scale(self):
+        return float(np.max(self.P))
+
+    def with_stiffness(self, factor):
+        return CosseratString(self.conn, P=self.P * factor, rho0=self.rho0, material=self.material,
+                              alpha=self.alpha, D=self.D if self._D_given is None else self._D_given)
+
     def force_roundoff(self, x):
         """``eps P (a |g*'(a)| + |g*(a)|)``: the stretch ``a = |d|/D`` carries a relative round-off
         ``eps``, which ``P g*`` multiplies; for a stiff cable (``P`` far above its tension) this

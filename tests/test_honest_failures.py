@@ -214,3 +214,39 @@ def brentq_sag(ends, target):
         return np.hypot(*np.diff(pts, axis=0).T).sum() - target
 
     return brentq(length, 0.0, 10.0)
+
+
+def elastic_catenary(ends, length, w, P, s):
+    """Positions at unstretched arc lengths ``s`` of the elastic (linear law) catenary hanging
+    between ``ends``, by shooting on ``d(T t)/ds = w e_z``, ``dx/ds = (1 + T/P) t``: an
+    independent reference (scipy only)."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import fsolve
+
+    def shape(H, V0, at):
+        def rhs(si, y):
+            v = V0 + w * si
+            T = np.hypot(H, v)
+            return [(1.0 + T / P) * H / T, (1.0 + T / P) * v / T]
+        return solve_ivp(rhs, (0.0, length), ends[0], t_eval=at, rtol=1e-12, atol=1e-14).y.T
+
+    H, V0 = fsolve(lambda p: shape(p[0], p[1], [length])[-1] - ends[1], [w * length, -0.5 * w * length], xtol=1e-13)
+    return shape(H, V0, s)
+
+
+@pytest.mark.parametrize("stiffness", [1e3, 1e6, 1e8])
+def test_a_cable_between_unequal_supports_hangs_from_the_default_start(stiffness):
+    """Any EA/(w L) up to 1e8, from the straight chord, to the elastic catenary within the
+    discretisation error."""
+    from cosserat_strings.elements import CosseratString
+    from cosserat_strings.framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
+
+    n, length, w = 20, 1.5, 9.81
+    ends = np.array([[0.0, 0.0], [1.0, 0.4]])
+    X = ends[0] + np.linspace(0.0, 1.0, n + 1)[:, None] * (ends[1] - ends[0])
+    P = stiffness * w * length
+    rope = CosseratString(chain_connectivity(n + 1), P=P, rho0=1.0, material="linear", D=length / n)
+    res = StaticSolver(Model(X, [rope], constraints=[Fixed([0, -1])], loads=[Gravity([0.0, -w])])).solve()
+    assert not res.flags and res.strategy.startswith("auto")
+    ref = elastic_catenary(ends, length, w, P, np.linspace(0.0, length, n + 1))
+    assert np.abs(res.x - ref).max() < 3e-3  # second order in 1/N: about 1e-3 at N = 20

@@ -152,6 +152,16 @@ class ElementGroup:
         """
         return None
 
+    def stiffness_scale(self) -> float | None:
+        """A force that measures this group's stiffness (a string's ``P``), or None: a static
+        solve of a model far stiffer than its loads starts softened (see :meth:`with_stiffness`)."""
+        return None
+
+    def with_stiffness(self, factor: float):
+        """A copy with the stiffness scaled by ``factor`` (same nodes, masses and reference
+        lengths), or None where the group offers none."""
+        return None
+
     def force_roundoff(self, x: np.ndarray) -> float:
         """The absolute round-off of this group's element forces at ``x``: the floor below
         which a residual built from them cannot be driven (default: ``eps max |f_e|``)."""

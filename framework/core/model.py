@@ -93,6 +93,15 @@ class Model:
             self._assemblers.setdefault(asm.storage, asm)
         return self._assemblers[storage]
 
+    def with_stiffness(self, factor: float):
+        """The model with every group's stiffness scaled by ``factor`` (a new model with its own
+        assembler), or None unless every group with internal force can be scaled."""
+        groups = [g.with_stiffness(factor) if g.has_internal_force else g for g in self.groups]
+        if any(g is None for g in groups):
+            return None
+        return Model(self.X, groups, constraints=self.constraints, loads=self.loads, x0=self.x0, v0=self.v0,
+                     xi=self.xi)
+
     def with_state(self, x0=None, v0=None) -> "Model":
         """The same model (groups, constraints, loads and assembled system shared) started
         from other initial positions and velocities."""

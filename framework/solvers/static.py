@@ -139,14 +139,42 @@ class StaticSolver(Solver):
             if not self.model.constraints:  # nothing to come to rest against
                 raise
             why, short = str(exc), "Newton alone failed"
-        from .relaxation import kinetic_relaxation
-
         try:
             with np.errstate(over="ignore", invalid="ignore"):
-                result = kinetic_relaxation(self.model, newton=self.newton_options, callbacks=callbacks)
+                result, how = self._relaxed(callbacks)
         except SolverError as exc:
             raise ConvergenceError(f"Newton from the start: {why}; then kinetic relaxation: {exc}") from None
-        return attrs.evolve(result, strategy=f"auto: kinetic relaxation ({short})")
+        return attrs.evolve(result, strategy=f"auto: {how} ({short})")
+
+    #: A model stiffer than ``STIFF`` times its load is relaxed softened, then stiffened.
+    STIFF = 1e3
+
+    def _relaxed(self, callbacks):
+        """Kinetic relaxation from the model's start; for a model far stiffer than its loads
+        (a steel cable: ``P`` up to 1e8 times its weight), relaxation of the model softened to
+        ``STIFF`` times the load, then Newton with the stiffness raised tenfold at a time. The
+        relaxation's step count grows as the square root of the stiffness over the load."""
+        from .relaxation import kinetic_relaxation
+
+        m = self.model
+        scales = [g.stiffness_scale() for g in m.groups if g.has_internal_force]
+        load = float(np.abs(self.asm.external_force(m.x0, self.t)[m.free]).sum())
+        stiffness = max((sc for sc in scales if sc is not None), default=None)
+        factor = self.STIFF * load / stiffness if stiffness and load > 0 else 1.0
+        soft = m.with_stiffness(factor) if factor < 1.0 else None
+        if soft is None:
+            return kinetic_relaxation(m, newton=self.newton_options, callbacks=callbacks), "kinetic relaxation"
+        result = kinetic_relaxation(soft, newton=self.newton_options)
+        counters, wall, stages = result.counters, result.wall_time_s, 1
+        while True:
+            factor = min(1.0, 10.0 * factor)
+            stage = m if factor == 1.0 else m.with_stiffness(factor)
+            result = StaticSolver(stage.with_state(x0=result.x), newton=self.newton_options,
+                                  strategy="stiffness continuation").solve(callbacks if factor == 1.0 else ())
+            counters, wall, stages = counters + result.counters, wall + result.wall_time_s, stages + 1
+            if factor == 1.0:
+                return (attrs.evolve(result, counters=counters, wall_time_s=wall, model=m),
+                        f"kinetic relaxation softened, then {stages - 1} stiffnesses")
 
     def _mechanism(self) -> str:
         """Why a static solve cannot succeed, where the model says so: motion nothing resists."""
