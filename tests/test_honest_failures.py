@@ -250,3 +250,8 @@ def test_a_cable_between_unequal_supports_hangs_from_the_default_start(stiffness
     assert not res.flags and res.strategy.startswith("auto")
     ref = elastic_catenary(ends, length, w, P, np.linspace(0.0, length, n + 1))
     assert np.abs(res.x - ref).max() < 3e-3  # second order in 1/N: about 1e-3 at N = 20
+
+
+def test_graded_meshes_are_refused_where_no_indicator_exists(capsys):
+    assert main(["run", "rotating-circle", "--set", "tol=1e-3", "--set", "graded=True"]) == 2
+    assert "Graded" in one_line(capsys.readouterr().err)
