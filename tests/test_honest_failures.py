@@ -255,3 +255,17 @@ def test_a_cable_between_unequal_supports_hangs_from_the_default_start(stiffness
 def test_graded_meshes_are_refused_where_no_indicator_exists(capsys):
     assert main(["run", "rotating-circle", "--set", "tol=1e-3", "--set", "graded=True"]) == 2
     assert "Graded" in one_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("make", [lambda F, P: F([11]), lambda F, P: F([-12]),
+                                  lambda F, P: P([16], lambda t: np.zeros((1, 2)))])
+def test_constraints_on_nodes_out_of_range_are_bad_input(make):
+    from cosserat_strings.elements import CosseratString
+    from cosserat_strings.framework import Fixed, Model, Prescribed, chain_connectivity
+    from cosserat_strings.framework.core.errors import InputError
+
+    X = np.zeros((11, 2))
+    X[:, 0] = np.linspace(0.0, 1.0, 11)
+    rope = CosseratString(chain_connectivity(11), P=1.0, rho0=1.0, material="linear")
+    with pytest.raises(InputError, match="node numbers"):
+        Model(X, [rope], constraints=[make(Fixed, Prescribed)])
