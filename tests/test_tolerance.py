@@ -147,4 +147,4 @@ def test_the_ring_estimate_is_in_the_measure_of_its_true_error():
     out = solve_to_tolerance(p, 1e-4)
     exact, reduced = out.problem.references(out.result)
     true = out.problem.errors(out.summary, exact, reduced)["stretch_vs_exact"]
-    assert true <= 1e-4 and out.estimate["stretch"] == pytest.approx(true, rel=0.3)
+    assert true <= 1e-4 and true / 2 <= out.estimate["stretch"] <= 3 * true

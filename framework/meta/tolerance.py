@@ -5,8 +5,7 @@ Richardson extrapolation between successive refinements, with the order observed
 the last levels; an answer is accepted only once three successive differences shrink
 steadily at one plausible order, so neither a chance agreement of two coarse levels nor a
 sign change of the error between them can pass for convergence.
-Static problems double N; dynamic problems first halve dt until the time error is below
-a quarter of the tolerance, then double N. Where the problem leaves its accuracy knob
+Static problems double N; dynamic problems double N and halve dt together. Where the problem leaves its accuracy knob
 open (director inertia ``alpha`` for strings), the values it lists are compared on the
 first levels and the one with the smallest estimated error is kept.
 
@@ -24,6 +23,7 @@ import numpy as np
 
 from ..core.errors import ConvergenceError, InputError
 from ..core.validation import positive
+from ..solvers import integrator_class
 from .problem import Dynamic, Graded, Refinable, require
 
 
@@ -50,7 +50,7 @@ def _relative(a, b):
     return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
 
 
-def _estimates(values, nominal_order, ratio=2.0, measure=_relative):
+def _estimates(values, nominal_order, ratio=2.0, measure=_relative, mixed=False):
     """Richardson estimate of the last level's error per key, the order used, and whether the
     sequence looks asymptotic.
 
@@ -60,7 +60,8 @@ def _estimates(values, nominal_order, ratio=2.0, measure=_relative):
     mislead: a sign change of the error between coarse levels shows a chance "order" of 4
     for a second-order method from three levels, and is then refuted by the fourth. The
     estimate is the last difference over ``ratio^p - 1`` with ``p`` the last observed order
-    (differences in the problem's own error measure, ``measure(a, b)``)."""
+    (for ``mixed`` sequences at most the nominal one), the differences in the problem's own
+    error measure ``measure(a, b)``."""
     est, orders, asymptotic = {}, {}, True
     for k in values[-1]:
         shapes = {np.shape(v[k]) for v in values}
@@ -78,7 +79,10 @@ def _estimates(values, nominal_order, ratio=2.0, measure=_relative):
             p = float(np.clip(p, 0.5, 8.0))
         else:
             asymptotic &= d1 == 0.0
-        est[k] = d1 / (ratio**p - 1.0)
+        # Richardson at the observed order; for ``mixed`` sequences (space and time refined
+        # together, two error terms of different orders) never above the nominal one, since
+        # the faster term makes the observed order overstate how fast the rest will go
+        est[k] = d1 / (ratio ** (min(p, nominal_order) if mixed else p) - 1.0)
         orders[k] = p
     return est, orders, asymptotic
 
@@ -122,48 +126,51 @@ def _static_levels(problem, keys, tol, n0, max_points, log, graded=False):
         p = problem.refined(p.size() * 2)
 
 
-def _time_converged(problem, keys, tol, log):
-    """Halve dt at fixed N until the time error estimate (order 2) is below tol."""
-    values, dt, history = [], problem.t_end / 100.0, []
-    while True:
-        p = problem.with_step(dt, records=50)
-        result = p.solve()
-        summary = p.summary(result)
-        values.append(_values(summary, keys))
-        if len(values) >= 2:
-            est = max(_estimates(values[-2:], 2.0, measure=problem.difference)[0].values())
-            history.append(est)
-            if est <= tol:
-                return p, result, summary, est
-            if len(history) >= 4 and not history[-1] < 0.5 * history[-4]:
-                shown = ", ".join(f"{e:.2g}" for e in history[-4:])
-                raise ConvergenceError(f"the time error does not shrink as dt is halved at N = {p.size()} "
-                                       f"(estimates {shown} down to dt = {dt:g}): the motion is not smooth at this "
-                                       "resolution (an instability, e.g. compressed elements buckling?)")
-        dt /= 2.0
-        if dt < problem.t_end * 1e-6:
-            raise ConvergenceError(f"time error above {tol:g} even at dt = {dt:g}")
+def _first_step(problem, n0) -> float:
+    """The coarsest level's step: ``t_end / 100``, or the problem's own step if finer, and
+    never above an explicit integrator's stable step at ``n0`` points."""
+    dt = problem.t_end / 100.0
+    if problem.dt:
+        dt = min(dt, problem.dt)
+    first = problem.refined(n0)
+    if integrator_class(first.integrator)[0].explicit:
+        dt = min(dt, first.with_settings(dt=None).time_step())
+    return dt
 
 
 def _dynamic_levels(problem, keys, tol, n0, max_points, log):
+    """Double N and halve dt together until the estimate <= tol.
+
+    Space and time are refined at once, so that each level costs a few times the one
+    before (a level at half the step and twice the points) and the whole sequence about
+    twice the last. The error ``C_s N^-p + C_t dt^q`` then shrinks at the lower of the two
+    orders, which the acceptance rule asks to see steadily; the nominal order is
+    ``min(p, q)``."""
     levels, values = [], []
-    n = n0
+    n, dt = n0, _first_step(problem, n0)
+    nominal = min(problem.nominal_order(), float(integrator_class(problem.integrator)[0].order))
     while True:
         start = time.perf_counter()
-        p, result, summary, time_est = _time_converged(problem.refined(n), keys, tol / 4.0, log)
+        p = problem.refined(n).with_step(dt, records=50)
+        result = p.solve()
+        summary = p.summary(result)
         values.append(_values(summary, keys))
-        levels.append({"n_points": n, "dt": p.time_step(), "time_estimate": time_est,
-                       "wall_time_s": time.perf_counter() - start})
+        levels.append({"n_points": n, "dt": dt, "wall_time_s": time.perf_counter() - start})
         if len(values) >= 2:
-            est, orders, asymptotic = _estimates(values, problem.nominal_order(), measure=problem.difference)
-            total = {k: v + time_est for k, v in est.items()}
-            levels[-1]["estimate"] = max(total.values())
-            log(f"  N={n:<5d} dt={p.time_step():.3g}  estimated error {max(total.values()):.2e}")
-            if len(values) >= 4 and asymptotic and max(total.values()) <= tol:
-                return p, result, summary, total, orders, levels
+            est, orders, asymptotic = _estimates(values, nominal, measure=problem.difference, mixed=True)
+            levels[-1]["estimate"] = max(est.values())
+            log(f"  N={n:<5d} dt={dt:.3g}  estimated error {max(est.values()):.2e}")
+            if len(values) >= 4 and asymptotic and max(est.values()) <= tol:
+                return p, result, summary, est, orders, levels
+            history = [lv["estimate"] for lv in levels[1:]]
+            if len(history) >= 4 and not history[-1] < 0.5 * history[-4]:
+                shown = ", ".join(f"{e:.2g}" for e in history[-4:])
+                raise ConvergenceError(f"the error does not shrink as N doubles and dt halves (estimates {shown} "
+                                       f"up to N = {n}, dt = {dt:g}): the motion is not smooth at this resolution "
+                                       "(an instability, e.g. compressed elements buckling?)")
         if n * 2 > max_points:
             raise ConvergenceError(f"tolerance {tol:g} not met with up to {max_points} points")
-        n *= 2
+        n, dt = 2 * n, 0.5 * dt
 
 
 def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_points=2048, graded=False,

@@ -22,6 +22,7 @@ Cases (medians over repeats; the machine is shared and noisy):
 - ``ring-newton-N100000``: one Newton iteration on a closed 3-D ring against COO + splu.
 - ``ring-reduced-N2048``: the symmetry-reduced ring (``representation="reduced"``) at
   N = 2048, 1001 records, against its three-variable ODE (35a, b) alone.
+- ``ring-tol-1e-4``: ``tol=1e-4`` on the default ring against the level it chooses, alone.
 - ``catenary-N1000``: the catenary problem solved against a minimal banded Newton from a
   tensioned parabola (:func:`.peers.catenary_newton`).
 """
@@ -336,6 +337,22 @@ def reduced_ring_case(repeats, log, n_points=2048):
                  ratio_to_baseline=wall / base)]
 
 
+def tolerance_case(repeats, log, tol=1e-4):
+    """``tol=`` on the default ring (alpha chosen, N doubled and dt halved together) against
+    the level it chooses, solved alone."""
+    from ...framework.meta.tolerance import solve_to_tolerance
+
+    p = RotatingCircle()
+    solve_to_tolerance(p, tol)  # warm-up
+    wall, out = _timed(lambda: solve_to_tolerance(p, tol), repeats)
+    base, _ = _timed(out.problem.solve, repeats)
+    log(f"  ring-tol-{tol:.0e}: {wall * 1e3:.1f} ms to N={out.n_points_used}, dt={out.dt_used:.3g}; that level "
+        f"alone {base * 1e3:.1f} ms; ratio {wall / base:.2f}".replace("e-0", "e-"))
+    return [dict(name=f"ring-tol-{tol:.0e}".replace("e-0", "e-"), n_points=out.n_points_used, dt=out.dt_used,
+                 alpha=out.alpha_used, wall_time_s=wall, us_per_point_per_iteration=None,
+                 baseline="the-chosen-level-alone", baseline_wall_time_s=base, ratio_to_baseline=wall / base)]
+
+
 def catenary_case(repeats, log, n_points=1000):
     """The catenary problem at N = 1000 against a minimal banded Newton from a tensioned parabola."""
     p = Catenary(n_points=n_points, dim=2)
@@ -351,7 +368,7 @@ def catenary_case(repeats, log, n_points=1000):
 
 
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
-         "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "catenary-N1000")
+         "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -390,6 +407,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += ring_newton_case(min(repeats, 3), log)
     if wanted("ring-reduced-N2048"):
         out["cases"] += reduced_ring_case(repeats, log)
+    if wanted("ring-tol-1e-4"):
+        out["cases"] += tolerance_case(min(repeats, 3), log)
     if wanted("catenary-N1000"):
         out["cases"] += catenary_case(repeats, log)
     out["wall_time_s"] = time.perf_counter() - start
