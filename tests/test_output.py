@@ -98,7 +98,7 @@ def test_time_interval_recording(tmp_path):
 def test_killed_run_leaves_a_valid_series(tmp_path):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "cosserat_strings.framework.meta.cli", "run", "rotating-circle", "--vtu", "--out", str(out),
-           "--quiet", "--set", "n_points=64", "--set", "t_end=2.0", "--set", "dt=0.005"]
+           "--quiet", "--set", "n_points=64", "--set", "t_end=2.0", "--set", "dt=0.005", "--vtu-interval", "1e-9"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.time() + 60
     while time.time() < deadline and len(list(out.glob("*.vtu"))) < 20:
@@ -107,7 +107,10 @@ def test_killed_run_leaves_a_valid_series(tmp_path):
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run ended before it could be killed"
     entries = pvd_entries(out / "rotating-circle.pvd")
-    assert len(entries) >= 20
+    written = sorted(p.name for p in out.glob("rotating-circle_*.vtu"))
+    # the collection is rewritten as the series doubles: it lists at least half of what was
+    # written, in order, and every file it lists is whole
+    assert len(entries) >= max(8, len(written) // 2) and [n for _, n in entries] == written[:len(entries)]
     for t, name in entries:
         assert not name.endswith(".tmp")
         mesh = meshio.read(out / name)
@@ -186,3 +189,21 @@ def test_angular_momentum_panel_takes_the_component_that_is_there():
     assert "L_y" in swing.ylabel and "e+300" not in swing.title
     ring = angular_momentum_panel(RotatingCircle(t_end=0.2).solve())
     assert "L_z" in ring.ylabel and float(ring.title.split(": ")[1].split()[0]) < 1e-5  # kept to Newton's tolerance
+
+
+def test_vtu_output_is_linear_in_the_frames_and_defaults_to_about_200(tmp_path):
+    """The collection is rewritten as the series doubles (and at the end), not after every
+    frame; a dynamic run writes about 200 frames by default."""
+    import cosserat_strings.framework.services.output as output
+
+    calls = []
+    real = output.write_pvd
+    output.write_pvd = lambda path, entries: (calls.append(len(entries)), real(path, entries))
+    try:
+        assert main(["run", "rotating-circle", "--set", "t_end=2", "--vtu", "--out", str(tmp_path / "a"),
+                     "--quiet"]) == 0
+    finally:
+        output.write_pvd = real
+    entries = pvd_entries(tmp_path / "a" / "rotating-circle.pvd")
+    assert 190 <= len(entries) <= 210 and entries[-1][0] == pytest.approx(2.0)
+    assert calls[-1] == len(entries) and len(calls) <= 12  # log2(200) rewrites, not 200

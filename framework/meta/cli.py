@@ -181,6 +181,10 @@ def run_to_tolerance(problem, tol, knob_open, graded=False) -> dict:
     return record
 
 
+#: Frames ``--vtu`` writes for a dynamic run by default.
+VTU_FRAMES = 200
+
+
 def cmd_run(args):
     settings = parse_settings(args.set)
     tol = settings.pop("tol", None)
@@ -215,8 +219,13 @@ def cmd_run(args):
         ensure_writable(out)
     dynamic = isinstance(problem, Dynamic)
     if args.vtu:
-        callbacks.append(VTUWriter(out, problem.name, every=problem.record_every if dynamic else 1,
-                                   interval=args.vtu_interval))
+        every = 1
+        if dynamic:  # about VTU_FRAMES frames a run by default, never more often than recorded
+            dt = problem.time_step(model if model is not None else problem.build())
+            steps = math.ceil(problem.t_end / dt - 1e-9)
+            every = problem.record_every if args.vtu_interval else max(problem.record_every,
+                                                                       math.ceil(steps / VTU_FRAMES))
+        callbacks.append(VTUWriter(out, problem.name, every=every, interval=args.vtu_interval))
     if not (args.quiet or args.json) and sys.stdout.isatty():
         callbacks.append(Progress(problem.t_end if dynamic else 1.0, enabled=True,
                                   label=problem.name + (" t" if dynamic else " load")))
@@ -227,6 +236,8 @@ def cmd_run(args):
         for cb in callbacks:
             if isinstance(cb, Progress):
                 cb.close()
+            elif isinstance(cb, VTUWriter):
+                cb.flush()  # a failed or interrupted run still lists every frame it wrote
     text = json.dumps(record, allow_nan=False)
     if args.json:  # the answer first: a file that cannot be written must not lose it
         print(text, flush=True)
@@ -310,9 +321,11 @@ def build_parser():
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     run.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     run.add_argument("--out", help="directory for the JSON record, VTU files and plots (default cosserat-out)")
-    run.add_argument("--vtu", action="store_true", help="write a ParaView time series (OUT/PROBLEM.pvd)")
+    run.add_argument("--vtu", action="store_true",
+                     help=f"write a ParaView time series (OUT/PROBLEM.pvd): about {VTU_FRAMES} frames a dynamic "
+                          "run (every record_every-th step if that is rarer), the first and last always")
     run.add_argument("--vtu-interval", type=float, metavar="DT",
-                     help="with --vtu: also write whenever DT of time has passed")
+                     help="with --vtu: write every record_every-th step, and whenever DT of time has passed")
     run.add_argument("--plot", action="store_true", help="write PNG figures of the run")
     run.add_argument("--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)

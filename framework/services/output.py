@@ -1,13 +1,15 @@
 """ParaView output: one ``.vtu`` per recorded step and a ``.pvd`` time series, via meshio.
 
 :class:`VTUWriter` is a callback ``(model, t, state)``; solvers never write files.
-Every file is written under a temporary name and renamed into place, and the
-``.pvd`` collection is rewritten the same way after each step, so a run killed at
-any moment leaves a valid series of every step written so far.
+Every file is written under a temporary name and renamed into place, and the ``.pvd``
+collection is rewritten the same way whenever the series has doubled or a few seconds
+have passed, and at the end: a run killed at any moment leaves a valid series (of the
+frames up to its last rewrite), and the cost stays linear in the number of frames.
 """
 from __future__ import annotations
 
 import os
+import time
 import xml.sax.saxutils
 from pathlib import Path
 
@@ -114,12 +116,19 @@ class VTUWriter:
         Also write whenever this much time has passed since the last write.
     """
 
+    #: The collection is rewritten when the series has doubled since it was last written, or
+    #: this many seconds have passed: linear cost in the number of frames (it was rewritten
+    #: after every frame: quadratic), while the file on disk is always a valid collection of
+    #: the frames written up to its last rewrite (and of all of them after :meth:`close`).
+    PVD_SECONDS = 5.0
+
     def __init__(self, directory, name: str, every: int = 1, interval: float | None = None):
         self.directory = ensure_writable(directory)
         self.name, self.every, self.interval = name, int(every), interval
         self.entries: list[tuple[float, str]] = []
         self.pvd = self.directory / f"{name}.pvd"
         self._last_step = None
+        self._listed, self._listed_at = 0, time.monotonic()
         self.bytes_written = 0
 
     def _due(self, t, step):
@@ -134,9 +143,17 @@ class VTUWriter:
             self.write(model, t, state)
 
     def close(self, model, t, state):
-        """Write the final state if it was not written yet."""
+        """Write the final state if it was not written yet, and the whole collection."""
         if self._last_step != state.step:
             self.write(model, t, state)
+        self.flush()
+
+    def flush(self):
+        """Rewrite the collection with every frame written so far (on close, and on the way out
+        of a failed or interrupted run)."""
+        if self.entries and self._listed != len(self.entries):
+            write_pvd(self.pvd, self.entries)  # names the collection if it is the write that fails
+            self._listed, self._listed_at = len(self.entries), time.monotonic()
 
     def write(self, model, t, state):
         filename = f"{self.name}_{len(self.entries):06d}.vtu"
@@ -144,5 +161,6 @@ class VTUWriter:
         target = write_atomically(self.directory / filename, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
         self.bytes_written += target.stat().st_size
         self.entries.append((float(t), filename))
-        write_pvd(self.pvd, self.entries)  # names the collection if it is the write that fails
         self._last_step = state.step
+        if len(self.entries) >= 2 * self._listed or time.monotonic() - self._listed_at >= self.PVD_SECONDS:
+            self.flush()
