@@ -207,3 +207,21 @@ def test_vtu_output_is_linear_in_the_frames_and_defaults_to_about_200(tmp_path):
     entries = pvd_entries(tmp_path / "a" / "rotating-circle.pvd")
     assert 190 <= len(entries) <= 210 and entries[-1][0] == pytest.approx(2.0)
     assert calls[-1] == len(entries) and len(calls) <= 12  # log2(200) rewrites, not 200
+
+
+def test_a_second_run_into_a_held_folder_is_refused_naming_the_holder(tmp_path, capsys):
+    """Two runs into one --out destroyed each other; now the second is refused (status 2), and
+    a lock left by a run that is gone is taken over."""
+    out = tmp_path / "out"
+    out.mkdir()
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        (out / ".cosserat.lock").write_text(str(holder.pid))
+        assert main(["run", "catenary", "--out", str(out), "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert f"process {holder.pid}" in err and len(err.strip().splitlines()) == 1
+    finally:
+        holder.kill()
+        holder.wait()
+    assert main(["run", "catenary", "--out", str(out), "--quiet"]) == 0  # the holder is gone
+    assert not (out / ".cosserat.lock").exists() and (out / "catenary.json").exists()

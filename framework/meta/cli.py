@@ -18,7 +18,7 @@ from pathlib import Path
 from ..core import registry
 from ..core.errors import InputError, SolverError
 from ..core.validation import boolean, positive
-from ..services.output import OutputError, VTUWriter, ensure_writable, write_atomically
+from ..services.output import OutputError, OutputLock, VTUWriter, ensure_writable, write_atomically
 from ..services.plotting import plot_result
 from ..services.progress import Progress
 from ..services.results import Trajectory
@@ -214,9 +214,15 @@ def cmd_run(args):
                   f"alpha {t['alpha_used']:g}, estimated error {max(t['error_estimate'].values()):.2e}")
         return 0
     out = Path(args.out) if args.out else Path("cosserat-out")
+    if not (args.vtu or args.plot or args.out):
+        return _run_and_report(args, problem, model, note, out)
+    with OutputLock(ensure_writable(out)):  # one run at a time into a folder
+        return _run_and_report(args, problem, model, note, out)
+
+
+def _run_and_report(args, problem, model, note, out):
+    """Solve, print the record, and write the files asked for; the exit status."""
     callbacks = []
-    if args.vtu or args.plot or args.out:
-        ensure_writable(out)
     dynamic = isinstance(problem, Dynamic)
     if args.vtu:
         every = 1

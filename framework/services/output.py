@@ -53,12 +53,59 @@ def ensure_writable(directory) -> Path:
     path = Path(directory)
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".cosserat-write-test"
+        probe = path / f".cosserat-write-test.{os.getpid()}"
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
         raise InputError("--out", str(path), f"a writable directory ({exc.strerror or exc})") from None
     return path
+
+
+class OutputLock:
+    """An output folder held by one run: ``DIR/.cosserat.lock`` holds its process id. A second
+    run into a held folder is refused (:class:`InputError`, naming the holder); a lock left by
+    a process that no longer exists (a killed run) is taken over. Use as a context manager."""
+
+    def __init__(self, directory):
+        self.path = Path(directory) / ".cosserat.lock"
+
+    def __enter__(self):
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                holder = self._holder()
+                if holder is not None and _alive(holder):
+                    raise InputError("--out", str(self.path.parent),
+                                     f"a folder no other run is writing into (process {holder} holds "
+                                     f"{self.path.name}; wait for it, or choose another --out)") from None
+                self.path.unlink(missing_ok=True)  # left by a run that is gone
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(str(os.getpid()))
+            return self
+        raise InputError("--out", str(self.path.parent), "a folder whose lock can be taken")
+
+    def _holder(self):
+        try:
+            return int(self.path.read_text().strip() or -1)
+        except (OSError, ValueError):
+            return None
+
+    def __exit__(self, *exc):
+        if self._holder() == os.getpid():
+            self.path.unlink(missing_ok=True)
+        return False
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return pid > 0
 
 
 def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
