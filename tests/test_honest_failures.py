@@ -269,3 +269,15 @@ def test_constraints_on_nodes_out_of_range_are_bad_input(make):
     rope = CosseratString(chain_connectivity(11), P=1.0, rho0=1.0, material="linear")
     with pytest.raises(InputError, match="node numbers"):
         Model(X, [rope], constraints=[make(Fixed, Prescribed)])
+
+
+@pytest.mark.parametrize("argv, status, parameter", [
+    (["run", "catenary", "--set", "n_points=0"], 2, "n_points"),
+    (["run", "rotating-circle", "--set", "stretch0=1.0", "--set", "stretch_rate0=-50", "--set", "spin0=0",
+      "--set", "t_end=0.5"], 3, None)])
+def test_errors_under_json_are_one_json_object_on_stdout(argv, status, parameter, capsys):
+    assert main(argv + ["--json"]) == status
+    captured = capsys.readouterr()
+    error = json.loads(captured.out)["error"]
+    assert error["status"] == status and error["parameter"] == parameter and error["message"]
+    assert error["message"] in one_line(captured.err)

@@ -247,6 +247,7 @@ def _run_and_report(args, problem, model, note, out):
     text = json.dumps(record, allow_nan=False)
     if args.json:  # the answer first: a file that cannot be written must not lose it
         print(text, flush=True)
+        args.printed = True
     elif not args.quiet:
         _print_human(record)
     written = []
@@ -368,24 +369,31 @@ def _origin(exc) -> str:
 
 
 def main(argv=None) -> int:
+    args = None
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
     except InputError as exc:
-        print(f"cosserat: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(args, 2, f"error: {exc}", exc, parameter=exc.param)
     except SolverError as exc:
-        print(f"cosserat: solver failed: {exc}", file=sys.stderr)
-        return 3
+        return _fail(args, 3, f"solver failed: {exc}", exc)
     except OutputError as exc:
-        print(f"cosserat: output failed: {exc}", file=sys.stderr)
-        return 3
+        return _fail(args, 3, f"output failed: {exc}", exc)
     except (ArithmeticError, ValueError, RuntimeError) as exc:  # raised inside a computation (a user law or solve)
-        print(f"cosserat: solver failed: {type(exc).__name__}: {exc} (raised at {_origin(exc)})", file=sys.stderr)
-        return 3
+        return _fail(args, 3, f"solver failed: {type(exc).__name__}: {exc} (raised at {_origin(exc)})", exc)
     except KeyboardInterrupt:
-        print("cosserat: interrupted", file=sys.stderr)
-        return 130
+        return _fail(args, 130, "interrupted", None)
+
+
+def _fail(args, status: int, line: str, exc, parameter=None) -> int:
+    """The one line on stderr; under ``--json`` also one object ``{"error": {...}}`` on stdout
+    (unless the answer is already there: a file that failed after it), so that a script
+    reading stdout always gets one JSON object."""
+    print(f"cosserat: {line}", file=sys.stderr)
+    if getattr(args, "json", False) and not getattr(args, "printed", False):  # one object on stdout, always
+        error = {"status": status, "message": str(exc) if exc is not None else line, "parameter": parameter}
+        print(json.dumps({"error": error}, allow_nan=False), flush=True)
+    return status
 
 
 if __name__ == "__main__":
