@@ -19,6 +19,7 @@ from ..elements.cosserat_string import CosseratString
 from ..framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
 from ..framework.solvers import dynamic_relaxation
+from ..framework.solvers.static import stiffness_continuation
 from ..framework.core.validation import attrs_validator, integer, positive
 from ..framework.meta.problem import Refinable, Studyable
 
@@ -74,10 +75,6 @@ def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
     T = np.sqrt(H**2 + (V - w * s) ** 2)
     sag = -profile(H, np.array([0.5 * length]))[1][0]
     return {"H": H, "V": V, "sag": sag, "x": x, "z": z, "T": T}
-
-
-#: ``P / (w L)`` above which the default start is a continuation in stiffness.
-STIFF = 1e3
 
 
 @attrs.frozen
@@ -164,7 +161,7 @@ class Catenary(StringProblem, Refinable, Studyable):
         guess = StaticSolver(model.with_state(x0=self.tensioned_guess()), strategy="tensioned-guess")
         if strategy == "tensioned-guess":
             return guess.solve(callbacks)
-        if self.P > STIFF * self.weight * self.length:  # auto, a stiff cable: continuation in P
+        if self.P > StaticSolver.STIFF * self.weight * self.length:  # auto, a stiff cable: continuation in P
             try:
                 return self._stiffening(model, callbacks)
             except SolverError:
@@ -178,27 +175,15 @@ class Catenary(StringProblem, Refinable, Studyable):
         return self._relax(model, callbacks)
 
     def _stiffening(self, model, callbacks=()):
-        """Continuation in stiffness for a nearly inextensible cable: solved first at
-        ``P = STIFF w L`` from the tensioned guess, then with ``P`` raised tenfold at a time,
-        each solve started from the last shape. Newton at the full stiffness from a guess
-        fails: a lateral error of the shape changes the length at second order, which the
-        axial stiffness turns into forces that dwarf the weight."""
-        levels = [STIFF * self.weight * self.length]
-        while levels[-1] * 10.0 < self.P:
-            levels.append(levels[-1] * 10.0)
-        x, counters, wall = self.with_settings(P=levels[0]).tensioned_guess(), None, 0.0
-        stages = levels + [self.P]
-        for P in stages:
-            last = P == self.P
-            stage = model if last else self.with_settings(P=P).build()
-            res = StaticSolver(stage.with_state(x0=x), strategy="stiffness continuation").solve(
-                callbacks if last else ())
-            x, wall = res.x, wall + res.wall_time_s
-            counters = res.counters if counters is None else counters + res.counters
+        """Continuation in stiffness for a nearly inextensible cable
+        (:func:`~cosserat_strings.framework.solvers.static.stiffness_continuation`): solved first
+        at ``P = StaticSolver.STIFF w L`` from that cable's tensioned guess, then stiffened tenfold at a time."""
+        soft = StaticSolver.STIFF * self.weight * self.length
+        res, stages = stiffness_continuation(model, self.with_settings(P=soft).tensioned_guess(), soft / self.P,
+                                             callbacks=callbacks)
         if res.flags:
             raise ConvergenceError("stiffness continuation ended on a flagged state: " + "; ".join(res.flags))
-        return attrs.evolve(res, counters=counters, wall_time_s=wall,
-                            strategy=f"stiffness continuation ({len(stages)} stiffnesses)")
+        return attrs.evolve(res, strategy=f"stiffness continuation ({stages} stiffnesses)")
 
     def summary(self, result) -> dict:
         x, cf = result.x, result.contact_forces[0]

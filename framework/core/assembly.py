@@ -319,15 +319,19 @@ class Assembler:
         """``f_ext`` from every load at state ``x`` and time ``t``, shape (n_dofs,).
 
         Loads that declare a ``constant_force`` are assembled once and kept."""
-        if "fext_constant" not in self._work:
-            constant = [ld for ld in self.model.loads if ld.constant_force]
-            self._work["fext_constant"] = self._external(constant, x, t) if constant else None
-            self._work["fext_varying"] = [ld for ld in self.model.loads if not ld.constant_force]
-        fixed, varying = self._work["fext_constant"], self._work["fext_varying"]
+        fixed, varying = self._dead_force(), self._work["fext_varying"]
         if not varying:
             return np.zeros(self.model.n_dofs) if fixed is None else fixed.copy()
         f = self._external(varying, x, t)
         return f if fixed is None else f + fixed
+
+    def _dead_force(self):
+        """The force of the loads with ``constant_force``, assembled once (None without any)."""
+        if "fext_constant" not in self._work:
+            constant = [ld for ld in self.model.loads if ld.constant_force]
+            self._work["fext_constant"] = self._external(constant, self.model.X, 0.0) if constant else None
+            self._work["fext_varying"] = [ld for ld in self.model.loads if not ld.constant_force]
+        return self._work["fext_constant"]
 
     def external_tangent(self, x, t):
         """``d f_ext / d x`` over the free dofs as flat data, or ``None`` for dead loads.
@@ -386,7 +390,7 @@ class Assembler:
             if g.has_internal_force:
                 strain = strain + g.energy(xf).sum(axis=-1)
         V = vf.reshape(rows, n * dim)
-        P = (self._full_mass() @ V.T).T  # (rows, n dim): M v for every entry
+        P = (self.full_mass() @ V.T).T  # (rows, n dim): M v for every entry
         kinetic = 0.5 * np.einsum("ri,ri->r", V, P)
         P = P.reshape(rows, n, dim)
         linear = P.sum(axis=1)
@@ -402,14 +406,12 @@ class Assembler:
         """``-f . x`` of the dead loads (those with ``constant_force``: gravity, constant end
         forces), for ``x`` of shape (..., n_nodes, dim); loads that vary in time or with the
         state have no potential here."""
-        constant = [ld for ld in self.model.loads if ld.constant_force]
-        if not constant:
+        dead = self._dead_force()
+        if dead is None:
             return np.zeros(x.shape[:-2])
-        if "fext_dead" not in self._work:
-            self._work["fext_dead"] = self._external(constant, self.model.X, 0.0)
-        return -(x.reshape(x.shape[:-2] + (-1,)) @ self._work["fext_dead"])
+        return -(x.reshape(x.shape[:-2] + (-1,)) @ dead)
 
-    def _full_mass(self):
+    def full_mass(self):
         """The mass over all dofs, constrained ones included (dense or CSR, assembled once)."""
         if "M_full" not in self._work:
             rows, cols, vals = [], [], []

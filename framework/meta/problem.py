@@ -116,6 +116,11 @@ class Capability:
     required_fields: ClassVar[tuple[str, ...]] = ()
 
 
+def relative_difference(a, b) -> float:
+    """``max |a - b| / max |b|`` (a scalar or a history)."""
+    return float(np.max(np.abs(np.asarray(a) - b)) / max(float(np.max(np.abs(b))), 1e-300))
+
+
 class Refinable(Capability):
     """Discretised by a size parameter that can be refined (``tol=``, the studies).
 
@@ -144,8 +149,8 @@ class Refinable(Capability):
     def difference(self, a, b) -> float:
         """The relative difference of a quantity between two refinements, in the measure the
         problem's ``errors()`` uses (so that an estimate and a true error compare): by default
-        ``max |a - b| / max |b|``."""
-        return float(np.max(np.abs(np.asarray(a) - b)) / max(float(np.max(np.abs(b))), 1e-300))
+        :func:`relative_difference`."""
+        return relative_difference(a, b)
 
     def knob_value(self):
         """The current value of the accuracy knob, or None."""

@@ -24,7 +24,7 @@ import numpy as np
 from ..core.errors import ConvergenceError, InputError
 from ..core.validation import positive
 from ..solvers import integrator_class
-from .problem import Dynamic, Graded, Refinable, require
+from .problem import Dynamic, Graded, Refinable, relative_difference, require
 
 
 @attrs.frozen
@@ -45,12 +45,7 @@ def _values(summary, keys):
     return {k: np.atleast_1d(np.asarray(summary[k], dtype=float)) for k in keys}
 
 
-def _relative(a, b):
-    """max |a - b| / max |b| (scalar or history)."""
-    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
-
-
-def _estimates(values, nominal_order, ratio=2.0, measure=_relative, mixed=False):
+def _estimates(values, nominal_order, ratio=2.0, measure=relative_difference, mixed=False):
     """Richardson estimate of the last level's error per key, the order used, and whether the
     sequence looks asymptotic.
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-import scipy.sparse
 
 from ..core.errors import DomainError
 from ..core.linalg import CyclicBanded, factorize_cyclic
@@ -83,21 +82,9 @@ class Composition(TimeIntegrator):
         if free is None or not all(g.isotropic_mass for g in m.groups) \
                 or np.any(free != free[:, :1] + np.arange(m.dim)):
             return None
-        nodes = free[:, 0] // m.dim
-        rows, cols, vals = [], [], []
-        for g in m.groups:  # M_e = M_s,e (x) I_dim: the scalar part is every dim-th entry
-            local = g.mass()[:, ::m.dim, ::m.dim]
-            rows.append(np.repeat(g.conn, g.n_nodes_e, axis=1).ravel())
-            cols.append(np.tile(g.conn, (1, g.n_nodes_e)).ravel())
-            vals.append(local.ravel())
-        entries = (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols)))
-        if m.n_nodes <= 200:  # small: dense (scipy's sparse constructors cost more here)
-            Ms = np.zeros((m.n_nodes, m.n_nodes))
-            np.add.at(Ms, entries[1], entries[0])
-            Ms = Ms[np.ix_(nodes, nodes)]
-        else:
-            Ms = scipy.sparse.csr_matrix(entries, shape=(m.n_nodes, m.n_nodes))
-            Ms = Ms[nodes][:, nodes] if nodes.size != m.n_nodes else Ms
+        M = self.asm.full_mass()  # M_e = M_s,e (x) I_dim: the scalar part is every dim-th entry
+        first = free[:, 0]
+        Ms = M[np.ix_(first, first)] if isinstance(M, np.ndarray) else M[first][:, first]
         return factorize_cyclic(Ms, symmetric=True)
 
     def _start(self):

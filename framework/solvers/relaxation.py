@@ -8,9 +8,11 @@ from __future__ import annotations
 import time
 
 import attrs
+import numpy as np
 
 from ..core.errors import ConvergenceError
-from .newmark import AverageAcceleration
+from .critical_step import critical_time_step
+from .newmark import AverageAcceleration, CentralDifference
 from .newton import NewtonOptions
 from .static import StaticSolver
 
@@ -55,11 +57,6 @@ def kinetic_relaxation(model, *, max_steps: int = 200_000, rtol: float = 1e-4,
 
     Returns the polished :class:`StaticResult` (``strategy = "kinetic-relaxation"``).
     """
-    import numpy as np
-
-    from .critical_step import critical_time_step
-    from .newmark import CentralDifference
-
     start = time.perf_counter()
     dt = 0.9 * critical_time_step(model)
     solver = CentralDifference(model, dt=dt, t_end=max_steps * dt, energy_growth=None, record_every=10**9)

@@ -164,17 +164,11 @@ class StaticSolver(Solver):
         soft = m.with_stiffness(factor) if factor < 1.0 else None
         if soft is None:
             return kinetic_relaxation(m, newton=self.newton_options, callbacks=callbacks), "kinetic relaxation"
-        result = kinetic_relaxation(soft, newton=self.newton_options)
-        counters, wall, stages = result.counters, result.wall_time_s, 1
-        while True:
-            factor = min(1.0, 10.0 * factor)
-            stage = m if factor == 1.0 else m.with_stiffness(factor)
-            result = StaticSolver(stage.with_state(x0=result.x), newton=self.newton_options,
-                                  strategy="stiffness continuation").solve(callbacks if factor == 1.0 else ())
-            counters, wall, stages = counters + result.counters, wall + result.wall_time_s, stages + 1
-            if factor == 1.0:
-                return (attrs.evolve(result, counters=counters, wall_time_s=wall, model=m),
-                        f"kinetic relaxation softened, then {stages - 1} stiffnesses")
+        relaxed = kinetic_relaxation(soft, newton=self.newton_options)
+        result, stages = stiffness_continuation(m, relaxed.x, 10.0 * factor, self.newton_options, callbacks)
+        return (attrs.evolve(result, counters=relaxed.counters + result.counters,
+                             wall_time_s=relaxed.wall_time_s + result.wall_time_s),
+                f"kinetic relaxation softened, then {stages} stiffnesses")
 
     def _mechanism(self) -> str:
         """Why a static solve cannot succeed, where the model says so: motion nothing resists."""
@@ -244,3 +238,26 @@ class StaticSolver(Solver):
             linear_momentum=asm.linear_momentum(v), angular_momentum=asm.angular_momentum(x, v),
             counters=self.counters, wall_time_s=wall_time_s, flags=self.check_state(x),
             strategy=self.strategy)
+
+
+def stiffness_continuation(model, x, factor, newton=None, callbacks=()):
+    """Newton on ``model`` with its stiffness scaled by ``factor`` (see
+    :meth:`Model.with_stiffness`) from positions ``x``, then with the stiffness raised tenfold
+    at a time up to the model's own, each solve started from the last shape; the callbacks
+    see the last. For nearly inextensible strings, where Newton at the full stiffness from
+    a guess fails: a lateral error of the shape changes the length at second order, which
+    the axial stiffness turns into forces that dwarf the loads.
+
+    Returns the last :class:`StaticResult`, with the work of every solve, and their number.
+    """
+    counters, wall, stages = None, 0.0, 0
+    while True:
+        last = factor >= 1.0
+        stage = model if last else model.with_stiffness(factor)
+        res = StaticSolver(stage.with_state(x0=x), newton=newton, strategy="stiffness continuation").solve(
+            callbacks if last else ())
+        x, wall, stages = res.x, wall + res.wall_time_s, stages + 1
+        counters = res.counters if counters is None else counters + res.counters
+        if last:
+            return attrs.evolve(res, counters=counters, wall_time_s=wall, model=model), stages
+        factor = min(1.0, 10.0 * factor)
