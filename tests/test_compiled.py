@@ -136,17 +136,21 @@ def test_compiled_band_cholesky_matches_lapack(w, rng):
     ab = np.zeros((2 * w + 1, n))
     for k in range(-w, w + 1):
         ab[w - k, max(k, 0): n + min(k, 0)] = np.diag(A, k)
-    cb = np.array(ab[w:], order="C")
-    assert band_cholesky_factor(cb) == -1
+    before = ab.copy()
+    cb, inv = np.empty((w + 1, n)), np.empty(n)
+    first, lo, hi = band_cholesky_factor(ab, w, cb, inv)
+    assert first == -1 and np.array_equal(ab, before)  # the matrix is left as it was
     ref, info = lapack.dpbtrf(ab[w:], lower=1)
     assert info == 0
     np.testing.assert_allclose(cb, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    np.testing.assert_allclose(inv, 1 / ref[0], rtol=1e-14)
+    assert (lo, hi) == pytest.approx((np.min(ref[0] ** 2), np.max(ref[0] ** 2)), rel=1e-12)
     f = factorize(BandedMatrix(ab, w, symmetric=True))
     b = rng.normal(size=(n, 2))
     np.testing.assert_allclose(A @ f.solve(b), b, atol=1e-10)
     not_definite = ab.copy()
     not_definite[w, 17] = -1.0
-    assert band_cholesky_factor(np.array(not_definite[w:], order="C")) == 17
+    assert band_cholesky_factor(not_definite, w, cb, inv)[0] == 17
 
 
 def test_triple_jump_weights_and_stability():

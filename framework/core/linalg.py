@@ -5,6 +5,8 @@ storage); or a scipy sparse matrix. :func:`factorize` picks the solver that fits
 """
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from . import jit
@@ -53,12 +55,13 @@ def band_cholesky_solve_decaying(cb, inv, b, spans):
     column's largest so far are set to zero (they change a solution that uses them by less
     than its round-off, and subnormal numbers would be a hundred times slower), and each
     substitution stops once ``u`` rows in a row are zero past the right-hand side, so the
-    cost is the length of the decay, not ``n``. ``spans[q] = (first, last + 1)`` receives the
-    rows where column ``q`` of the solution is nonzero."""
+    cost is the length of the decay, not ``n``. On entry ``spans[q] = (first, last + 1)``
+    holds the rows where column ``q`` of ``b`` may be nonzero (``(0, n)`` when unknown); on
+    return, the rows where column ``q`` of the solution is nonzero."""
     n = cb.shape[1]
     for q in range(b.shape[1]):
         lo, hi = n, -1
-        for j in range(n):
+        for j in range(max(spans[q, 0], 0), min(spans[q, 1], n)):
             if b[j, q] != 0.0:
                 lo, hi = min(lo, j), j
         if hi < 0:
@@ -97,30 +100,80 @@ def _decaying_pass(cb, inv, b, q, start, step, edge):
 
 
 @jit.jit
-def band_cholesky_factor(cb):
-    """``A = L L^T`` in place for a symmetric band matrix given by its lower band
-    ``cb[k, j] = A[j + k, j]`` (row-major, the layout of LAPACK's ``dpbtrf`` lower storage):
-    afterwards ``cb[k, j] = L[j + k, j]``. Returns -1, or the first column whose pivot is not
-    positive. For narrow bands this beats ``dpbtrf``, which makes BLAS calls per column
-    (and wants column-major storage, a copy); ``dpbtrf`` is the reference the tests hold
-    it against."""
-    u, n = cb.shape[0] - 1, cb.shape[1]
+def band_cholesky_factor(ab, u, cb, inv):
+    """``A = L L^T`` for a symmetric band matrix in LAPACK general band storage ``ab``
+    (``ab[u + i - j, j] = A[i, j]``; only the lower rows ``ab[u:]`` are read, ``ab`` is left
+    as it is). Writes ``L`` in LAPACK lower band storage into ``cb (u + 1, n)``
+    (``cb[k, j] = L[j + k, j]``, the layout of ``dpbtrf``) and ``inv = 1 / cb[0]``; returns
+    -1 or the first column whose pivot is not positive, and the smallest and largest pivot
+    ``L[j, j]^2``. (The arrays come from numpy: it asks for huge pages, which makes first
+    touching a large factor several times cheaper than an allocation in compiled code.)
+
+    Right-looking, with the copy of ``A`` folded in: column ``j + u`` is read from ``ab``
+    just before step ``j`` first updates it, so ``A`` is streamed once and ``L`` written once.
+    For narrow bands this beats ``dpbtrf``, which makes BLAS calls per column (and wants
+    column-major storage, a copy). ``dpbtrf`` is the reference the tests hold it against."""
+    n = ab.shape[1]
+    lo, hi = np.inf, 0.0
+    for j in range(min(u, n)):
+        for k in range(u + 1):
+            cb[k, j] = ab[u + k, j]
     for j in range(n):
+        if j + u < n:  # the column that step j reaches first
+            for k in range(u + 1):
+                cb[k, j + u] = ab[u + k, j + u]
         d = cb[0, j]
         if not d > 0.0:
-            return j
+            return j, lo, hi
+        lo, hi = min(lo, d), max(hi, d)
         d = np.sqrt(d)
         cb[0, j] = d
+        r = 1.0 / d
+        inv[j] = r
         m = min(u, n - 1 - j)
-        inv = 1.0 / d
         for k in range(1, m + 1):
-            cb[k, j] *= inv
+            cb[k, j] *= r
         for a in range(1, m + 1):
             la = cb[a, j]
             for b in range(a, m + 1):
                 cb[b - a, j + a] -= cb[b, j] * la
-    return -1
+    return -1, lo, hi
 
+
+class _Recycled:
+    """Large work arrays handed out again once nothing refers to them any more.
+
+    A Newton iteration on a long chain factorises a tangent the size of the band; a fresh
+    array of that size costs the kernel a page-zeroing pass (a quarter of the factorisation
+    at 10^6 points). An array goes back out only when this pool holds its sole reference, so
+    a factor still held anywhere (a solver reusing its tangent, a view of it) is never
+    overwritten. At most ``keep`` arrays are kept; smaller ones are not pooled (the
+    allocator recycles those itself).
+    """
+
+    def __init__(self, keep: int = 4, min_bytes: int = 32 << 20):
+        self.keep, self.min_bytes, self._arrays = keep, min_bytes, []
+
+    def empty(self, shape) -> np.ndarray:
+        size = int(np.prod(shape))
+        if 8 * size < self.min_bytes:
+            return np.empty(shape)
+        idle = [i for i in range(len(self._arrays)) if self._idle(i)]
+        for i in idle:
+            if self._arrays[i].size == size:
+                return self._arrays[i].reshape(shape)  # a view: it keeps the array referenced while in use
+        a = np.empty(size)
+        if len(self._arrays) >= self.keep and idle:
+            del self._arrays[idle[0]]
+        if len(self._arrays) < self.keep:
+            self._arrays.append(a)
+        return a.reshape(shape)
+
+    def _idle(self, i) -> bool:
+        return sys.getrefcount(self._arrays[i]) <= 2  # the list's and getrefcount's own
+
+
+_recycled = _Recycled()
 
 #: Band half-widths up to this are factorised by the compiled banded Cholesky.
 COMPILED_BAND_MAX = 32
@@ -218,10 +271,10 @@ def _empty_lu():
     return np.zeros((0, 0)), np.zeros(0, dtype=np.int32)
 
 
-def _band_only(cb):
+def _band_only(cb, inv=None):
     """The compiled form of a banded Cholesky factor without corners."""
     cb = np.ascontiguousarray(cb)
-    return (cb, 1.0 / cb[0], np.zeros(0, dtype=np.intp), np.zeros((cb.shape[1], 0)), np.zeros((0, 0)),
+    return (cb, 1.0 / cb[0] if inv is None else inv, np.zeros(0, dtype=np.intp), np.zeros((cb.shape[1], 0)), np.zeros((0, 0)),
             np.zeros((0, 2), dtype=np.intp))
 
 
@@ -276,16 +329,22 @@ class Factorization:
         if A.symmetric:
             compiled = jit.available() and u <= COMPILED_BAND_MAX
             if compiled:
-                cb = np.array(ab[u:], dtype=float, order="C")
-                info = band_cholesky_factor(cb) + 1
+                cb, inv = _recycled.empty((u + 1, ab.shape[1])), np.empty(ab.shape[1])
+                first, lo, hi = band_cholesky_factor(np.ascontiguousarray(ab, dtype=float), u, cb, inv)
+                info = first + 1
+                if info == 0 and not (np.isfinite(hi) and lo > 64 * _EPS * hi):
+                    raise SingularMatrixError("vanishing pivot in banded Cholesky")
             else:
                 cb, info = lapack.dpbtrf(ab[u:], lower=1)
+                inv = 1.0 / cb[0]
+                if info == 0:
+                    _check_pivots(cb[0] ** 2, "banded Cholesky")
             if info == 0:
-                _check_pivots(cb[0] ** 2, "banded Cholesky")
                 self.kind = "banded-cholesky"
                 self.cholesky_band = cb  # L in LAPACK lower band storage, for compiled solvers
-                self._compiled = (*_empty_lu(), _band_only(cb))
-                self._solve = self._band_solver(cb) if compiled else (lambda b: lapack.dpbtrs(cb, b, lower=1)[0])
+                self.cholesky_inv = inv  # 1 / cb[0]
+                self._compiled = (*_empty_lu(), _band_only(cb, inv))
+                self._solve = self._band_solver(cb, inv) if compiled else (lambda b: lapack.dpbtrs(cb, b, lower=1)[0])
                 return
         # general band LU: LAPACK wants u extra rows on top for the fill-in
         n = A.shape[0]
@@ -299,9 +358,7 @@ class Factorization:
         self._solve = lambda b: lapack.dgbtrs(lub, u, u, b, piv)[0]
 
     @staticmethod
-    def _band_solver(cb):
-        inv = 1.0 / cb[0]
-
+    def _band_solver(cb, inv):
         def solve(b):
             y = np.array(b, dtype=float, order="C")
             band_cholesky_solve(cb, inv, y.reshape(y.shape[0], -1))
@@ -317,17 +374,20 @@ class Factorization:
         kinds compiled code does not solve with (banded or sparse LU)."""
         return self._compiled
 
-    def solve_decaying(self, B: np.ndarray):
+    def solve_decaying(self, B: np.ndarray, overwrite: bool = False, nonzero=None):
         """``A^-1 B`` for right-hand sides whose solutions decay by hundreds of orders of
         magnitude (the corner columns of a ring), and the span ``(first, last + 1)`` of each
         solution column's nonzero rows: the compiled banded Cholesky solve flushes what
         would be subnormal to zero and stops where the solution has vanished, which LAPACK
-        does not (and slows to a crawl)."""
+        does not (and slows to a crawl). ``overwrite`` lets a C-ordered float ``B`` take the
+        solution; ``nonzero[q] = (first, last + 1)``, where given, bounds the rows where
+        column ``q`` of ``B`` is nonzero (else they are searched)."""
         if self.kind == "banded-cholesky" and jit.available():
-            Y = np.array(B, dtype=float, order="C", copy=True)
+            Y = (np.asarray if overwrite else np.array)(B, dtype=float, order="C")
             cb = np.ascontiguousarray(self.cholesky_band)
-            spans = np.zeros((Y.shape[1], 2), dtype=np.intp)
-            band_cholesky_solve_decaying(cb, 1.0 / cb[0], Y, spans)
+            spans = np.tile(np.array([0, self.n], dtype=np.intp), (Y.shape[1], 1)) if nonzero is None \
+                else np.array(nonzero, dtype=np.intp)
+            band_cholesky_solve_decaying(cb, self.cholesky_inv, Y, spans)
             return Y, spans
         Y = self.solve(B)
         spans = np.zeros((Y.shape[1], 2), dtype=np.intp)
@@ -367,7 +427,7 @@ class CyclicBanded:
         if self.band.kind != "banded-cholesky":
             return None
         cb = np.ascontiguousarray(self.band.cholesky_band)
-        return (cb, 1.0 / cb[0], self.cols.astype(np.intp), np.ascontiguousarray(self.Y), np.ascontiguousarray(self.S),
+        return (cb, self.band.cholesky_inv, self.cols.astype(np.intp), np.ascontiguousarray(self.Y), np.ascontiguousarray(self.S),
                 self.spans)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
@@ -422,8 +482,13 @@ def _woodbury(band, rows, cols_all, vals) -> CyclicBanded:
     if not cols.size:
         return CyclicBanded(band, cols, np.zeros((n, 0)), np.zeros((0, 0)))
     W = np.zeros((n, cols.size))
-    np.add.at(W, (rows, np.searchsorted(cols, cols_all)), vals)
-    Y, spans = band.solve_decaying(W)
+    q = np.searchsorted(cols, cols_all)
+    np.add.at(W, (rows, q), vals)
+    nonzero = np.zeros((cols.size, 2), dtype=np.intp)
+    nonzero[:, 0] = n
+    np.minimum.at(nonzero[:, 0], q, rows)
+    np.maximum.at(nonzero[:, 1], q, rows + 1)
+    Y, spans = band.solve_decaying(W, overwrite=True, nonzero=nonzero)
     try:
         S = np.linalg.inv(np.eye(cols.size) + Y[cols])
     except np.linalg.LinAlgError:

@@ -295,20 +295,22 @@ def ring_newton_case(repeats, log, n_points=100_000):
     rng = np.random.default_rng(1)
     x = model.x0 * 1.01 + 1e-3 / n_points * rng.normal(size=model.x0.shape)  # every chord stretched
     asm = model.assembler()
+    c = 1.0 / (0.25 * 1e-3**2)  # an implicit step's tangent: c M + K (c M fixed while dt is)
+    cM = c * asm.mass()
+    g = model.groups[0]
+    cM_e = c * g.mass().ravel()
 
     def ours():
         f, K, _ = asm.internal_force_and_stiffness(x)
-        c = 1.0 / (0.25 * 1e-3**2)  # an implicit step's tangent: c M + K
-        return factorize(asm.as_matrix(c * asm.mass() + K)).solve(model.free_part(f))
+        K += cM  # the assembler's buffer, overwritten by its next call
+        return factorize(asm.as_matrix(K)).solve(model.free_part(f))
 
     def baseline():
-        g = model.groups[0]
         f_e, K_e = g.force_and_stiffness(x)
         dofs = (g.conn[:, :, None] * 3 + np.arange(3)).reshape(g.n_elems, -1)
         rows, cols = np.repeat(dofs, 6, axis=1).ravel(), np.tile(dofs, (1, 6)).ravel()
         n = model.n_dofs
-        Mc = scipy.sparse.coo_matrix(((1.0 / (0.25 * 1e-6)) * g.mass().ravel() + K_e.ravel(), (rows, cols)),
-                                     shape=(n, n)).tocsc()
+        Mc = scipy.sparse.coo_matrix((cM_e + K_e.ravel(), (rows, cols)), shape=(n, n)).tocsc()
         f = np.zeros(n)
         np.add.at(f, dofs.ravel(), f_e.ravel())
         return scipy.sparse.linalg.splu(Mc).solve(f)
