@@ -228,3 +228,22 @@ def test_a_vanished_director_is_named_by_both_routes(monkeypatch, no_jit):
     with pytest.raises(SolverError) as info:
         create_integrator(broken, "yoshida-4", dt=1e-3, t_end=0.01).solve()
     assert info.value.element == 2  # refused when the integrator is built (its critical step)
+
+
+def test_recycled_arrays_are_never_handed_out_while_held():
+    from cosserat_strings.framework.core.linalg import _Recycled
+
+    pool = _Recycled(keep=2, min_bytes=0)
+    a = pool.empty((3, 4))
+    a[:] = 1.0
+    b = pool.empty((3, 4))
+    assert not np.shares_memory(a, b)  # a is still held
+    view = a[1]
+    del a
+    c = pool.empty((3, 4))
+    assert not np.shares_memory(c, view)  # a view keeps its array in use
+    del view, b
+    d = pool.empty((3, 4))
+    assert d.shape == (3, 4) and len(pool._arrays) <= 2
+    e = pool.empty((2, 6))  # same size, other shape: a fresh view of an idle array
+    assert e.shape == (2, 6) and not np.shares_memory(d, e)
