@@ -8,11 +8,12 @@ import numpy as np
 
 from ..framework.core import registry
 from ..framework.core.errors import InputError
-from ..framework.core.validation import attrs_validator, boolean, integer, positive, real
+from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
 from ..framework.meta.planar import planar_axis
 from ..framework.meta.problem import Dynamic, Problem
 from ..framework.solvers import create_integrator, integrator_class
 from ..materials.base import Material
+from ..materials.expression import expression_law, is_expression
 from ..materials.tabulated import Tabulated
 
 
@@ -22,9 +23,13 @@ def _material(instance, attribute, value):
     if isinstance(value, str) and value.lower().endswith(".csv"):
         Tabulated.from_csv(value)  # a tabulated law: read now, so that a bad file is bad input
         return
+    if is_expression(value):
+        expression_law(value)  # parsed now: a bad expression is bad input
+        return
     if not isinstance(value, str) or value not in registry.materials:
         raise InputError(attribute.name, value, "a registered material (" + ", ".join(registry.materials.names())
-                         + ") or a CSV file of the tabulated law, with the header 'stretch,force'")
+                         + "), a CSV file of the tabulated law with the header 'stretch,force', or an "
+                         "expression such as 'expr:(a-1)+5*(a-1)**3'")
 
 
 def _integrator(instance, attribute, value):
@@ -51,6 +56,9 @@ def _dim(instance, attribute, value):
         raise InputError(attribute.name, value, "2 or 3")
 
 
+_dim.expected = "2 or 3"
+
+
 @attrs.frozen
 class StringProblem(Problem):
     """A homogeneous string of reference length ``length`` with ``T = P g*(a)``."""
@@ -64,6 +72,17 @@ class StringProblem(Problem):
 
     #: The accuracy knob of every string problem: director inertia (eqn 16).
     knob = "alpha"
+
+    meanings = {
+        "alpha": "director inertia y11 = alpha/12 (eqn 16): 1 consistent, 3 lumped mass; 2 is fourth-order "
+                 "accurate in space for waves",
+        "length": "natural (unstretched) length L0 of the string",
+        "P": "stiffness scale of the law T = P g*(a): a force",
+        "rho0": "mass per unit natural length",
+        "material": "the law g*(a): a registered name (cosserat list), a CSV file 'stretch,force' of a "
+                    "tabulated law, or expr:TEXT, an expression in a (numbers, + - * / **, exp, log, sqrt, ...)",
+        "dim": "space dimension: 3, or 2 for a scene that lies in a plane (chosen for you unless set)",
+    }
 
     def planar_variant(self, model=None):
         """``(problem, model, note)``: the same problem in 2-D when the 3-D scene lies in a plane
@@ -90,6 +109,8 @@ class StringProblem(Problem):
             return self.material
         if self.material.lower().endswith(".csv"):
             return Tabulated.from_csv(self.material)
+        if is_expression(self.material):
+            return expression_law(self.material)
         return registry.materials.get(self.material)()
 
     def law(self) -> Material:
@@ -108,10 +129,49 @@ class DynamicStringProblem(StringProblem, Dynamic):
     force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
+    damping: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
+    start: str = attrs.field(default="given", validator=attrs_validator(one_of, options=("given", "static")))
+
+    meanings = {
+        "start": "given (the problem's own start) or static: the static equilibrium under the same loads, "
+                 "found from the given start, then dynamics from rest in it",
+        "damping": "mass-proportional viscous damping c (per unit time): a force -c M v (implicit Newmark "
+                   "integrators)",
+        "integrator": "time integrator (cosserat list shows them)",
+        "dt": "time step (a time); None: the problem's default",
+        "t_end": "end time of the run",
+        "record_every": "keep every k-th step in the result",
+        "force": "run even where the integrator's stability check refuses the step",
+        "adaptive": "adapt the time step to the local error estimate (rtol)",
+        "rtol": "relative local error per step of the adaptive step control",
+    }
 
     def solve(self, model=None, callbacks=()):
         model = self.build() if model is None else model
+        if self.start == "static":
+            model = self.static_start(model)
         options = dict(dt=self.time_step(model), t_end=self.t_end, record_every=self.record_every, force=self.force)
         if self.adaptive:
             options.update(adaptive=True, rtol=self.rtol)
-        return create_integrator(model, self.integrator, **options).solve(callbacks)
+        if self.damping:
+            options["damping"] = self.damping
+        try:
+            integrator = create_integrator(model, self.integrator, **options)
+        except TypeError:
+            if not self.damping:
+                raise
+            raise InputError("damping", self.damping, f"0 with the {self.integrator} integrator (damping needs an "
+                             "implicit Newmark-family one: average-acceleration, linear-acceleration, hht-alpha)") from None
+        return integrator.solve(callbacks)
+
+    def static_start(self, model):
+        """The model started at rest in its static equilibrium (``start=static``): the static
+        solver's default strategy from the given start; a flagged equilibrium (compressed
+        elements, an unstable state) is a failure to start from."""
+        from ..framework.core.errors import SolverError
+        from ..framework.solvers import StaticSolver
+
+        res = StaticSolver(model).solve()
+        if res.flags:
+            raise SolverError("start=static: the static equilibrium found is flagged (" + "; ".join(res.flags) + ")")
+        return model.with_state(x0=res.x, v0=np.zeros_like(res.x))

@@ -20,7 +20,7 @@ from ..framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
 from ..framework.solvers import dynamic_relaxation
 from ..framework.solvers.static import stiffness_continuation
-from ..framework.core.validation import attrs_validator, integer, positive
+from ..framework.core.validation import attrs_validator, integer, one_of, positive
 from ..framework.meta.problem import Refinable, Studyable
 
 from .base import StringProblem, material_field
@@ -90,15 +90,19 @@ class Catenary(StringProblem, Refinable, Studyable):
     gravity: float = attrs.field(default=9.81, validator=attrs_validator(positive))
     material: object = material_field("linear")
     n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
-    strategy: str = attrs.field(default="auto")
+    strategy: str = attrs.field(default="auto", validator=attrs_validator(one_of, options=STRATEGIES))
+
+    meanings = {
+        "span": "horizontal distance between the supports (a length)",
+        "gravity": "gravitational acceleration (weight per length w = rho0 gravity)",
+        "n_points": "number of Cosserat points (elements)",
+        "strategy": "how the static solve gets past the compressed straight start: auto (Newton, then "
+                    "kinetic relaxation), newton, load-stepping, dynamic-relaxation, tensioned-guess",
+    }
 
     study_errors = ("sag", "horizontal_tension")
     quantities = ("sag", "horizontal_tension")
     knob_values = (1.0, 2.0)
-
-    def __attrs_post_init__(self):
-        if self.strategy not in STRATEGIES:
-            raise InputError("strategy", self.strategy, "one of " + ", ".join(STRATEGIES))
 
     @property
     def weight(self) -> float:

@@ -46,6 +46,12 @@ class FallingChain(DynamicStringProblem, Refinable):
     t_end: float = attrs.field(default=0.4, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
 
+    meanings = {
+        "n_points": "number of Cosserat points along the chain",
+        "gap": "horizontal distance between the fixed and the released end at the top (a length)",
+        "gravity": "gravitational acceleration",
+    }
+
     quantities = ("tip_speed",)
 
     def __attrs_post_init__(self):

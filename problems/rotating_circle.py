@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from ..elements.cosserat_string import CosseratString
 from ..framework import Model, chain_connectivity
 from ..framework.core.errors import InputError, SolverError
-from ..framework.core.validation import attrs_validator, integer, positive, real
+from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
 from ..framework.meta.problem import Refinable, Studyable
 from ..framework.services.results import Counters, LazyStates, State, Trajectory
 from ..framework.solvers import critical_time_step, integrator_class
@@ -68,7 +68,15 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
     stretch_rate0: float = attrs.field(default=0.0, validator=attrs_validator(real))
     spin0: float = attrs.field(default=3.0, validator=attrs_validator(real))
 
-    representation: str = attrs.field(default="full")
+    representation: str = attrs.field(default="full", validator=attrs_validator(one_of, options=("full", "reduced")))
+
+    meanings = {
+        "n_points": "number of Cosserat points around the ring",
+        "stretch0": "initial stretch of every chord",
+        "stretch_rate0": "initial rate of the stretch",
+        "spin0": "initial spin (angular velocity about the axis)",
+        "representation": "full (the generic 3-D equations) or reduced (the symmetry-reduced ODE 35a, b)",
+    }
 
     study_errors = ("stretch_vs_exact",)
     quantities = ("stretch",)
@@ -105,9 +113,6 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
         return [{"n_points": n, "dt": dt} for n in (4, 8, 16, 32) for dt in (4e-3, 2e-3, 1e-3, 5e-4)]
 
     def __attrs_post_init__(self):
-        if self.representation not in ("full", "reduced"):
-            raise InputError("representation", self.representation,
-                             "full (the generic 3-D equations) or reduced (the symmetry-reduced ODE 35a, b)")
         if self.alpha == 0 and self.n_points % 2 == 0:
             raise InputError("alpha", self.alpha,
                              f"alpha > 0, or an odd n_points: with alpha = 0 the zig-zag mode of a ring of "

@@ -112,6 +112,19 @@ def exact_by_quadrature(gamma: float, s=None):
     return a0, r, a
 
 
+def _mesh_fractions(mesh):
+    """``mesh`` as increasing node positions in [0, 1] (None passes); InputError otherwise."""
+    if mesh is None:
+        return None
+    try:
+        m = np.asarray(mesh, dtype=float) if np.ndim(mesh) == 1 else None
+    except (TypeError, ValueError):
+        m = None
+    if m is None or m.size < 2 or m[0] != 0.0 or m[-1] != 1.0 or np.any(np.diff(m) <= 0):
+        raise InputError("mesh", mesh, "None, or increasing node positions as fractions of the length, from 0 to 1")
+    return m
+
+
 @attrs.frozen
 class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
     """Straight string spinning about a fixed end (paper, Appendix C): static in the co-rotating frame."""
@@ -122,8 +135,16 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
     n_points: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
     gamma: float = attrs.field(default=10.0, validator=attrs_validator(real, low=0.0))
     load_steps: int = attrs.field(default=0, validator=attrs_validator(integer, low=0))
-    mesh: tuple | None = attrs.field(default=None)
+    mesh: tuple | None = attrs.field(default=None, validator=lambda i, a, v: _mesh_fractions(v))
     grading: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0, high=20.0))
+
+    meanings = {
+        "n_points": "number of Cosserat points from the fixed to the free end",
+        "gamma": "spin parameter gamma = omega L sqrt(rho0 / P) (eqn 40)",
+        "load_steps": "load steps in gamma^2 (0: adaptive, from the full load)",
+        "mesh": "node positions in [0, 1] along the string (a tuple), or None for a uniform or graded mesh",
+        "grading": "mesh grading towards the fixed end (0: uniform)",
+    }
 
     study_errors = ("tip_displacement", "root_tension")
     quantities = ("tip_displacement", "root_tension")
@@ -131,10 +152,7 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
 
     def __attrs_post_init__(self):
         if self.mesh is not None:
-            m = np.asarray(self.mesh, dtype=float) if np.ndim(self.mesh) == 1 else None
-            if m is None or m.size < 2 or m[0] != 0.0 or m[-1] != 1.0 or np.any(np.diff(m) <= 0):
-                raise InputError("mesh", self.mesh, "increasing node positions as fractions of the length, "
-                                 "from 0 to 1")
+            m = _mesh_fractions(self.mesh)
             object.__setattr__(self, "mesh", tuple(float(v) for v in m))
             object.__setattr__(self, "n_points", len(m) - 1)
 

@@ -17,7 +17,7 @@ from ..elements.cosserat_string import CosseratString
 from ..framework import Fixed, Model, chain_connectivity
 from ..framework.core.errors import InputError
 from ..framework.meta.modal import modes
-from ..framework.core.validation import attrs_validator, integer, positive, real
+from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
 from ..framework.meta.problem import Refinable, Studyable
 from ..framework.solvers import integrator_class
 
@@ -34,11 +34,20 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
     material: object = material_field("linear")
     n_points: int = attrs.field(default=16, validator=attrs_validator(integer, low=2))
     stretch0: float = attrs.field(default=1.2, validator=attrs_validator(positive))
-    mode: str = attrs.field(default="transverse")
-    shape: str = attrs.field(default="mode1")
+    mode: str = attrs.field(default="transverse", validator=attrs_validator(one_of, options=("transverse", "longitudinal")))
+    shape: str = attrs.field(default="mode1", validator=attrs_validator(one_of, options=("mode1", "pluck")))
     pluck_at: float = attrs.field(default=0.3, validator=attrs_validator(real, low=0.0, high=1.0))
     amplitude: float = attrs.field(default=1e-3, validator=attrs_validator(real))
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
+
+    meanings = {
+        "n_points": "number of Cosserat points between the supports",
+        "stretch0": "pre-stretch: the supports are stretch0 * length apart",
+        "mode": "transverse or longitudinal vibration",
+        "shape": "start shape: mode1 (the first mode's shape) or pluck (a triangle)",
+        "pluck_at": "where the pluck is, as a fraction of the length (shape=pluck)",
+        "amplitude": "amplitude of the start shape (a length)",
+    }
 
     quantities = ("midpoint_displacement", "first_frequency")
     knob_values = (1.0, 2.0)
@@ -49,10 +58,6 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
         return 4.0 if self.alpha == 2.0 else 2.0
 
     def __attrs_post_init__(self):
-        if self.mode not in ("transverse", "longitudinal"):
-            raise InputError("mode", self.mode, "transverse or longitudinal")
-        if self.shape not in ("mode1", "pluck"):
-            raise InputError("shape", self.shape, "mode1 (the first mode's shape) or pluck (a triangle)")
         if self.shape == "pluck" and not 0.0 < self.pluck_at < 1.0:
             raise InputError("pluck_at", self.pluck_at, "a fraction of the length strictly between 0 and 1")
         if self.law()(np.array([self.stretch0]))[0] <= 0:

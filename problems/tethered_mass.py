@@ -42,6 +42,14 @@ class TetheredMass(DynamicStringProblem, Refinable):
     dt: float | None = dt_field(1e-3)
     t_end: float = attrs.field(default=2.0, validator=attrs_validator(positive))
 
+    meanings = {
+        "n_points": "number of Cosserat points along the string",
+        "mass": "the point mass at the free end",
+        "gravity": "gravitational acceleration (along -z)",
+        "angle0": "start angle from the downward vertical (radians)",
+        "stretch0": "start stretch of the string",
+    }
+
     quantities = ("tip_x", "tip_z")
 
     def _direction(self):

@@ -47,6 +47,13 @@ class WhirlingRope(StringProblem, Refinable, Studyable):
     n_points: int = attrs.field(default=20, validator=attrs_validator(integer, low=2))
     loops: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
 
+    meanings = {
+        "span": "distance between the ends on the spin axis (a length)",
+        "omega": "spin rate (radians per unit time)",
+        "n_points": "number of Cosserat points along the rope",
+        "loops": "which whirling mode: 1 loop, or k loops crossing the axis k - 1 times",
+    }
+
     study_errors = ("midspan_radius", "midspan_tension")
     quantities = ("midspan_radius", "midspan_tension")
     knob_values = (1.0, 2.0)

@@ -68,10 +68,43 @@ def finite_array(name: str, value, *, shape=None, ndim=None) -> np.ndarray:
     return arr
 
 
+def one_of(name: str, value, *, options) -> str:
+    """One of a few named choices (strings)."""
+    if not isinstance(value, str) or value not in options:
+        raise InputError(name, value, "one of " + ", ".join(options))
+    return value
+
+
+def _bounds(kwargs) -> str:
+    parts = []
+    if kwargs.get("low") is not None:
+        parts.append(f"{'>' if kwargs.get('low_open') else '>='} {kwargs['low']:g}")
+    if kwargs.get("high") is not None:
+        parts.append(f"{'<' if kwargs.get('high_open') else '<='} {kwargs['high']:g}")
+    return (" " + " and ".join(parts)) if parts else ""
+
+
+def expected(check, **kwargs) -> str:
+    """What ``check`` with these options accepts, in words (the text of its error message)."""
+    if check is real:
+        return "a real number" + _bounds(kwargs)
+    if check is positive:
+        return "a real number > 0"
+    if check is integer:
+        return "an integer" + _bounds(kwargs)
+    if check is boolean:
+        return "True or False"
+    if check is one_of:
+        return "one of " + ", ".join(kwargs["options"])
+    return check.__doc__.strip().splitlines()[0] if check.__doc__ else check.__name__
+
+
 def attrs_validator(check, **kwargs):
-    """Wrap one of the checks above as an attrs field validator."""
+    """Wrap one of the checks above as an attrs field validator; its ``expected`` attribute says
+    what it accepts (for listings of parameters)."""
 
     def _validate(instance, attribute, value):
         check(attribute.name, value, **kwargs)
 
+    _validate.expected = expected(check, **kwargs)
     return _validate

@@ -80,10 +80,30 @@ class Problem:
         allows one (a 3-D scene that lies in a plane, solved in 2-D), else ``(self, model, None)``."""
         return self, model, None
 
+    #: What each parameter means, with its unit, by field name: merged along the class
+    #: hierarchy, so a field redeclared with another default keeps its meaning. The type,
+    #: default and valid range of :meth:`parameters` come from the attrs fields themselves.
+    meanings: ClassVar[dict[str, str]] = {}
+
     # -- generic --------------------------------------------------------------------------
     @classmethod
     def fields(cls) -> list[str]:
         return [f.name for f in attrs.fields(cls)]
+
+    @classmethod
+    def parameters(cls) -> list[dict]:
+        """Every parameter: ``name``, ``type``, ``default``, ``valid`` (from the field's
+        validator) and ``meaning`` (from :attr:`meanings`), in declaration order."""
+        meanings = {}
+        for klass in reversed(cls.__mro__):
+            meanings.update(klass.__dict__.get("meanings", {}))
+        out = []
+        for f in attrs.fields(cls):
+            default = f.default.factory() if isinstance(f.default, attrs.Factory) else f.default
+            out.append({"name": f.name, "type": f.type if isinstance(f.type, str) else getattr(f.type, "__name__", ""),
+                        "default": default if isinstance(default, (int, float, str, bool, type(None))) else repr(default),
+                        "valid": _accepted(f), "meaning": meanings.get(f.name, "")})
+        return out
 
     def params(self) -> dict:
         out = {}
@@ -107,6 +127,26 @@ class Problem:
             out["strategy"] = result.strategy
             out["flags"] = list(result.flags)
         return out
+
+
+def _accepted(field) -> str:
+    """What a field's validator accepts, in words: its ``expected`` text, or the text of the
+    error it raises for a value nothing accepts."""
+    v = field.validator
+    if v is None:
+        return "any value"
+    if hasattr(v, "expected"):
+        return v.expected
+    inner = getattr(v, "validator", None)  # attrs.validators.optional
+    if inner is not None and hasattr(inner, "expected"):
+        return f"{inner.expected}, or None (the problem's default)"
+    try:
+        v(None, field, object())
+    except InputError as exc:
+        return exc.expected
+    except Exception:  # noqa: BLE001 - a validator that cannot say
+        pass
+    return "see the problem's documentation"
 
 
 class Capability:
@@ -173,6 +213,28 @@ class Dynamic(Capability):
         """This problem at step ``dt``, recording about ``records`` states (every step if None)."""
         every = 1 if records is None else max(1, round((self.t_end / records) / dt))
         return self.with_settings(dt=dt, record_every=every)
+
+    def restarted(self, state, model=None):
+        """``(problem, model)`` that continue a run from a saved state (``--restart``): the model
+        started from the state's positions and velocities, run for the time left to ``t_end``;
+        the caller adds ``state.t`` to the times. Exact for autonomous models (fixed supports,
+        loads constant in time), the only ones it accepts: there a shift of time changes nothing."""
+        from ..core.constraints import Fixed
+
+        model = self.build() if model is None else model
+        if state.problem != self.name:
+            raise InputError("--restart", state.problem, f"a state saved by {self.name}")
+        if state.x.shape != model.X.shape:
+            raise InputError("--restart", f"a state of shape {state.x.shape}",
+                             f"a state of this discretisation, shape {model.X.shape} (the same n_points and dim)")
+        if any(not isinstance(c, Fixed) for c in model.constraints) or any(not ld.constant_force for ld in model.loads):
+            raise InputError("--restart", self.name, "a problem whose supports are fixed and whose loads are constant "
+                             "in time (a prescribed motion or a time-dependent load cannot be shifted in time)")
+        if not state.t < self.t_end:
+            raise InputError("t_end", self.t_end, f"a time after the saved state's t = {state.t:.6g}")
+        dt = self.dt if self.dt is not None else state.params.get("dt") or self.time_step(model)
+        rest = self.with_settings(t_end=self.t_end - state.t, dt=dt)  # the saved run's step
+        return rest, model.with_state(x0=state.x, v0=state.v)
 
     def record_times(self, model=None) -> np.ndarray:
         """The times a fixed-step run records: step k ends at ``min(k dt, t_end)``."""
