@@ -1,6 +1,7 @@
-"""ParaView output: one ``.vtu`` per recorded step and a ``.pvd`` time series, via meshio.
+"""ParaView output via meshio: one ``.vtu`` per recorded step and a ``.pvd`` collection
+(:class:`VTUWriter`), or one XDMF + HDF5 file pair for the whole run (:class:`XDMFWriter`).
 
-:class:`VTUWriter` is a callback ``(model, t, state)``; solvers never write files.
+The writers are callbacks ``(model, t, state)``; solvers never write files.
 Every file is written under a temporary name and renamed into place, and the ``.pvd``
 collection is rewritten the same way whenever the series has doubled or a few seconds
 have passed, and at the end: a run killed at any moment leaves a valid series (of the
@@ -149,31 +150,22 @@ def write_pvd(path: Path, entries) -> None:
     write_atomically(path, lambda tmp: tmp.write_text("\n".join(lines)))
 
 
-class VTUWriter:
-    """Callback writing ``DIR/NAME_000000.vtu ...`` and ``DIR/NAME.pvd``.
+class _SeriesWriter:
+    """A time series written frame by frame as a callback ``(model, t, state)``: every
+    ``every``-th step (the first and, through :meth:`close`, the last always), and whenever
+    ``interval`` of time has passed since the last frame. Subclasses write one frame
+    (:meth:`_frame`) and the listing that makes the frames a series (:meth:`_list`)."""
 
-    Parameters
-    ----------
-    directory : path
-    name : str
-        File stem, e.g. the problem name.
-    every : int
-        Write every k-th step (the first and, through :meth:`close`, the last always).
-    interval : float, optional
-        Also write whenever this much time has passed since the last write.
-    """
-
-    #: The collection is rewritten when the series has doubled since it was last written, or
-    #: this many seconds have passed: linear cost in the number of frames (it was rewritten
-    #: after every frame: quadratic), while the file on disk is always a valid collection of
-    #: the frames written up to its last rewrite (and of all of them after :meth:`close`).
+    #: The listing is rewritten when the series has doubled since it was last written, or
+    #: this many seconds have passed: linear cost in the number of frames (rewritten after
+    #: every frame it would be quadratic), while the listing on disk always describes the
+    #: frames written up to its last rewrite (and all of them after :meth:`close`).
     PVD_SECONDS = 5.0
 
     def __init__(self, directory, name: str, every: int = 1, interval: float | None = None):
         self.directory = ensure_writable(directory)
         self.name, self.every, self.interval = name, int(every), interval
         self.entries: list[tuple[float, str]] = []
-        self.pvd = self.directory / f"{name}.pvd"
         self._last_step = None
         self._listed, self._listed_at = 0, time.monotonic()
         self.bytes_written = 0
@@ -190,24 +182,179 @@ class VTUWriter:
             self.write(model, t, state)
 
     def close(self, model, t, state):
-        """Write the final state if it was not written yet, and the whole collection."""
+        """Write the final state if it was not written yet, and the whole listing."""
         if self._last_step != state.step:
             self.write(model, t, state)
         self.flush()
 
     def flush(self):
-        """Rewrite the collection with every frame written so far (on close, and on the way out
+        """Rewrite the listing with every frame written so far (on close, and on the way out
         of a failed or interrupted run)."""
         if self.entries and self._listed != len(self.entries):
-            write_pvd(self.pvd, self.entries)  # names the collection if it is the write that fails
+            self._list()  # names the listing if it is the write that fails
             self._listed, self._listed_at = len(self.entries), time.monotonic()
 
     def write(self, model, t, state):
-        filename = f"{self.name}_{len(self.entries):06d}.vtu"
         mesh = mesh_of(model, state.x, state.v, state.acc, t)
-        target = write_atomically(self.directory / filename, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
-        self.bytes_written += target.stat().st_size
-        self.entries.append((float(t), filename))
+        self.entries.append((float(t), self._frame(model, mesh, float(t))))
         self._last_step = state.step
         if len(self.entries) >= 2 * self._listed or time.monotonic() - self._listed_at >= self.PVD_SECONDS:
             self.flush()
+
+    def _frame(self, model, mesh, t) -> str:
+        raise NotImplementedError
+
+    def _list(self):
+        raise NotImplementedError
+
+
+class VTUWriter(_SeriesWriter):
+    """Callback writing ``DIR/NAME_000000.vtu ...`` and the collection ``DIR/NAME.pvd``.
+
+    Parameters
+    ----------
+    directory : path
+    name : str
+        File stem, e.g. the problem name.
+    every : int
+        Write every k-th step (the first and, through :meth:`close`, the last always).
+    interval : float, optional
+        Also write whenever this much time has passed since the last write.
+    """
+
+    def __init__(self, directory, name: str, every: int = 1, interval: float | None = None):
+        super().__init__(directory, name, every, interval)
+        self.pvd = self.path = self.directory / f"{name}.pvd"
+
+    def _frame(self, model, mesh, t):
+        filename = f"{self.name}_{len(self.entries):06d}.vtu"
+        target = write_atomically(self.directory / filename, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+        self.bytes_written += target.stat().st_size
+        return filename
+
+    def _list(self):
+        write_pvd(self.pvd, self.entries)
+
+
+def h5py_available() -> bool:
+    try:
+        import h5py  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class XDMFWriter(_SeriesWriter):
+    """Callback writing one XDMF + HDF5 pair, ``DIR/NAME.xdmf`` and ``DIR/NAME.h5``, through
+    meshio's ``TimeSeriesWriter``: one file pair however long the run, opened by ParaView
+    directly. The mesh is written once, at the reference positions; every frame carries
+    the point data ``displacement`` (apply ParaView's *Warp By Vector* to see the current
+    shape), ``position``, ``velocity``, ``acceleration`` and the cell data of
+    :func:`mesh_of`.
+
+    An HDF5 file that is being written is not consistent on disk, and one killed mid-write
+    cannot be read at all. So while the run goes on, the frames go into hidden segment files
+    ``.NAME.partNNNN.h5``: at each rewrite of the listing (the cadence of
+    :class:`VTUWriter`'s collection) the open segment is closed, the XDMF listing rewritten
+    atomically to name only closed segments, and a new segment opened. A run killed at any
+    moment leaves a valid series. At the end (:meth:`release`, also on the way out of a
+    failed run) the segments are copied into ``NAME.h5``, the listing is pointed at it, and
+    the segments are removed. Needs ``h5py`` (``pip install 'cosserat-strings[xdmf]'``).
+    """
+
+    def __init__(self, directory, name: str, every: int = 1, interval: float | None = None):
+        if not h5py_available():
+            raise InputError("--xdmf", True, "h5py installed for XDMF + HDF5 output (pip install "
+                             "'cosserat-strings[xdmf]'), or --vtu")
+        super().__init__(directory, name, every, interval)
+        self.path = self.directory / f"{name}.xdmf"
+        self.h5 = self.directory / f"{name}.h5"
+        self._writer = None
+        self._segments: list[Path] = []
+
+    def _segment(self):
+        """Open the next segment file for the frames to come."""
+        import h5py
+
+        path = self.directory / f".{self.name}.part{len(self._segments):04d}.h5"
+        try:
+            self._writer.h5_file = h5py.File(path, "w")
+        except OSError as exc:
+            raise OutputError(f"cannot write {path}: {exc}") from None
+        self._writer.h5_filename = str(path)  # the name the listing gives this segment's data
+        self._segments.append(path)
+
+    def _open(self, model, mesh):
+        from meshio.xdmf import TimeSeriesWriter
+
+        self._writer = TimeSeriesWriter(self.path)
+        self._segment()
+        X = _as3d(np.asarray(model.X, dtype=float))
+        self._writer.write_points_cells(X, [(c.type, c.data) for c in mesh.cells])
+
+    def _frame(self, model, mesh, t):
+        try:
+            if self._writer is None:
+                self._open(model, mesh)
+            point_data = dict(mesh.point_data, position=np.asarray(mesh.points))
+            self._writer.write_data(t, point_data=point_data, cell_data=dict(mesh.cell_data))
+        except OSError as exc:
+            raise OutputError(f"cannot write {self._segments[-1]}: {exc.strerror or exc}") from None
+        return self.path.name
+
+    def _list(self):
+        self._writer.h5_file.close()  # consistent on disk before the listing names it
+        self._write_listing()
+        self._segment()
+
+    def _write_listing(self):
+        import xml.etree.ElementTree as ET
+
+        write_atomically(self.path, lambda tmp: ET.ElementTree(self._writer.xdmf_file).write(tmp))
+
+    def close(self, model, t, state):
+        try:
+            super().close(model, t, state)
+        finally:
+            self.release()
+
+    def release(self):
+        """The end of a run, failed or not: list every frame, copy the segments into ``NAME.h5``,
+        point the listing at it and remove the segments."""
+        import h5py
+
+        if self._writer is None:
+            return
+        writer, self._writer = self._writer, None
+        try:
+            if self._listed != len(self.entries):
+                writer.h5_file.close()
+                self._writer = writer
+                self._write_listing()
+                self._writer = None
+                self._listed = len(self.entries)
+        finally:
+            if writer.h5_file.id.valid:
+                writer.h5_file.close()
+
+        def merge(tmp):
+            with h5py.File(tmp, "w") as out:
+                for segment in self._segments:
+                    with h5py.File(segment, "r") as part:
+                        for key in part:
+                            part.copy(key, out)
+        write_atomically(self.h5, merge)
+        names = {seg.name for seg in self._segments}
+        for item in writer.xdmf_file.iter("DataItem"):
+            if item.get("Format") == "HDF" and item.text:
+                file, sep, key = item.text.strip().partition(":")
+                if file in names:
+                    item.text = f"{self.h5.name}:{key}"
+        self._writer = writer
+        try:
+            self._write_listing()  # until this is on disk, the listing names the segments, still there
+        finally:
+            self._writer = None
+        for segment in self._segments:
+            segment.unlink(missing_ok=True)
+        self._segments = []
