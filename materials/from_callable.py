@@ -19,7 +19,11 @@ class FromCallable(Material):
 
     Without ``dg`` the derivative is taken by complex step,
     ``dg = Im g(a + i h) / h``, exact to round-off for real-analytic ``g`` written
-    with numpy ufuncs (avoid ``abs`` and ``maximum``, which are not analytic).
+    with numpy ufuncs. Functions that are not analytic (``abs``, ``maximum``) give a
+    wrong complex step, so at construction it is compared with a central difference at a
+    few stretches; where they disagree, or ``g`` does not take complex numbers, the
+    slope is the central difference (``slope`` says which: ``"complex-step"``,
+    ``"central-difference"`` or ``"given"``).
     Without ``energy`` the integral ``int_1^a g`` is taken by 20-point
     Gauss-Legendre quadrature (exact for polynomials up to degree 39).
     """
@@ -28,6 +32,7 @@ class FromCallable(Material):
     dg: Callable | None = None
     energy_fn: Callable | None = None
     label: str = "from_callable"
+    slope: str = attrs.field(default="auto", eq=False)
 
     name = "from_callable"
     description = "a law given as a Python callable g(a)"
@@ -43,6 +48,28 @@ class FromCallable(Material):
         if out.shape != (2,) or not np.all(np.isfinite(out)):
             raise InputError("g", value, "a callable returning one finite value per stretch")
 
+    def __attrs_post_init__(self):
+        if self.dg is not None:
+            object.__setattr__(self, "slope", "given")
+        elif self.slope not in ("complex-step", "central-difference"):
+            object.__setattr__(self, "slope", "complex-step" if self._analytic() else "central-difference")
+
+    def _analytic(self) -> bool:
+        """Whether the complex step agrees with a central difference where ``g`` is finite."""
+        a = np.array([0.7, 0.95, 1.05, 1.3, 1.8])
+        with np.errstate(all="ignore"):
+            try:
+                cs = np.imag(np.asarray(self.g(a + 1j * _COMPLEX_STEP))) / _COMPLEX_STEP * np.ones_like(a)
+            except Exception:  # noqa: BLE001 - no complex arithmetic in user code: use the difference
+                return False
+            cd = self._difference(a)
+        ok = np.isfinite(cd)
+        return bool(np.all(np.abs(cs[ok] - cd[ok]) <= 1e-6 * np.maximum(np.abs(cd[ok]), 1.0)))
+
+    def _difference(self, a):
+        h = 1e-6 * np.maximum(np.abs(a), 1.0)
+        return (self._g(a + h) - self._g(a - h)) / (2.0 * h)
+
     def _g(self, a):
         return np.asarray(self.g(a), dtype=float) * np.ones_like(a, dtype=float)
 
@@ -50,6 +77,8 @@ class FromCallable(Material):
         a = np.asarray(a, dtype=float)
         if self.dg is not None:
             dg = np.asarray(self.dg(a), dtype=float) * np.ones_like(a)
+        elif self.slope == "central-difference":
+            dg = self._difference(a)
         else:
             dg = np.imag(self.g(a + 1j * _COMPLEX_STEP)) / _COMPLEX_STEP * np.ones_like(a)
         return self._g(a), dg
