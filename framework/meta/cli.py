@@ -15,14 +15,18 @@ import math
 import sys
 from pathlib import Path
 
+import attrs
+
 from ..core import registry
 from ..core.errors import InputError, SolverError
 from ..core.validation import boolean, positive
-from ..services.output import OutputError, OutputLock, VTUWriter, ensure_writable, write_atomically
+from ..services.loading import load_state, save_state
+from ..services.output import (OutputError, OutputLock, VTUWriter, XDMFWriter, ensure_writable, h5py_available,
+                               write_atomically)
 from ..services.plotting import plot_result
 from ..services.progress import Progress
 from ..services.results import Trajectory
-from .problem import Dynamic, Problem, Refinable, check_memory, jsonable, require
+from .problem import Dynamic, Graded, Problem, Refinable, check_memory, jsonable, require
 from .tolerance import per_quantity, solve_to_tolerance
 
 
@@ -49,6 +53,8 @@ def parse_settings(pairs) -> dict:
         key, sep, value = pair.partition("=")
         if not sep or not key.strip():
             raise InputError("--set", pair, "KEY=VALUE")
+        if key.strip() in out:
+            raise InputError("--set", pair, f"each key once ({key.strip()} is set twice)")
         out[key.strip()] = parse_value(value.strip())
     return out
 
@@ -102,12 +108,19 @@ def _finite(obj, where="result"):
             _finite(v, where)
 
 
-def run_problem(problem, callbacks=(), model=None):
-    """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``."""
+def run_problem(problem, callbacks=(), model=None, t0: float = 0.0):
+    """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``. A run
+    that continues another (``--restart``) starts at ``t0``: its times are shifted by it."""
     result = problem.solve(model, callbacks=callbacks)
+    if t0 and isinstance(result, Trajectory):
+        result = attrs.evolve(result, t=result.t + t0)
+        problem = problem.with_settings(t_end=problem.t_end + t0)
     summary = jsonable(problem.summary(result))
     notes = []
     try:
+        if problem.params().get("start", "given") != "given":
+            raise ValueError("the references are those of the problem's given start, not of start="
+                             f"{problem.params()['start']}")
         exact, reduced = (jsonable(r) for r in problem.references(result))
     except (SolverError, ArithmeticError, RuntimeError, ValueError) as exc:
         # the answer stands; only the check against the reference is lost
@@ -124,6 +137,10 @@ def run_problem(problem, callbacks=(), model=None):
         "solver": jsonable(problem.solver_summary(result)),
         "notes": notes,
     }
+    if isinstance(result, Trajectory):  # the step actually used: the record reruns as it ran
+        record["params"]["dt"] = float(result.dt)
+    if t0:
+        record["solver"]["restarted_at"] = float(t0)
     if isinstance(result, Trajectory) and result.accepted_dt is not None:
         record["solver"]["accepted_dt"] = jsonable(result.accepted_dt)
         record["solver"]["rejected_steps"] = [{"t": t, "dt": dt, "reason": why} for t, dt, why in result.rejected]
@@ -135,11 +152,18 @@ def _print_human(record, out=None):
     w = (out or sys.stdout).write
     w(f"{record['problem']}: " + ", ".join(f"{k}={v}" for k, v in record["params"].items()) + "\n")
     exact = record["exact"] or {}
+    times = record["result"].get("t")
     for key, value in record["result"].items():
+        ref = exact.get(key)
+        if isinstance(value, bool) or value is None:
+            continue
         if isinstance(value, (int, float)):
-            ref = exact.get(key)
-            tail = f"   exact {ref:.10g}" if isinstance(ref, (int, float)) else ""
+            tail = f"   exact {ref:.10g}" if isinstance(ref, (int, float)) and not isinstance(ref, bool) else ""
             w(f"  {key:<24s} {value:.10g}{tail}\n")
+        elif _numbers(value) and key != "t":  # a history or a profile: its last value and range
+            at = f" at t={times[-1]:.6g}" if _numbers(times) and len(times) == len(value) else " (last)"
+            tail = f"   exact {ref[-1]:.10g}" if _numbers(ref) and len(ref) == len(value) else ""
+            w(f"  {key:<24s} {value[-1]:.10g}{at}{tail}   range [{min(value):.6g}, {max(value):.6g}]\n")
     for key, value in (record["error"] or {}).items():
         w(f"  error {key:<18s} {value:.3e}\n")
     s = record["solver"]
@@ -148,13 +172,46 @@ def _print_human(record, out=None):
     w(f"  solved in {s['wall_time_s']:.3f} s: {s['n_steps']} steps, {s['newton_iterations']} Newton iterations\n")
 
 
+def _numbers(value) -> bool:
+    return (isinstance(value, list) and len(value) > 0
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
+
+
 def cmd_list(args):
     sections = [("problems", registry.problems), ("elements", registry.elements),
                 ("materials", registry.materials), ("integrators", registry.integrators)]
+    if args.json:
+        print(json.dumps({title: {name: registry.describe(obj) for name, obj in reg.items()}
+                          for title, reg in sections}))
+        return 0
     for title, reg in sections:
         print(f"{title}:")
         for name, obj in reg.items():
             print(f"  {name:<22s} {registry.describe(obj)}")
+    return 0
+
+
+def cmd_describe(args):
+    """Every parameter of a problem: type, default, what is valid, what it means."""
+    cls = load_problem(args.problem)
+    params = cls.parameters()
+    if args.json:
+        print(json.dumps({"problem": args.problem, "description": registry.describe(cls),
+                          "parameters": jsonable(params)}, allow_nan=False))
+        return 0
+    print(f"{args.problem}: {registry.describe(cls)}")
+    print("parameters (cosserat run PROBLEM --set NAME=VALUE):")
+    for p in params:
+        print(f"  {p['name']} = {p['default']!r}   [{p['type']}; {p['valid']}]")
+        if p["meaning"]:
+            print(f"      {p['meaning']}")
+    extra = []
+    if issubclass(cls, Refinable):
+        extra.append("tol=TOL (choose n_points, and dt and alpha where left open, to meet a tolerance)")
+    if issubclass(cls, Graded):
+        extra.append("graded=True (with tol=: refine a graded mesh)")
+    for line in extra:
+        print(f"  {line}")
     return 0
 
 
@@ -186,21 +243,36 @@ VTU_FRAMES = 200
 
 
 def cmd_run(args):
+    if args.out is not None and not args.out.strip():
+        raise InputError("--out", args.out, "a directory name (not empty)")
+    if args.vtu_interval is not None:
+        if not (args.vtu or args.xdmf):
+            raise InputError("--vtu-interval", args.vtu_interval, "--vtu or --xdmf together with it")
+        positive("--vtu-interval", args.vtu_interval)
+    if args.xdmf:
+        if not h5py_available():
+            raise InputError("--xdmf", True, "h5py installed (pip install 'cosserat-strings[xdmf]'), or --vtu")
     settings = parse_settings(args.set)
+    restart = load_state(args.restart) if args.restart else None
+    if restart is not None and "dim" not in settings and "dim" in load_problem(args.problem).fields():
+        settings["dim"] = int(restart.x.shape[1])  # the saved run's dimension
     tol = settings.pop("tol", None)
     graded = settings.pop("graded", False)
     problem = make_problem(args.problem, settings)
     model, note = None, None
+    if restart is not None:
+        require(problem, Dynamic, "--restart")
     if "dim" not in settings:
         problem, model, note = problem.planar_variant()  # model no more than the scene needs
         if note and not (args.quiet or args.json):
             print(f"note: {note}")
+    args.restart_state = restart
     if graded is not False and tol is None:
         raise InputError("graded", graded, "graded=True together with tol=...")
     if tol is not None:
-        if args.vtu or args.plot or args.out:
-            raise InputError("tol", tol, "no --vtu, --plot or --out with it: run the chosen n_points and dt "
-                             "(in the JSON) again to write files")
+        if args.vtu or args.xdmf or args.plot or args.out or args.save_state or args.restart:
+            raise InputError("tol", tol, "no --vtu, --xdmf, --plot, --out, --save-state or --restart with it: run "
+                             "the chosen n_points and dt (in the JSON) again to write files")
         require(problem, Refinable, "tol=")
         record = run_to_tolerance(problem, positive("tol", tol), knob_open=problem.knob not in settings,
                                   graded=boolean("graded", graded))
@@ -214,7 +286,7 @@ def cmd_run(args):
                   f"alpha {t['alpha_used']:g}, estimated error {max(t['error_estimate'].values()):.2e}")
         return 0
     out = Path(args.out) if args.out else Path("cosserat-out")
-    if not (args.vtu or args.plot or args.out):
+    if not (args.vtu or args.xdmf or args.plot or args.out):
         return _run_and_report(args, problem, model, note, out)
     with OutputLock(ensure_writable(out)):  # one run at a time into a folder
         return _run_and_report(args, problem, model, note, out)
@@ -224,26 +296,36 @@ def _run_and_report(args, problem, model, note, out):
     """Solve, print the record, and write the files asked for; the exit status."""
     callbacks = []
     dynamic = isinstance(problem, Dynamic)
-    if args.vtu:
+    t0 = 0.0
+    if args.restart_state is not None:  # continue the saved run: its state, the time left, times shifted
+        t0 = args.restart_state.t
+        problem, model = problem.restarted(args.restart_state, model)
+    writers = [cls for flag, cls in ((args.vtu, VTUWriter), (args.xdmf, XDMFWriter)) if flag]
+    if writers:
         every = 1
         if dynamic:  # about VTU_FRAMES frames a run by default, never more often than recorded
             dt = problem.time_step(model if model is not None else problem.build())
-            steps = math.ceil(problem.t_end / dt - 1e-9)
+            steps = math.ceil(problem.t_end / dt - 1e-9) if dt else 1
             every = problem.record_every if args.vtu_interval else max(problem.record_every,
                                                                        math.ceil(steps / VTU_FRAMES))
-        callbacks.append(VTUWriter(out, problem.name, every=every, interval=args.vtu_interval))
+        for cls in writers:
+            writer = cls(out, problem.name, every=every, interval=args.vtu_interval)
+            callbacks.append(writer if not t0 else TimeShifted(writer, t0))
     if not (args.quiet or args.json) and sys.stdout.isatty():
         callbacks.append(Progress(problem.t_end if dynamic else 1.0, enabled=True,
                                   label=problem.name + (" t" if dynamic else " load")))
     try:
-        record, result = run_problem(problem, callbacks, model)
+        record, result = run_problem(problem, callbacks, model, t0=t0)
         record["notes"] = ([note] if note else []) + record["notes"]
     finally:
         for cb in callbacks:
             if isinstance(cb, Progress):
                 cb.close()
-            elif isinstance(cb, VTUWriter):
-                cb.flush()  # a failed or interrupted run still lists every frame it wrote
+            else:  # a failed or interrupted run still lists every frame it wrote
+                writer = getattr(cb, "inner", cb)
+                writer.flush()
+                if isinstance(writer, XDMFWriter):
+                    writer.release()
     text = json.dumps(record, allow_nan=False)
     if args.json:  # the answer first: a file that cannot be written must not lose it
         print(text, flush=True)
@@ -251,12 +333,13 @@ def _run_and_report(args, problem, model, note, out):
     elif not args.quiet:
         _print_human(record)
     written = []
-    if args.vtu or args.plot or args.out:
+    if args.vtu or args.xdmf or args.plot or args.out:
         written.append(write_atomically(out / f"{problem.name}.json", lambda tmp: tmp.write_text(text)))
         if args.plot:
             written += plot_result(result, out, problem.name, exact=record["exact"])
-        if args.vtu:
-            written.append(out / f"{problem.name}.pvd")
+        written += [cb.path for cb in (getattr(c, "inner", c) for c in callbacks) if hasattr(cb, "path")]
+    if args.save_state:
+        written.append(_save_final_state(args.save_state, problem, result, record))
     for flag in record["solver"].get("flags", []):
         if args.json or args.quiet:
             print(f"cosserat: warning: {flag}", file=sys.stderr)
@@ -268,20 +351,51 @@ def _run_and_report(args, problem, model, note, out):
     return 4 if record["solver"].get("flags") else 0
 
 
+class TimeShifted:
+    """A callback seen through a shift of time: a restarted run's times are those of the run
+    it continues."""
+
+    def __init__(self, inner, t0: float):
+        self.inner, self.t0 = inner, t0
+
+    def __call__(self, model, t, state):
+        self.inner(model, t + self.t0, state)
+
+    def close(self, model, t, state):
+        self.inner.close(model, t + self.t0, state)
+
+
+def _save_final_state(path, problem, result, record) -> Path:
+    """``--save-state FILE``: the final state, for ``--restart`` (and :func:`load`)."""
+    if isinstance(result, Trajectory):
+        t, x, v, acc = float(result.t[-1]), result.x[-1], result.v[-1], result.acc[-1]
+    else:
+        t, x, v, acc = 0.0, result.x, result.velocity, result.acceleration
+    params = dict(record["params"])
+    return save_state(path, t, x, v, acc, problem.name, params)
+
+
 def cmd_paper(args):
     reproduce = registry.reports.get("paper")
+    if not str(args.out).strip():
+        raise InputError("--out", args.out, "a directory name (not empty)")
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError("--out", str(out), f"a writable directory ({exc.strerror})") from None
+    record = {}
+    quiet = args.quiet or args.json
     try:
-        report = reproduce(out, log=(lambda msg: None) if args.quiet else (lambda msg: print(msg, flush=True)))
+        report = reproduce(out, log=(lambda msg: None) if quiet else (lambda msg: print(msg, flush=True)),
+                           record=record)
     except OutputError:
         raise
     except OSError as exc:
         raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
-    if not args.quiet:
+    if args.json:
+        print(json.dumps(jsonable(record), allow_nan=False))
+    elif not args.quiet:
         print(f"report: {report}")
     return 0
 
@@ -322,23 +436,41 @@ def cmd_study(args):
 def build_parser():
     p = _Parser(prog="cosserat", description="Non-linear elastic strings with Rubin's Cosserat point.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    sub.add_parser("list", help="problems, elements, materials and integrators").set_defaults(func=cmd_list)
-    run = sub.add_parser("run", help="solve one problem")
+    lst = sub.add_parser("list", help="problems, elements, materials and integrators")
+    lst.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    lst.set_defaults(func=cmd_list)
+    desc = sub.add_parser("describe", help="a problem's parameters: type, default, valid values, meaning "
+                                           "(also: cosserat run PROBLEM --help)")
+    desc.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
+    desc.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    desc.set_defaults(func=cmd_describe)
+    run = sub.add_parser("run", help="solve one problem (cosserat run PROBLEM --help lists its parameters)")
     run.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     run.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
-    run.add_argument("--out", help="directory for the JSON record, VTU files and plots (default cosserat-out)")
+    run.add_argument("--out", help="directory for the JSON record, VTU files and plots; files are written only "
+                                   "with --out, --vtu or --plot (these two write into cosserat-out unless --out "
+                                   "says otherwise)")
     run.add_argument("--vtu", action="store_true",
                      help=f"write a ParaView time series (OUT/PROBLEM.pvd): about {VTU_FRAMES} frames a dynamic "
                           "run (every record_every-th step if that is rarer), the first and last always")
     run.add_argument("--vtu-interval", type=float, metavar="DT",
                      help="with --vtu: write every record_every-th step, and whenever DT of time has passed")
+    run.add_argument("--xdmf", action="store_true",
+                     help="write the time series as one XDMF + HDF5 pair (OUT/PROBLEM.xdmf, .h5; needs h5py), "
+                          "the frames chosen as for --vtu")
+    run.add_argument("--save-state", metavar="FILE",
+                     help="save the final state (positions, velocities, accelerations, time, parameters) as .npz")
+    run.add_argument("--restart", metavar="FILE",
+                     help="continue a dynamic run from a state saved by --save-state, to this run's t_end")
     run.add_argument("--plot", action="store_true", help="write PNG figures of the run")
     run.add_argument("--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
     paper = sub.add_parser("paper", help="reproduce the paper: Table 1, Figs 3-5, ring dynamics")
     paper.add_argument("--out", default="cosserat-out/paper", help="output directory (default %(default)s)")
     paper.add_argument("--quiet", action="store_true")
+    paper.add_argument("--json", action="store_true", help="print one JSON object (the headline figures and the "
+                                                           "files written) and nothing else")
     paper.set_defaults(func=cmd_paper)
     study = sub.add_parser("study", help="studies over N, dt, alpha and integrators against exact solutions")
     study.add_argument("kind", choices=["convergence", "work-precision", "stability"], help="which study")
@@ -360,6 +492,11 @@ def build_parser():
     return p
 
 
+def _problem_help(argv) -> bool:
+    return (len(argv) >= 3 and argv[0] == "run" and not argv[1].startswith("-")
+            and any(a in ("-h", "--help") for a in argv[2:]))
+
+
 def _origin(exc) -> str:
     """``file:line`` of the innermost frame that raised ``exc`` (where a user's code failed)."""
     tb = exc.__traceback__
@@ -370,7 +507,10 @@ def _origin(exc) -> str:
 
 def main(argv=None) -> int:
     args = None
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
+        if _problem_help(argv):  # cosserat run PROBLEM --help: the problem's parameters
+            return cmd_describe(argparse.Namespace(problem=argv[1], json=False))
         args = build_parser().parse_args(argv)
         return args.func(args)
     except InputError as exc:

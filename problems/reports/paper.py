@@ -227,8 +227,9 @@ def straight_convergence(out: Path, log):
     return Ns, series
 
 
-def reproduce(out, log=print) -> Path:
-    """Write the figures, tables and ``report.md`` into ``out``; returns the report's path."""
+def reproduce(out, log=print, record=None) -> Path:
+    """Write the figures, tables and ``report.md`` into ``out``; returns the report's path.
+    A dict given as ``record`` receives the headline figures (for ``cosserat paper --json``)."""
     out = Path(out)
     start = time.perf_counter()
     log("reproducing the paper (generic 3-D machinery throughout)")
@@ -304,5 +305,15 @@ For the straight string the smallest tip error at N = {Ns[-1]} is given by alpha
 {best[1.0]:g} (gamma = 1) and alpha = {best[10.0]:g} (gamma = 10).
 """
     report = write_atomically(out / "report.md", lambda tmp: tmp.write_text(text))
+    if record is not None:
+        record.update({
+            "report": str(report), "wall_time_s": wall,
+            "table1_worst_relative_difference_vs_closed_forms": worst,
+            "fig3_deviation": dev3,
+            "ring": [dict(zip(("n_points", "alpha", "stretch_vs_exact", "stretch_vs_reduced",
+                               "angular_momentum_drift"), row)) for row in ring_rows],
+            "ring_observed_order": {f"{a:g}": k for a, (_, _, k) in ring_series.items()},
+            "files": sorted(str(p) for p in out.iterdir() if p.is_file() and not p.name.startswith(".")),
+        })
     log(f"done in {wall:.1f} s")
     return report
