@@ -238,3 +238,25 @@ def test_load_refuses_what_it_cannot_read(tmp_path):
     (tmp_path / "x.txt").write_text("")
     with pytest.raises(InputError, match=".npz state"):
         load(tmp_path / "x.txt")
+
+
+@pytest.mark.parametrize("integrator", ["average-acceleration", "yoshida-4"])
+def test_a_series_writer_lets_the_compiled_steps_run_between_its_frames(tmp_path, integrator):
+    from cosserat_strings.framework.services.output import VTUWriter
+    from cosserat_strings.problems.rotating_circle import RotatingCircle
+
+    p = RotatingCircle(t_end=0.5, integrator=integrator, dt=1e-3 if integrator == "average-acceleration" else None)
+    plain = p.solve()
+    calls = []
+
+    class Counting(VTUWriter):
+        def __call__(self, model, t, state):
+            calls.append(state.step)
+            super().__call__(model, t, state)
+
+    writer = Counting(tmp_path, "ring", every=50)
+    written = p.solve(callbacks=[writer])
+    np.testing.assert_allclose(written.x, plain.x, rtol=0, atol=1e-13)
+    assert [t for t, _ in writer.entries] == pytest.approx(list(np.r_[np.arange(0, plain.t[-1], 50 * plain.dt),
+                                                                      plain.t[-1]]), abs=1e-12)
+    assert len(calls) <= len(writer.entries) + 2  # woken for its frames, not every step

@@ -9,6 +9,7 @@ frames up to its last rewrite), and the cost stays linear in the number of frame
 """
 from __future__ import annotations
 
+import math
 import os
 import time
 import xml.sax.saxutils
@@ -180,6 +181,18 @@ class _SeriesWriter:
     def __call__(self, model, t, state):
         if self._due(t, state.step):
             self.write(model, t, state)
+
+    def next_step(self, solver) -> int:
+        """The next step whose state this series wants (a solver may run compiled up to it)."""
+        step = solver.step_index
+        nxt = (step // self.every + 1) * self.every
+        dt = getattr(solver, "dt", None)
+        if self.interval is not None:
+            if not dt or not self.entries:
+                return step + 1
+            wait = self.entries[-1][0] + self.interval * (1 - 1e-9) - solver.t
+            nxt = min(nxt, step + max(1, math.ceil(wait / dt - 1e-9)))
+        return nxt
 
     def close(self, model, t, state):
         """Write the final state if it was not written yet, and the whole listing."""

@@ -40,6 +40,11 @@ class Progress:
                 post["steps/s"] = f"{state.step / elapsed:.0f}"
             self.bar.set_postfix(post, refresh=False)
 
+    def next_step(self, solver) -> int:
+        """About 200 updates a run: a solver may run compiled between them."""
+        n = getattr(solver, "n_steps", None)
+        return solver.step_index + (max(1, n // 200) if n else 1)
+
     def close(self, model=None, t=None, state=None):
         if self.bar is not None:
             self.bar.close()

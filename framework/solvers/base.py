@@ -8,9 +8,11 @@
    shape (n_nodes, dim)), the ``status`` (``"ready"``, ``"running"``,
    ``"finished"``, ``"failed"``) and the :class:`~cosserat_strings.framework.services.results.Counters`.
 3. Subclasses implement ``_start()`` (initial state), ``_step_impl()`` (one load
-   or time step, updating the state and counters), ``done`` and ``_result()``. When no
-   callback needs every step (``self.per_step`` is False), ``_step_impl()`` may advance
-   several steps at once, up to the next recorded one, and return how many.
+   or time step, updating the state and counters), ``done`` and ``_result()``.
+   ``_step_impl()`` may advance several steps at once, up to :meth:`Solver.steps_allowed`,
+   and return how many: any number without callbacks; with callbacks, up to the next step
+   one of them needs (a callback says so with ``next_step(solver)``, the index of the
+   next step whose state it wants; one without it gets every step).
 4. ``step()`` advances one step; any :class:`SolverError` from inside is located
    (time, step) and re-raised, and the status becomes ``"failed"``. A state that
    is not finite is a :class:`StabilityError`: no NaN reaches a result.
@@ -78,6 +80,7 @@ class Solver:
         self.t = 0.0
         self.step_index = 0
         self.per_step = True
+        self._callbacks = ()
         self.x = self.v = self.acc = None
 
     @staticmethod
@@ -160,7 +163,8 @@ class Solver:
     def solve(self, callbacks=()):
         """Run to the end; returns the result record."""
         start = time.perf_counter()
-        self.per_step = bool(callbacks)
+        self._callbacks = tuple(callbacks)
+        self.per_step = any(getattr(cb, "next_step", None) is None for cb in callbacks)
         self.start()
         self._notify(callbacks)
         while not self.done:
@@ -172,6 +176,14 @@ class Solver:
             if close is not None:
                 close(self.model, self.output_time(), self.state())
         return self._result(time.perf_counter() - start)
+
+    def steps_allowed(self) -> int:
+        """How many steps ``_step_impl`` may take at once: up to the next step a callback needs."""
+        if self.per_step:
+            return 1
+        if not self._callbacks:
+            return 2**62
+        return max(1, min(int(cb.next_step(self)) for cb in self._callbacks) - self.step_index)
 
     def output_time(self) -> float:
         """The time stamp callbacks receive (static solvers report the load factor)."""

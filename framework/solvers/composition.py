@@ -128,11 +128,16 @@ class Composition(TimeIntegrator):
         return composition_run, compiled, f_ext, mass, m.free[::m.dim] // m.dim
 
     def _step_impl(self):
-        if self._fast is not None and not self.per_step:  # every remaining step in one compiled run
+        allowed = self.steps_allowed()
+        if self._fast is not None and allowed > 1:  # the steps up to the next one wanted, compiled
             taken = self.n_steps - self.step_index
-            self._fast_run(taken, self.dt, self.t_end - (self.n_steps - 1) * self.dt)
-            self.t = self.t_end
-            return taken
+            if allowed >= taken:
+                self._fast_run(taken, self.dt, self.t_end - (self.n_steps - 1) * self.dt)
+                self.t = self.t_end
+                return taken
+            self._fast_run(allowed, self.dt, self.dt)
+            self.t = (self.step_index + allowed) * self.dt
+            return allowed
         t1 = self.next_time()
         if self._fast is None:
             self._numpy_step(t1)

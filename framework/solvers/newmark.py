@@ -110,8 +110,9 @@ class Newmark(TimeIntegrator):
 
     def _step_impl(self):
         remaining = self.n_steps - self.step_index
-        if self._fast is not None and not self.per_step and remaining > 1 and not self._numpy_next:
-            taken = self._fast_run(remaining - 1)  # every full step up to the last, compiled
+        allowed = self.steps_allowed()
+        if self._fast is not None and allowed > 1 and remaining > 1 and not self._numpy_next:
+            taken = self._fast_run(min(remaining - 1, allowed))  # full steps up to the last, compiled
             if taken:
                 return taken
         self._numpy_next = False
