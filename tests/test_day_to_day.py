@@ -260,3 +260,39 @@ def test_a_series_writer_lets_the_compiled_steps_run_between_its_frames(tmp_path
     assert [t for t, _ in writer.entries] == pytest.approx(list(np.r_[np.arange(0, plain.t[-1], 50 * plain.dt),
                                                                       plain.t[-1]]), abs=1e-12)
     assert len(calls) <= len(writer.entries) + 2  # woken for its frames, not every step
+
+
+# -- plots a user would trust -----------------------------------------------------------------
+def test_the_material_coordinate_is_the_natural_arc_length():
+    from cosserat_strings.elements.cosserat_string import CosseratString
+    from cosserat_strings.framework import Model, chain_connectivity
+    from cosserat_strings.framework.services.plotting import element_midpoints
+    from cosserat_strings.materials.laws import Linear
+
+    N = 5
+    X = np.zeros((N + 1, 3))
+    X[:, 0] = np.linspace(0.0, 1.5, N + 1)  # laid out stretched: natural length 1, span 1.5
+    g = CosseratString(chain_connectivity(N + 1), P=1.0, rho0=1.0, material=Linear(), D=1.0 / N)
+    model = Model(X, [g])
+    np.testing.assert_allclose(element_midpoints(model, model.groups[0]), (np.arange(N) + 0.5) / N, rtol=1e-14)
+    given = Model(X, [g], xi=np.linspace(0.0, 2.0, N + 1))  # a coordinate the user gave is kept
+    np.testing.assert_allclose(element_midpoints(given, given.groups[0])[1], 0.4 + 0.1, rtol=1e-14)
+
+
+def test_round_off_is_not_drawn_as_a_zig_zag():
+    import matplotlib.pyplot as plt
+    from cosserat_strings.framework.services.plotting import _flat_limits
+
+    fig, ax = plt.subplots()
+    y = 1.2459 + 1e-13 * np.array([1, -1, 1, -1, 1.0])
+    ax.plot(y)
+    _flat_limits(ax, y)
+    lo, hi = ax.get_ylim()
+    assert hi - lo == pytest.approx(2e-3 * 1.2459, rel=1e-6)
+    fig2, ax2 = plt.subplots()
+    z = np.array([1.0, 1.1, 1.3])
+    ax2.plot(z)
+    before = ax2.get_ylim()
+    _flat_limits(ax2, z)  # real variation: the limits are matplotlib's
+    assert ax2.get_ylim() == before
+    plt.close("all")

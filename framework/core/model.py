@@ -41,7 +41,8 @@ class Model:
         Material coordinate of each node: the arc length of the natural (stress-free)
         length from the first node, for plots and output. Give it whenever the
         reference positions ``X`` are not stress-free (a line longer than its span,
-        say); the default is the arc length of ``X``.
+        say); the default is the arc length of ``X`` (plots of a chain of string elements
+        then use the arc length of the elements' natural lengths ``D`` instead).
     """
 
     def __init__(self, X, groups, constraints=(), loads=(), x0=None, v0=None, xi=None):
@@ -76,6 +77,7 @@ class Model:
         self._number_dofs()
         self.x0 = X.copy() if x0 is None else finite_array("x0", x0, shape=X.shape)
         self.v0 = np.zeros_like(X) if v0 is None else finite_array("v0", v0, shape=X.shape)
+        self.xi_given = xi is not None
         if xi is None:
             xi = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
         self.xi = finite_array("xi", xi, shape=(self.n_nodes,))

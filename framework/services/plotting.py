@@ -53,6 +53,8 @@ def save_panels(path, panels, suptitle=None, width=5.2, height=4.0) -> Path:
     for ax, panel in zip(axes[0], panels):
         for c in panel.curves:
             ax.plot(c.x, c.y, c.style, label=c.label, **c.kwargs)
+        if panel.yscale == "linear" and panel.curves:
+            _flat_limits(ax, np.concatenate([np.ravel(np.asarray(c.y, dtype=float)) for c in panel.curves]))
         ax.set_xscale(panel.xscale)
         ax.set_yscale(panel.yscale)
         ax.set_xlabel(panel.xlabel)
@@ -81,8 +83,9 @@ def _projection(frames):
     return tuple(sorted(order[:2]))
 
 
-def plot_shapes(path, model, frames, times, title, time_label="t") -> Path:
-    """String shapes at a few times, each element coloured by its tension."""
+def plot_shapes(path, model, frames, times, title, time_label="t", exact=None) -> Path:
+    """String shapes at a few times, each element coloured by its tension; ``exact`` (a dict
+    with the profile ``x`` and ``z``, as the catenary's) is drawn over the last."""
     from matplotlib.collections import LineCollection
 
     path = Path(path)
@@ -98,24 +101,52 @@ def plot_shapes(path, model, frames, times, title, time_label="t") -> Path:
         lc.set_array(tension)
         ax.add_collection(lc)
         ax.plot(x[:, i], x[:, j], ".", ms=3, color="0.4")
-        tip = x[-1]
-        ax.annotate(f"{time_label}={t:.3g}", (tip[i], tip[j]), fontsize=7, color="0.3")
+        if len(frames) > 1:
+            tip = x[-1]
+            ax.annotate(f"{time_label}={t:.3g}", (tip[i], tip[j]), fontsize=7, color="0.3")
+    if exact and "x" in exact and "z" in exact and x.shape[1] >= 2:
+        ax.plot(exact["x"], exact["z"], "k--", lw=1.0, label="exact")
+        ax.legend(fontsize=8, loc="lower right")
     ax.autoscale()
+    ax.margins(0.1)  # room for the time labels at the tips
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(f"{axis_names[i]} [length]")
     ax.set_ylabel(f"{axis_names[j]} [length]")
     ax.set_title(title)
-    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, label="tension T [units of P]")
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, label="tension T = P g*(a) [force]")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     return save_figure(fig, path)
 
 
 def element_midpoints(model, group):
-    """Material coordinate of each element's centre."""
-    start = model.xi[group.conn[:, 0]]
+    """Material coordinate of each element's centre: the arc length of the natural length.
+    With the model's ``xi`` where it was given; otherwise, for a chain of elements with
+    natural lengths ``D``, their running sum (0 to L), not the arc length of the reference
+    positions (which differ where the reference state is stretched)."""
     D = getattr(group, "D", None)
-    return start + 0.5 * D if D is not None else model.xi[group.conn].mean(axis=1)
+    if D is None:
+        return model.xi[group.conn].mean(axis=1)
+    D = np.asarray(D, dtype=float) * np.ones(group.n_elems)
+    chain = group.n_elems > 0 and np.array_equal(group.conn[1:, 0], group.conn[:-1, 1])
+    if not getattr(model, "xi_given", True) and chain:
+        return np.cumsum(D) - 0.5 * D
+    return model.xi[group.conn[:, 0]] + 0.5 * D
+
+
+def _flat_limits(ax, values):
+    """Axis limits for data constant to round-off: ``1e-12`` relative scatter drawn to fill the
+    axes would look like a zig-zag; the axes then span 0.1 % of the value, and say so."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < 2:
+        return
+    mid, size = float(np.median(v)), float(np.abs(v).max())
+    if np.ptp(v) <= 1e-9 * max(size, 1e-300):
+        half = 1e-3 * abs(mid) if mid else 1.0
+        ax.set_ylim(mid - half, mid + half)
+        ax.text(0.02, 0.95, f"constant to {np.ptp(v) / max(size, 1e-300):.0e} (relative)", transform=ax.transAxes,
+                fontsize=7, va="top", color="0.3")
 
 
 def plot_result(result, directory, name, exact=None) -> list:
@@ -131,8 +162,9 @@ def plot_result(result, directory, name, exact=None) -> list:
         final = result.x[-1]
     else:
         frames, times, final = [result.x], [1.0], result.x
-    paths.append(plot_shapes(directory / f"{name}_shape.png", model, frames, times, f"{name}: shape",
-                             "t" if dynamic else "load factor"))
+    paths.append(plot_shapes(directory / f"{name}_shape.png", model, frames, times,
+                             f"{name}: shape" + ("" if dynamic else " (static equilibrium, full load)"),
+                             "t" if dynamic else "load factor", exact=None if dynamic else exact))
     groups = _string_groups(model)
     if groups:
         g = groups[0]
@@ -140,13 +172,17 @@ def plot_result(result, directory, name, exact=None) -> list:
         xi = element_midpoints(model, g)
         sc = [Curve(xi, data["stretch"], "Cosserat points", "o-")]
         tc = [Curve(xi, data["tension"], "Cosserat points", "o-")]
-        if exact and "xi" in exact and "stretch" in exact and "tension" in exact:
+        profile = exact and isinstance(exact.get("xi"), list) and not dynamic
+        if profile and isinstance(exact.get("stretch"), list):
             sc.append(Curve(exact["xi"], exact["stretch"], "exact", "k--"))
+        if profile and isinstance(exact.get("tension"), list):
             tc.append(Curve(exact["xi"], exact["tension"], "exact", "k--"))
         when = f" at t={result.t[-1]:.4g}" if dynamic else ""
         paths.append(save_panels(directory / f"{name}_along.png", [
-            Panel(sc, "material coordinate xi [length]", "stretch a [-]", f"stretch{when}"),
-            Panel(tc, "material coordinate xi [length]", "tension T = P g*(a) [units of P]", f"tension{when}")]))
+            Panel(sc, "material coordinate xi: natural arc length [length]", "stretch a [dimensionless]",
+                  f"stretch{when}"),
+            Panel(tc, "material coordinate xi: natural arc length [length]", "tension T = P g*(a) [force]",
+                  f"tension{when}")]))
     if dynamic:
         paths.append(save_panels(directory / f"{name}_energy.png", [energy_panel(result),
                                                                       angular_momentum_panel(result)]))
@@ -163,7 +199,7 @@ def energy_panel(result) -> Panel:
     E = result.total_energy
     curves.append(Curve(t, E, "total", "k-"))
     drift = np.ptp(E) / max(float(np.abs(E).max()), 1e-300) if np.any(E) else 0.0
-    return Panel(curves, "time t", "energy [P x length]", f"energies (total drift {drift:.2e} relative)")
+    return Panel(curves, "time t", "energy [force x length]", f"energies (total drift {drift:.2e} relative)")
 
 
 def angular_momentum_panel(result) -> Panel:
@@ -177,4 +213,4 @@ def angular_momentum_panel(result) -> Panel:
     title = (f"angular momentum (max - min: {np.ptp(Lk) / size:.2e} of its largest)" if size > 0
              else "angular momentum: zero throughout")
     return Panel([Curve(result.t, Lk, f"{name} about the origin", "-")], "time t",
-                 f"angular momentum {name} [rho0 length^3 / time]", title)
+                 f"angular momentum {name} [mass x length^2 / time]", title)

@@ -22,6 +22,14 @@ import scipy.linalg
 from ...core import registry
 from ...core.errors import SolverError
 from ...services.plotting import Curve, Panel, save_panels
+from .work_precision import MARKERS
+
+
+def plt_colour(i):
+    """One colour per integrator (tab10), the same in every panel."""
+    import matplotlib.pyplot as plt
+
+    return plt.cm.tab10(i % 10)
 from ...solvers import critical_time_step
 from ..problem import Dynamic, require
 from .convergence import study_keys
@@ -96,8 +104,8 @@ def stability(problem, out_dir, log=print, t_end=10.0, amplitudes=(2.0, 3.0)) ->
         w.writeheader()
         w.writerows(rows)
     positions = list(range(len(variants)))
-    curves = [Curve(positions, [r["ratio"] for r in rows if r["integrator"] == integ], integ, "o-")
-              for integ in specs]
+    curves = [Curve(positions, [r["ratio"] for r in rows if r["integrator"] == integ], integ, "-",
+                    {"marker": MARKERS[i % len(MARKERS)], "color": plt_colour(i)}) for i, integ in enumerate(specs)]
     curves.append(Curve(positions, [1.0] * len(positions), "dt_crit = 2/omega_max", "k--"))
     curves.append(Curve(positions, [math.sqrt(3.0)] * len(positions),
                         "linear acceleration theory: sqrt(12)/omega_max", "k:"))
@@ -119,7 +127,8 @@ def stability(problem, out_dir, log=print, t_end=10.0, amplitudes=(2.0, 3.0)) ->
                 (xs if ok else fails).append(float(dt))
                 if ok:
                     ys.append(max(drift, 1e-16))
-            dcurves.append(Curve(xs, ys, integ, "o-"))
+            k = specs.index(integ)
+            dcurves.append(Curve(xs, ys, integ, "-", {"marker": MARKERS[k % len(MARKERS)], "color": plt_colour(k)}))
             if fails:
                 dcurves.append(Curve(fails, [1.0] * len(fails), None, "x", {"color": "k"}))
             first = drift_rows[-len(dts)]["max_rel_energy_drift"]

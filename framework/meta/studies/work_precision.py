@@ -59,7 +59,9 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
             p = problem.with_settings(**{**settings, **ref})
             wall, result = _timed(p.solve)
             err = errors_of(p, result)
-            runs.append({"method": label, **ref, "wall_time_s": wall, **{k: err[k] for k in keys}})
+            runs.append({"method": label, "integrator": p.params().get("integrator", label),
+                         "knob": p.params().get(problem.knob) if problem.knob else None, **ref,
+                         "wall_time_s": wall, **{k: err[k] for k in keys}})
             log(f"  {label:<34s} " + " ".join(f"{k}={v:g}" for k, v in ref.items())
                 + f"  {wall:8.4f} s  " + " ".join(f"{k} {err[k]:.2e}" for k in keys))
     if isinstance(problem, Dynamic) and isinstance(problem, Refinable) and problem.knob is not None:
@@ -74,8 +76,8 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
                             p.build(), p.t_end, method, rtol=tol, atol=tol * 1e-2, t_eval=p.record_times()))
                         err = errors_of(p, result)
                         label = f"solve_ivp-{method}, {problem.knob}={knob:g}"
-                        runs.append({"method": label, "n_points": n, "rtol": tol, "wall_time_s": wall,
-                                     **{k: err[k] for k in keys}})
+                        runs.append({"method": label, "integrator": f"solve_ivp-{method}", "knob": knob,
+                                     "n_points": n, "rtol": tol, "wall_time_s": wall, **{k: err[k] for k in keys}})
                         log(f"  {label:<34s} n_points={n} rtol={tol:g}  {wall:8.4f} s  "
                             + " ".join(f"{k} {err[k]:.2e}" for k in keys))
     columns = ["method", "n_points", "dt", "rtol", "wall_time_s", *keys]
@@ -85,7 +87,7 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
         for r in runs:
             w.writerow({c: r.get(c, "") for c in columns})
     methods = list(dict.fromkeys(r["method"] for r in runs))
-    path = _plot(out_dir / "work_precision.png", runs, keys, methods, problem.name)
+    path = _plot(out_dir / "work_precision.png", runs, keys, methods, problem.name, problem.knob or "knob")
     summary = {"runs": runs, "csv": str(out_dir / "work_precision.csv"), "figure": str(path)}
     for key in keys:
         for target in (1e-2, 1e-3, 1e-4):
@@ -99,41 +101,55 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
     return summary
 
 
-def _colour(i):
+MARKERS = "osD^vPX*<>"
+
+
+def _plot(path, runs, keys, methods, title, knob):
+    """One colour per integrator, one marker per value of the accuracy knob: every run a faint
+    marker, each method's Pareto front a line, and only points of the overall Pareto front
+    labelled (N and dt, or rtol; one per halving of the error), so that labels do not pile up."""
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    return plt.cm.tab20(i % 20)
-
-
-def _plot(path, runs, keys, methods, title):
-    """Every run as a faint marker, each method's Pareto front as a line, the front's
-    points labelled by N and dt (or rtol)."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(keys), figsize=(7.5 * len(keys), 5.5), squeeze=False)
+    integrators = list(dict.fromkeys(r["integrator"] for r in runs))
+    knobs = sorted({r["knob"] for r in runs if r["knob"] is not None})
+    colour = {name: plt.cm.tab10(i % 10) for i, name in enumerate(integrators)}
+    marker = {k: MARKERS[i % len(MARKERS)] for i, k in enumerate(knobs)}
+    fig, axes = plt.subplots(1, len(keys), figsize=(7.5 * len(keys), 6.0), squeeze=False)
     for ax, key in zip(axes[0], keys):
-        for i, m in enumerate(methods):
-            rs = [r for r in runs if r["method"] == m and r[key] > 0]
+        everything = [r for r in runs if r[key] > 0]
+        for m in methods:
+            rs = [r for r in everything if r["method"] == m]
             if not rs:
                 continue
             pts = [(r["wall_time_s"], r[key]) for r in rs]
-            color = _colour(i)
-            marker = "s" if m.startswith("solve_ivp") else "o"
-            ax.plot(*zip(*pts), marker, color=color, ms=3, alpha=0.4)
+            style = dict(color=colour[rs[0]["integrator"]], marker=marker.get(rs[0]["knob"], "o"))
+            ax.plot(*zip(*pts), linestyle="none", ms=3, alpha=0.35, **style)
             front = _pareto(pts)
-            ax.plot([pts[j][0] for j in front], [pts[j][1] for j in front], "-" + marker, color=color, ms=4,
-                    label=m)
-            for j in front:
-                r = rs[j]
-                tag = f"N{r['n_points']}" + (f",dt{r['dt']:g}" if "dt" in r else "") + \
-                      (f",tol{r['rtol']:g}" if "rtol" in r else "")
-                ax.annotate(tag, pts[j], fontsize=5, color=color, xytext=(2, 2), textcoords="offset points")
+            ax.plot([pts[j][0] for j in front], [pts[j][1] for j in front], "-", ms=4, lw=1.2, **style)
+        overall = [(r["wall_time_s"], r[key]) for r in everything]
+        labelled = []
+        for j in _pareto(overall):  # by time; a label only where the error has halved since the last
+            if not labelled or overall[j][1] <= 0.5 * overall[labelled[-1]][1]:
+                labelled.append(j)
+        for n, j in enumerate(labelled):
+            r = everything[j]
+            tag = f"N{r['n_points']}" + (f", dt {r['dt']:.2g}" if r.get("dt") else "") + \
+                  (f", tol {r['rtol']:g}" if r.get("rtol") else "")
+            ax.annotate(tag, overall[j], fontsize=6.5, color="0.15", xytext=(5, 7 if n % 2 else -11),
+                        textcoords="offset points")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(plt.matplotlib.ticker.LogLocator(base=10, numticks=7))
+            axis.set_minor_formatter(plt.matplotlib.ticker.NullFormatter())
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel(f"relative error: {key}")
-        ax.set_title(f"{title} work-precision: {key} (lines: Pareto front of each method)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=6)
+        ax.set_title(f"{title}: {key} (lines: each method's Pareto front; labels: the overall front)", fontsize=9)
+        ax.grid(True, which="major", alpha=0.3)
+        handles = [Line2D([], [], color=colour[i], lw=2, label=i) for i in integrators]
+        handles += [Line2D([], [], color="0.3", marker=marker[k], linestyle="none", label=f"{knob} = {k:g}")
+                    for k in knobs]
+        ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
     fig.tight_layout()
     return save_figure(fig, path, dpi=120)
