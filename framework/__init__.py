@@ -14,7 +14,7 @@ from .core import (Assembled, Assembler, BodyForce, Constraint, ConvergenceError
                    ElementGroup, Fixed, Gravity, InputError, Load, Model, NodalForce, Prescribed, RotatingFrame,
                    SolverError, StabilityError, chain_connectivity)
 from .core import registry
-from .services import Counters, State, StaticResult, Trajectory
+from .services import Counters, SavedState, Series, State, StaticResult, Trajectory, load
 from .solvers import (AdaptiveNewmark, AverageAcceleration, CentralDifference, EnergyMomentum, HHTAlpha,
                       LinearAcceleration, Newmark, NewmarkScheme, NewtonOptions, StaticSolver, TimeIntegrator,
                       create_integrator, newton)
@@ -23,7 +23,7 @@ __all__ = [
     "Assembled", "Assembler", "BodyForce", "Constraint", "ConvergenceError", "CosseratError", "DomainError",
     "ElementGroup", "Fixed", "Gravity", "InputError", "Load", "Model", "NodalForce", "Prescribed",
     "RotatingFrame", "SolverError", "StabilityError", "chain_connectivity", "Counters", "State",
-    "StaticResult", "Trajectory", "AdaptiveNewmark", "AverageAcceleration", "CentralDifference",
+    "StaticResult", "Trajectory", "SavedState", "Series", "load", "AdaptiveNewmark", "AverageAcceleration", "CentralDifference",
     "EnergyMomentum", "HHTAlpha", "LinearAcceleration", "Newmark", "NewmarkScheme", "NewtonOptions",
     "StaticSolver", "TimeIntegrator", "create_integrator", "newton", "registry",
 ]
