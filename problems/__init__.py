@@ -1,10 +1,12 @@
 """Declarative problem definitions with their exact solutions."""
 from .catenary import Catenary
 from .falling_chain import FallingChain
+from .mooring_line import MooringLine
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
 from .taut_string import TautString
 from .tethered_mass import TetheredMass
 from .whirling_rope import WhirlingRope
 
-__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope", "FallingChain"]
+__all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope", "FallingChain",
+           "MooringLine"]

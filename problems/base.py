@@ -59,30 +59,8 @@ def _dim(instance, attribute, value):
 _dim.expected = "2 or 3"
 
 
-@attrs.frozen
-class StringProblem(Problem):
-    """A homogeneous string of reference length ``length`` with ``T = P g*(a)``."""
-
-    alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
-    length: float = attrs.field(default=1.0, validator=attrs_validator(positive))
-    P: float = attrs.field(default=1.0, validator=attrs_validator(positive))
-    rho0: float = attrs.field(default=1.0, validator=attrs_validator(positive))
-    material: object = attrs.field(default="quadratic", validator=_material)
-    dim: int = attrs.field(default=3, validator=_dim)
-
-    #: The accuracy knob of every string problem: director inertia (eqn 16).
-    knob = "alpha"
-
-    meanings = {
-        "alpha": "director inertia y11 = alpha/12 (eqn 16): 1 consistent, 3 lumped mass; 2 is fourth-order "
-                 "accurate in space for waves",
-        "length": "natural (unstretched) length L0 of the string",
-        "P": "stiffness scale of the law T = P g*(a): a force",
-        "rho0": "mass per unit natural length",
-        "material": "the law g*(a): a registered name (cosserat list), a CSV file 'stretch,force' of a "
-                    "tabulated law, or expr:TEXT, an expression in a (numbers, + - * / **, exp, log, sqrt, ...)",
-        "dim": "space dimension: 3, or 2 for a scene that lies in a plane (chosen for you unless set)",
-    }
+class PlanarScene:
+    """A problem with a ``dim`` field whose 3-D scene may lie in a plane: then it is solved in 2-D."""
 
     def planar_variant(self, model=None):
         """``(problem, model, note)``: the same problem in 2-D when the 3-D scene lies in a plane
@@ -102,6 +80,36 @@ class StringProblem(Problem):
             return self, model, None
         return flat, m2, (f"the scene lies in a plane (no {'xyz'[k]} component anywhere): solved in 2-D; "
                           "set dim=3 to keep it 3-D")
+
+
+def dim_field():
+    return attrs.field(default=3, validator=_dim)
+
+
+@attrs.frozen
+class StringProblem(PlanarScene, Problem):
+    """A homogeneous string of reference length ``length`` with ``T = P g*(a)``."""
+
+    alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
+    length: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    P: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    rho0: float = attrs.field(default=1.0, validator=attrs_validator(positive))
+    material: object = attrs.field(default="quadratic", validator=_material)
+    dim: int = dim_field()
+
+    #: The accuracy knob of every string problem: director inertia (eqn 16).
+    knob = "alpha"
+
+    meanings = {
+        "alpha": "director inertia y11 = alpha/12 (eqn 16): 1 consistent, 3 lumped mass; 2 is fourth-order "
+                 "accurate in space for waves",
+        "length": "natural (unstretched) length L0 of the string",
+        "P": "stiffness scale of the law T = P g*(a): a force",
+        "rho0": "mass per unit natural length",
+        "material": "the law g*(a): a registered name (cosserat list), a CSV file 'stretch,force' of a "
+                    "tabulated law, or expr:TEXT, an expression in a (numbers, + - * / **, exp, log, sqrt, ...)",
+        "dim": "space dimension: 3, or 2 for a scene that lies in a plane (chosen for you unless set)",
+    }
 
     @functools.cached_property
     def _law(self) -> Material:

@@ -8,6 +8,7 @@ contact forces, which use the inertial acceleration it reports instead.
 """
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -191,3 +192,128 @@ class RotatingFrame(Load):
         normal[axis] = 1.0
         return (abs(abs(float(self.axis @ normal)) - 1.0) < 1e-15
                 and (self.origin is None or self.origin[axis] == 0.0))
+
+
+class Seabed(Load):
+    """A flat seabed at height ``z`` (the last coordinate is up): one-sided contact by a penalty,
+    and, for statics, Coulomb friction fully mobilised, as MoorPy and FAST model it.
+
+    Contact: a node below the seabed is pushed up by ``stiffness`` x its penetration per unit
+    natural length of the elements around it (each element lends half its length to each
+    end), like MoorDyn's ``kBot``; its tangent enters Newton. The penalty's error is the
+    penetration, ``w / stiffness`` under a weight ``w`` per length: :meth:`penetration`
+    reports it. ``smoothing`` (a length) rounds the kink of the penalty at the surface.
+
+    Friction (``friction`` = CB > 0): each element end on the seabed is pulled back towards
+    the anchor (against ``direction``, anchor towards fairlead) by ``CB`` times its normal
+    force, but never by more than the element's tension ``T >= 0``: on the grounded line the
+    tension falls by ``CB w`` per unit length towards the anchor, to zero, and stays there.
+    This is the static, fully mobilised law (the path to the state is not modelled); its
+    tangent is not symmetric.
+    """
+
+    def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0):
+        self.z = real("z", z)
+        self.stiffness = real("stiffness", stiffness, low=0.0, low_open=True)
+        self.smoothing = real("smoothing", smoothing, low=0.0)
+        self.friction = real("friction", friction, low=0.0)
+        d = finite_array("direction", direction, ndim=1)
+        norm = float(np.linalg.norm(d))
+        if norm == 0:
+            raise InputError("direction", d.tolist(), "a non-zero horizontal vector (anchor towards fairlead)")
+        self.direction = d / norm
+        self.symmetric_tangent = self.friction == 0.0
+        self._held = None
+        self.seabed_level = self.z
+
+    def bind(self, model):
+        """Remember the nodes whose height is held (supports): such a node rests on the seabed
+        as far as its free neighbour does. An anchor on the seabed is held whether or not the
+        line lies on the seabed next to it; its share of the seabed's support is real where
+        the line is grounded there, and none where the line leaves the anchor upwards."""
+        self._held = model.eq.reshape(model.n_nodes, model.dim)[:, -1] < 0
+
+    def _lengths(self, group):
+        D = getattr(group, "D", None)
+        return None if D is None or group.n_nodes_e != 2 else np.asarray(D, dtype=float) * np.ones(group.n_elems)
+
+    def _horizontal(self, dim):
+        d = self.direction[:dim].copy()
+        d[dim - 1] = 0.0
+        n = np.linalg.norm(d)
+        return d / n if n > 0 else d
+
+    def _contact(self, depth):
+        """Penalty force per unit length and its derivative in the depth: ``k max(d, 0)``, or with
+        ``smoothing`` e its smooth version ``k e log(1 + exp(d / e))`` (Newton then sees no kink
+        at the touchdown; it differs from the kinked one by at most ``k e log 2``)."""
+        k, e = self.stiffness, self.smoothing
+        if e == 0.0:
+            return k * np.maximum(depth, 0.0), np.where(depth > 0.0, k, 0.0)
+        r = depth / e
+        return k * e * np.logaddexp(0.0, r), k * 0.5 * (1.0 + np.tanh(0.5 * r))
+
+    def resting_depth(self, load_per_length: float) -> float:
+        """The depth at which the penalty carries ``load_per_length`` (a line's weight)."""
+        k, e = self.stiffness, self.smoothing
+        if e == 0.0:
+            return load_per_length / k
+        r = load_per_length / (k * e)
+        return e * (r + math.log(-math.expm1(-r)))  # e log(exp(r) - 1), without overflow
+
+    #: Where plots draw the seabed (the penalty surface may sit a resting depth above it).
+    seabed_level = None
+
+    def penetration(self, x) -> float:
+        """The largest depth of a node below the seabed (0 if none): the penalty's error."""
+        return float(max(0.0, self.z - float(np.min(x[:, -1]))))
+
+    def _parts(self, group, x):
+        D = self._lengths(group)
+        depth = self.z - x[group.conn, -1]  # (n_elems, 2)
+        if self._held is not None and len(self._held) == x.shape[0]:
+            held = self._held[group.conn]
+            depth = np.where(held, depth[:, ::-1], depth)  # a held end rests as its neighbour does
+        p, dp = self._contact(depth)
+        return D, depth, 0.5 * D[:, None] * p, 0.5 * D[:, None] * dp  # normal force per end, d/d depth
+
+    def element_forces(self, group, x, t):
+        if self._lengths(group) is None:
+            return None
+        D, depth, normal, _ = self._parts(group, x)
+        f = np.zeros((group.n_elems, 2, group.dim))
+        f[:, :, -1] = normal
+        if self.friction > 0.0:
+            T = np.maximum(group.tension(x), 0.0)
+            F = np.minimum(self.friction * normal, T[:, None])  # (n_elems, 2)
+            f -= F[:, :, None] * self._horizontal(group.dim)
+        return f
+
+    def element_tangents(self, group, x, t):
+        if self._lengths(group) is None:
+            return None
+        dim = group.dim
+        D, depth, normal, dnormal = self._parts(group, x)
+        K = np.zeros((group.n_elems, 2 * dim, 2 * dim))
+        for a in range(2):  # d normal / d z = -d normal / d depth
+            K[:, a * dim + dim - 1, a * dim + dim - 1] = -dnormal[:, a]
+        if self.friction > 0.0:
+            h = self._horizontal(dim)
+            T = group.tension(x)
+            full = self.friction * normal <= np.maximum(T, 0.0)[:, None]  # F = CB normal, else F = T (or 0)
+            a_ = group.stretch(x)
+            dT = group.P * group.material.response(a_)[1] / D
+            e = group.director(x) / (a_ * D)[:, None]
+            block = np.einsum("i,ej->eij", h, dT[:, None] * e)
+            for end in range(2):
+                rows = slice(end * dim, (end + 1) * dim)
+                # full: f_end = -CB normal h, d/dz_end = +CB dnormal h
+                K[:, rows, end * dim + dim - 1] += np.where(full[:, end, None], self.friction * dnormal[:, end, None]
+                                                            * h, 0.0)
+                capped = (~full[:, end] & (T > 0.0))[:, None, None]  # f_end = -T h
+                K[:, rows, :dim] += np.where(capped, block, 0.0)
+                K[:, rows, dim:] -= np.where(capped, block, 0.0)
+        return K
+
+    def in_plane(self, axis):
+        return axis != len(self.direction) - 1 and self.direction[axis] == 0.0

@@ -73,8 +73,9 @@ class Model:
         for ld in self.loads:
             if not isinstance(ld, Load):
                 raise InputError("loads", ld, "Load instances")
-            ld.bind(self)
         self._number_dofs()
+        for ld in self.loads:  # after the numbering: a load may ask which dofs are held
+            ld.bind(self)
         self.x0 = X.copy() if x0 is None else finite_array("x0", x0, shape=X.shape)
         self.v0 = np.zeros_like(X) if v0 is None else finite_array("v0", v0, shape=X.shape)
         self.xi_given = xi is not None

@@ -1,0 +1,347 @@
+"""A mooring line from an anchor to a fairlead, lying partly on the seabed: MoorPy's ``catenary()`` case.
+
+The anchor is at the origin, the fairlead at horizontal distance ``x`` and height ``z`` above
+it; the line of unstretched ``length``, axial stiffness ``EA`` (the linear law
+``T = EA (a - 1)``) and wet weight ``w`` per unit length hangs between them. ``CB >= 0``: the
+anchor is on a flat seabed and the grounded line feels friction ``CB w`` per unit length,
+fully mobilised (MoorPy's and FAST's model); ``CB < 0``: the anchor is ``|CB|`` above the
+seabed. The seabed is the framework's :class:`~cosserat_strings.framework.core.loads.Seabed`
+load, a one-sided penalty whose error (the penetration) is reported.
+
+Results follow MoorPy's sign conventions: ``fAH``, ``fAV``, ``fBH``, ``fBV`` are the forces the
+line exerts on its ends A (anchor) and B (fairlead), horizontal positive from A towards B and
+vertical positive up; ``LBot`` is the length lying on the seabed.
+
+:meth:`MooringLine.exact` is the elastic catenary with seabed contact and friction in closed
+form (Jonkman, *Dynamics modeling and loads analysis of an offshore floating wind turbine*,
+NREL 2007, section 4.2; Irvine 1981), its two unknowns ``H`` and ``V_F`` found by a 2 x 2
+Newton solve: computed here, independently of MoorPy.
+"""
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+import scipy.optimize
+from scipy.optimize import brentq
+
+from ..elements.cosserat_string import CosseratString
+from ..framework import BodyForce, Fixed, Model, StaticSolver, chain_connectivity
+from ..framework.core.errors import ConvergenceError, InputError, SolverError
+from ..framework.core.loads import Seabed
+from ..framework.solvers.static import stiffness_continuation
+from ..framework.core.validation import attrs_validator, integer, positive, real
+from ..framework.meta.problem import Problem, Refinable
+from ..materials.laws import Linear
+from .base import PlanarScene, dim_field
+
+
+#: The seabed penalty's smoothing length, in units of the penetration under the line's weight.
+SMOOTHING = 0.25
+
+
+@attrs.frozen
+class MooringLine(PlanarScene, Problem, Refinable):
+    """A mooring line, anchor to fairlead, partly on the seabed (MoorPy's catenary() inputs)."""
+
+    name = "mooring-line"
+    description = "mooring line from anchor to fairlead with seabed contact and friction (MoorPy's catenary case)"
+
+    x: float = attrs.field(default=400.0, validator=attrs_validator(positive))
+    z: float = attrs.field(default=200.0, validator=attrs_validator(real))
+    length: float = attrs.field(default=500.0, validator=attrs_validator(positive))
+    EA: float = attrs.field(default=7.51e8, validator=attrs_validator(positive))
+    w: float = attrs.field(default=200.0, validator=attrs_validator(positive))
+    CB: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    n_points: int = attrs.field(default=40, validator=attrs_validator(integer, low=2))
+    seabed_stiffness: float = attrs.field(default=1e7, validator=attrs_validator(positive))
+    alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
+    dim: int = dim_field()
+
+    meanings = {
+        "x": "horizontal distance from the anchor to the fairlead (a length)",
+        "z": "height of the fairlead above the anchor (a length)",
+        "length": "unstretched length of the line",
+        "EA": "axial stiffness (a force): T = EA (a - 1)",
+        "w": "wet weight per unit length (weight less buoyancy)",
+        "CB": "seabed friction coefficient (>= 0, anchor on the seabed); < 0: the anchor is |CB| above "
+              "the seabed, friction none",
+        "n_points": "number of Cosserat points from the anchor to the fairlead",
+        "seabed_stiffness": "seabed penalty stiffness relative to w / length: the penetration is about "
+                            "length / seabed_stiffness",
+        "alpha": "director inertia y11 = alpha/12 (no effect on a static line)",
+        "dim": "space dimension: 3, or 2 (the line lies in a vertical plane: chosen for you unless set)",
+    }
+
+    quantities = ("fBH", "fBV")
+    knob = None
+
+    def law(self):
+        return Linear()  # T = EA (a - 1), MoorPy's line
+
+    def __attrs_post_init__(self):
+        if self.z < -self.seabed_height() - 1e-12 * self.length:
+            raise InputError("z", self.z, f"a fairlead at or above the seabed (z >= {-self.seabed_height():g})")
+        if math.hypot(self.x, self.z) > self.length * (1.0 + 0.5):
+            raise InputError("length", self.length, f"a line that reaches the fairlead without a stretch over 50 % "
+                             f"(the ends are {math.hypot(self.x, self.z):.6g} apart)")
+
+    # -- the scene ----------------------------------------------------------------------------
+    def seabed_height(self) -> float:
+        """The anchor's height above the seabed."""
+        return max(0.0, -self.CB)
+
+    def friction(self) -> float:
+        return max(0.0, self.CB)
+
+    def _seabed(self):
+        """The penalty surface sits the penetration under the line's own weight, ``w / k``, above
+        the seabed, so that a grounded line rests at the seabed's height (and the anchor, on it,
+        carries its share of the seabed's reaction like every other grounded node); the
+        penalty's error is then confined to the touchdown."""
+        d = np.zeros(self.dim)
+        d[0] = 1.0
+        k = self.seabed_stiffness * self.w / self.length
+        bed = Seabed(stiffness=k, friction=self.friction(), direction=d, smoothing=SMOOTHING * self.w / k)
+        bed = Seabed(z=-self.seabed_height() + bed.resting_depth(self.w), stiffness=k, friction=self.friction(),
+                     direction=d, smoothing=bed.smoothing)
+        bed.seabed_level = -self.seabed_height()
+        return bed
+
+    def _ends(self):
+        X = np.zeros((self.n_points + 1, self.dim))
+        X[:, 0] = np.linspace(0.0, self.x, self.n_points + 1)
+        X[:, -1] = np.linspace(0.0, self.z, self.n_points + 1)
+        return X
+
+    def build(self) -> Model:
+        N = self.n_points
+        b = np.zeros(self.dim)
+        b[-1] = -self.w
+        line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.w / 9.81, alpha=self.alpha,
+                              material=self.law(), D=self.length / N)
+        return Model(self._ends(), [line], constraints=[Fixed([0, -1])], loads=[BodyForce(b), self._seabed()],
+                     x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
+
+    def guess(self) -> np.ndarray:
+        """The start, as mooring codes start a line: the inextensible catenary through the ends
+        (resting on the seabed from the anchor where it is long enough; :func:`inextensible_profile`),
+        its nodes placed at equal chords just longer than the elements, so that every element
+        starts in tension (equal arcs would compress the element across the touchdown's bend by
+        far more than a stiff line stretches). Newton then finds the elastic equilibrium with the
+        seabed's penalty and friction."""
+        floor = -self.seabed_height()
+        stretch = 1.0 + min(1e-4, 0.5 * self.w * self.length / self.EA)
+        xs, zs = inextensible_profile(self.x, self.z, self.length * stretch, floor)
+        px, pz, _ = _equal_chords(xs, zs, self.n_points)
+        guess = self._ends()
+        guess[:, 0], guess[:, -1] = px, pz
+        return guess
+
+    def solve(self, model=None, callbacks=()):
+        """Newton from :meth:`guess`; a line stiffer than ``StaticSolver.STIFF`` times its weight is
+        solved first that stiff and stiffened tenfold at a time (each solve from the last shape,
+        :func:`~cosserat_strings.framework.solvers.static.stiffness_continuation`), since for a
+        nearly inextensible line a start a little off in shape carries forces that dwarf the
+        weight. The static solver's own fallbacks follow where that fails."""
+        model = self.build() if model is None else model
+        soft = StaticSolver.STIFF * self.w * self.length
+        if self.EA > soft:
+            try:
+                res, stages = stiffness_continuation(model, self.with_settings(EA=soft).guess(), soft / self.EA,
+                                                     callbacks=callbacks)
+                if not res.flags:
+                    return attrs.evolve(res, strategy=f"stiffness continuation ({stages} stiffnesses)")
+            except SolverError:
+                pass
+        return StaticSolver(model).solve(callbacks)
+
+    # -- results --------------------------------------------------------------------------------
+    def summary(self, result) -> dict:
+        model, x = result.model, result.x
+        g = model.groups[0]
+        cf = result.contact_forces[0]
+        seabed = next(ld for ld in model.loads if isinstance(ld, Seabed))
+        reaction = seabed.element_forces(g, x, 0.0)[:, :, -1].sum()
+        asm = model.assembler()
+        pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the line on its supports
+        fA, fB = -pull[0], -pull[-1]
+        tension = np.concatenate([[np.linalg.norm(cf[0, 0])], g.tension(x)[:-1] * 0.5 + g.tension(x)[1:] * 0.5,
+                                  [np.linalg.norm(cf[-1, 1])]])
+        return {
+            "fAH": float(-fA[0]), "fAV": float(-fA[-1]), "fBH": float(-fB[0]), "fBV": float(-fB[-1]),
+            "LBot": float(reaction / self.w),
+            "seabed_reaction": float(reaction),
+            "seabed_penetration": float(max(0.0, -self.seabed_height() - x[:, -1].min())),
+            "xi": model.xi.tolist(), "x": x[:, 0].tolist(), "z": x[:, -1].tolist(), "tension": tension.tolist(),
+        }
+
+    def exact(self) -> dict:
+        """The elastic catenary with seabed contact and friction (see the module docstring)."""
+        sol = elastic_catenary(self.x, self.z, self.length, self.EA, self.w, self.CB)
+        s = np.linspace(0.0, self.length, 201)
+        px, pz, T = sol.profile(s)
+        return {"fAH": sol.HA, "fAV": sol.VA, "fBH": -sol.H, "fBV": -sol.VF, "LBot": sol.LB,
+                "seabed_reaction": self.w * sol.LB, "xi": s.tolist(), "x": px.tolist(), "z": pz.tolist(),
+                "tension": T.tolist()}
+
+    def errors(self, summary, exact, reduced):
+        if not exact:
+            return {}
+        scale = math.hypot(exact["fBH"], exact["fBV"])
+        out = {k: abs(summary[k] - exact[k]) / scale for k in ("fAH", "fAV", "fBH", "fBV")}
+        out["LBot"] = abs(summary["LBot"] - exact["LBot"]) / self.length
+        return out
+
+
+def inextensible_profile(XF, ZF, L, floor, samples=16001):
+    """Points ``(x, z)`` along the inextensible catenary of length ``L`` from the origin to
+    ``(XF, ZF)`` over a flat seabed at height ``floor <= 0``: lying on it from the anchor to a
+    touchdown where the line is long enough (anchor on the seabed), else hanging free (a
+    straight line where it is too short to sag). The start of :meth:`MooringLine.guess`."""
+    t = np.linspace(0.0, 1.0, samples)
+    reach = math.hypot(XF, ZF)
+    if L <= reach * (1.0 + 1e-12):
+        return XF * t, ZF * t
+    if floor == 0.0 and ZF > 0.0 and L - ZF < XF:  # touchdown: a = (Ls^2 - ZF^2) / (2 ZF), x_s = a asinh(Ls / a)
+        def gap(Ls):
+            a = (Ls * Ls - ZF * ZF) / (2.0 * ZF)
+            return (L - Ls) + a * math.asinh(Ls / a) - XF
+        lo, hi = ZF * (1.0 + 1e-12), L
+        if gap(lo) > 0.0 > gap(hi) or gap(lo) < 0.0 < gap(hi):
+            Ls = brentq(gap, lo, hi, xtol=1e-12 * L)
+            a = (Ls * Ls - ZF * ZF) / (2.0 * ZF)
+            x_td = L - Ls
+            xs = XF * t
+            zs = np.where(xs <= x_td, 0.0, a * (np.cosh((xs - x_td) / a) - 1.0))
+            return xs, zs
+    # free hanging: L^2 - ZF^2 = (2 a sinh(XF / (2 a)))^2, then the vertex from the end heights
+    k = math.sqrt(L * L - ZF * ZF)
+    a = brentq(lambda a: 2.0 * a * math.sinh(XF / (2.0 * a)) - k, XF / 1400.0, 1e6 * (L + XF))
+    xv = 0.5 * XF - a * math.atanh(ZF / L)  # ZF / L = tanh((XF - 2 xv) / (2 a))
+    xs = XF * t
+    zs = a * (np.cosh((xs - xv) / a) - math.cosh(xv / a))
+    return xs, np.maximum(zs, floor)
+
+
+def _equal_chords(xs, zs, n, sweeps=8):
+    """``n + 1`` points on the polyline ``(xs, zs)`` from its first to its last point with equal
+    chords between neighbours; returns their x, z and the sum of the chords. The arc between
+    neighbours is rescaled by its arc-to-chord ratio a few times (each sweep is one
+    vectorised pass), which equalises the chords where the curve bends."""
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(zs)))])
+    s = np.linspace(0.0, arc[-1], n + 1)
+    for _ in range(sweeps):
+        px, pz = np.interp(s, arc, xs), np.interp(s, arc, zs)
+        chord = np.maximum(np.hypot(np.diff(px), np.diff(pz)), 1e-300)
+        steps = np.diff(s) / chord  # arc per unit chord on each segment
+        s = np.concatenate([[0.0], np.cumsum(steps / steps.sum() * arc[-1])])
+        s[-1] = arc[-1]
+    px, pz = np.interp(s, arc, xs), np.interp(s, arc, zs)
+    return px, pz, float(np.hypot(np.diff(px), np.diff(pz)).sum())
+
+
+@attrs.frozen
+class CatenarySolution:
+    """The elastic catenary with the seabed: fairlead forces ``H`` (horizontal) and ``VF``
+    (vertical, up), anchor forces ``HA``, ``VA``, grounded length ``LB``."""
+
+    H: float
+    VF: float
+    HA: float
+    VA: float
+    LB: float
+    EA: float
+    w: float
+    CB: float
+    L: float
+
+    def tension(self, s):
+        s = np.asarray(s, dtype=float)
+        if self.LB > 0.0:
+            ground = np.maximum(self.H + self.CB * self.w * (s - self.LB), 0.0) if self.CB > 0 else np.full_like(s, self.H)
+            hang = np.hypot(self.H, self.w * (s - self.LB))
+            return np.where(s <= self.LB, ground, hang)
+        return np.hypot(self.H, self.VA + self.w * s)
+
+    def profile(self, s):
+        """``x(s)``, ``z(s)`` (from the anchor) and the tension along the unstretched arc length."""
+        s = np.asarray(s, dtype=float)
+        H, w, EA, LB = self.H, self.w, self.EA, self.LB
+        T = self.tension(s)
+        if LB > 0.0:
+            sg = np.minimum(s, LB)
+            if self.CB > 0:  # the stretch of the grounded part: the integral of T / EA
+                s0 = max(LB - H / (self.CB * w), 0.0)
+                u = np.maximum(sg - s0, 0.0)
+                Ta = max(H - self.CB * w * LB, 0.0)
+                stretch = (Ta * u + 0.5 * self.CB * w * u * u) / EA
+            else:
+                stretch = H * sg / EA
+            xg = sg + stretch
+            r = np.maximum(s - LB, 0.0)
+            x = xg + H / w * np.arcsinh(w * r / H) + H * r / EA
+            z = H / w * (np.sqrt(1.0 + (w * r / H) ** 2) - 1.0) + w * r * r / (2.0 * EA)
+            return x, z, T
+        VA = self.VA
+        x = H / w * (np.arcsinh((VA + w * s) / H) - np.arcsinh(VA / H)) + H * s / EA
+        z = H / w * (np.sqrt(1.0 + ((VA + w * s) / H) ** 2) - np.sqrt(1.0 + (VA / H) ** 2)) \
+            + (VA * s + 0.5 * w * s * s) / EA
+        return x, z, T
+
+
+def elastic_catenary(XF, ZF, L, EA, w, CB=0.0) -> CatenarySolution:
+    """Solve the elastic catenary from the anchor (origin) to the fairlead ``(XF, ZF)``: fully
+    suspended, or (anchor on the seabed, ``CB >= 0``) resting on it from the anchor to the
+    touchdown with friction ``CB w`` per length. ``CB < 0``: the anchor is ``|CB|`` above the
+    seabed and the line must not reach it (else ``ConvergenceError``)."""
+    floor = -max(0.0, -CB)
+    mu = max(0.0, CB)
+
+    def suspended(H, VF):
+        VA = VF - w * L
+        fx = H / w * (math.asinh(VF / H) - math.asinh(VA / H)) + H * L / EA - XF
+        fz = H / w * (math.sqrt(1 + (VF / H) ** 2) - math.sqrt(1 + (VA / H) ** 2)) + (VF * L - 0.5 * w * L * L) / EA - ZF
+        return fx, fz
+
+    def touching(H, VF):
+        LB = L - VF / w
+        extra = (LB - H / (mu * w)) if mu > 0 else 0.0
+        fric = mu * w / (2 * EA) * (-LB * LB + extra * max(extra, 0.0)) if mu > 0 else 0.0
+        fx = LB + H / w * math.asinh(VF / H) + H * L / EA + fric - XF
+        fz = H / w * (math.sqrt(1 + (VF / H) ** 2) - 1) + VF * VF / (2 * EA * w) - ZF
+        return fx, fz
+
+    # Jonkman's start: lambda from the inextensible geometry
+    reach = math.hypot(XF, ZF)
+    lam = math.sqrt(3.0 * ((L * L - ZF * ZF) / (XF * XF) - 1.0)) if L > reach and XF > 0 else 0.2
+    lam = max(lam, 1e-3)
+    H0 = max(abs(w * XF / (2.0 * lam)), 1e-6 * w * L)
+    V0 = 0.5 * w * (ZF / math.tanh(lam) + L)
+
+    def solve(eqs, H0, V0):
+        def f(p):
+            H, VF = math.exp(p[0]), p[1]
+            return np.array(eqs(H, VF)) / max(L, 1.0)
+        sol = scipy.optimize.root(f, [math.log(H0), V0], method="hybr", tol=1e-14)
+        H, VF = math.exp(sol.x[0]), float(sol.x[1])
+        ok = bool(np.all(np.isfinite(sol.x))) and max(abs(v) for v in eqs(H, VF)) < 1e-9 * max(L, 1.0)
+        return ok, H, VF
+
+    ok, H, VF = solve(suspended, H0, V0)
+    if ok and VF - w * L >= 0.0 or (ok and CB < 0):
+        sol = CatenarySolution(H, VF, H, VF - w * L, 0.0, EA, w, mu, L)
+        if CB < 0:
+            s = np.linspace(0.0, L, 2001)
+            if sol.profile(s)[1].min() < floor - 1e-9 * L:
+                raise ConvergenceError("the suspended line reaches the seabed below a raised anchor: not covered "
+                                       "by this closed form")
+        return sol
+    if CB < 0:
+        raise ConvergenceError("no suspended elastic catenary for these ends")
+    ok, H, VF = solve(touching, H0, min(max(V0, 1e-3 * w * L), 0.999 * w * L))
+    if not ok or not 0.0 <= VF <= w * L:
+        raise ConvergenceError("the elastic catenary with seabed contact did not solve")
+    LB = L - VF / w
+    return CatenarySolution(H, VF, max(H - mu * w * LB, 0.0), 0.0, LB, EA, w, mu, L)

@@ -1,0 +1,137 @@
+"""Mooring lines: the seabed load, the elastic catenary with seabed contact and friction, and
+the mooring-line problem against it (and against MoorPy where it is installed)."""
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from cosserat_strings.elements.cosserat_string import CosseratString
+from cosserat_strings.framework import chain_connectivity
+from cosserat_strings.framework.core.loads import Seabed
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.materials.laws import Linear
+from cosserat_strings.problems.mooring_line import MooringLine, elastic_catenary
+
+CASES = {  # name: (XF, ZF, L, EA, w, CB)
+    "touchdown": (400.0, 200.0, 500.0, 7.51e8, 200.0, 0.0),
+    "friction": (400.0, 200.0, 500.0, 7.51e8, 200.0, 0.5),
+    "friction-slack-at-anchor": (400.0, 200.0, 500.0, 7.51e8, 200.0, 5.0),
+    "raised-anchor-suspended": (300.0, 250.0, 420.0, 5e7, 300.0, -20.0),
+    "taut-suspended": (400.0, 200.0, 460.0, 7.51e8, 200.0, 0.0),
+}
+
+
+def _integrate(sol, XF, ZF, L, EA, w):
+    """The line's shape by integrating dx/ds = (1 + T/EA) H/T, dz/ds = (1 + T/EA) V/T from the
+    touchdown (or the anchor), with V = w (s - LB) (or VA + w s): a second route to the end."""
+    s0 = sol.LB
+    V0 = 0.0 if sol.LB > 0 else sol.VA
+    x0 = sol.profile(np.array([s0]))[0][0]
+
+    def rhs(s, y):
+        V = V0 + w * (s - s0)
+        T = math.hypot(sol.H, V)
+        return [(1 + T / EA) * sol.H / T, (1 + T / EA) * V / T]
+
+    out = solve_ivp(rhs, (s0, L), [x0, 0.0], rtol=1e-12, atol=1e-9 * L)
+    return out.y[0, -1], out.y[1, -1]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_closed_form_reaches_the_fairlead_by_a_second_route(name):
+    XF, ZF, L, EA, w, CB = CASES[name]
+    sol = elastic_catenary(XF, ZF, L, EA, w, CB)
+    x_end, z_end = _integrate(sol, XF, ZF, L, EA, w)
+    assert (x_end, z_end) == pytest.approx((XF, ZF), abs=1e-7 * L)
+    assert sol.VF == pytest.approx(w * (L - sol.LB) + sol.VA, rel=1e-12)  # the weight is carried somewhere
+    if sol.LB > 0:  # friction takes CB w per grounded length off the anchor, never below zero
+        assert sol.HA == pytest.approx(max(sol.H - max(CB, 0.0) * w * sol.LB, 0.0), abs=1e-9 * sol.H)
+
+
+@pytest.mark.parametrize("name", ["touchdown", "friction", "friction-slack-at-anchor", "raised-anchor-suspended"])
+def test_mooring_line_converges_to_the_elastic_catenary(name):
+    XF, ZF, L, EA, w, CB = CASES[name]
+    errors, ns = [], [20, 40, 80, 160, 320]
+    for n in ns:
+        p = MooringLine(x=XF, z=ZF, length=L, EA=EA, w=w, CB=CB, n_points=n)
+        s = p.summary(p.solve())
+        errors.append(max(p.errors(s, p.exact(), None).values()))
+    slope = -np.polyfit(np.log(ns), np.log(errors), 1)[0]
+    assert slope > 1.8, (errors, slope)  # second order (the touchdown's place in its element makes it uneven)
+    assert errors[-1] < 2e-5
+
+
+def test_the_supports_and_the_seabed_carry_the_weight():
+    p = MooringLine(CB=0.5, n_points=60)
+    s = p.summary(p.solve())
+    assert s["fAV"] - s["fBV"] + s["seabed_reaction"] == pytest.approx(p.w * p.length, rel=1e-10)
+    ex = p.exact()
+    assert s["LBot"] == pytest.approx(ex["LBot"], rel=1e-3) and s["seabed_penetration"] < 1e-9 * p.length
+
+
+def test_friction_leaves_the_line_slack_at_the_anchor_where_it_suffices():
+    p = MooringLine(CB=5.0, n_points=80)
+    res = p.solve()
+    s, ex = p.summary(res), p.exact()
+    assert ex["fAH"] == 0.0 and abs(s["fAH"]) < 1e-9 * abs(ex["fBH"])
+    T = res.model.groups[0].tension(res.x)
+    slack_to = ex["LBot"] - abs(ex["fBH"]) / (p.CB * p.w)  # tension zero from the anchor to here
+    mid = (np.arange(p.n_points) + 0.5) * p.length / p.n_points
+    assert np.all(np.abs(T[mid < slack_to - p.length / p.n_points]) < 1e-6 * abs(ex["fBH"]))
+
+
+def test_a_nearly_inextensible_line_solves_from_the_default_start():
+    p = MooringLine(EA=1e8 * 200.0 * 500.0, n_points=100, CB=0.5)  # EA / (w L) = 1e8
+    res = p.solve()
+    assert "stiffness continuation" in res.strategy and not res.flags
+    assert max(p.errors(p.summary(res), p.exact(), None).values()) < 2e-4
+
+
+def test_seabed_tangent_matches_its_force():
+    rng = np.random.default_rng(3)
+    n = 12
+    X = np.zeros((n + 1, 2))
+    X[:, 0] = np.linspace(0.0, 10.0, n + 1)
+    g = CosseratString(chain_connectivity(n + 1), P=500.0, rho0=1.0, material=Linear(), D=10.0 / n)
+    g.setup(X)
+    x = X * 1.02
+    x[:, 1] = 0.05 * rng.normal(size=n + 1)  # some nodes below the seabed, some above
+    bed = Seabed(z=0.0, stiffness=400.0, friction=0.7, direction=(1.0, 0.0), smoothing=0.02)
+    K = bed.element_tangents(g, x, 0.0)
+    h = 1e-7
+    for e in range(n):
+        for i, (node, k) in enumerate([(a, c) for a in range(2) for c in range(2)]):
+            xp, xm = x.copy(), x.copy()
+            xp[g.conn[e, node], k] += h
+            xm[g.conn[e, node], k] -= h
+            col = (bed.element_forces(g, xp, 0.0)[e] - bed.element_forces(g, xm, 0.0)[e]).ravel() / (2 * h)
+            np.testing.assert_allclose(K[e][:, i], col, rtol=1e-5, atol=1e-6 * np.abs(K).max())
+
+
+def test_mooring_line_from_the_command_line(capsys):
+    code = main(["run", "mooring-line", "--set", "CB=0.5", "--set", "n_points=30", "--json"])
+    rec = json.loads(capsys.readouterr().out)
+    assert code == 0 and set(rec["result"]) >= {"fAH", "fAV", "fBH", "fBV", "LBot", "tension"}
+    assert rec["result"]["fBH"] < 0 < rec["result"]["fAH"] and rec["error"]["fBH"] < 1e-3
+    code = main(["run", "mooring-line", "--set", "z=-5"])
+    assert code == 2 and "seabed" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["touchdown", "friction", "friction-slack-at-anchor", "raised-anchor-suspended",
+                                  "taut-suspended"])
+def test_against_moorpy(name):
+    moorpy = pytest.importorskip("moorpy.Catenary", reason="moorpy is not installed (pip install '.[peers]')")
+    XF, ZF, L, EA, w, CB = CASES[name]
+    fAH, fAV, fBH, fBV, info = moorpy.catenary(XF, ZF, L, EA, w, CB=CB, Tol=1e-10, MaxIter=200)
+    sol = elastic_catenary(XF, ZF, L, EA, w, CB)
+    scale = math.hypot(fBH, fBV)
+    ours_exact = (sol.HA, sol.VA, -sol.H, -sol.VF)
+    assert np.allclose(ours_exact, (fAH, fAV, fBH, fBV), rtol=0, atol=1e-6 * scale)
+    assert sol.LB == pytest.approx(info["LBot"], abs=1e-6 * L)
+    p = MooringLine(x=XF, z=ZF, length=L, EA=EA, w=w, CB=CB, n_points=200)
+    s = p.summary(p.solve())
+    fe = (s["fAH"], s["fAV"], s["fBH"], s["fBV"])
+    assert np.allclose(fe, (fAH, fAV, fBH, fBV), rtol=0, atol=1e-4 * scale)  # the discretisation error at N = 200
+    assert s["LBot"] == pytest.approx(info["LBot"], abs=1e-4 * L)
