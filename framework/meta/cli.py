@@ -12,6 +12,7 @@ import argparse
 import ast
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -412,6 +413,74 @@ def cmd_bench(args):
     return 0
 
 
+def parse_grid(pairs) -> dict:
+    """``--grid KEY=V1,V2,...`` (repeatable) as ``{key: [values]}``."""
+    grids = {}
+    for pair in pairs or []:
+        key, sep, values = pair.partition("=")
+        key = key.strip()
+        if not sep or not key or not values.strip():
+            raise InputError("--grid", pair, "KEY=V1,V2,...")
+        if key in grids:
+            raise InputError("--grid", pair, f"each key once ({key} is given twice)")
+        grids[key] = [parse_value(v.strip()) for v in values.split(",")]
+    return grids
+
+
+def cmd_sweep(args):
+    from . import sweep as sweeps
+
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "an integer >= 1")
+    fixed = parse_settings(args.set)
+    grids = parse_grid(args.grid)
+    cls = load_problem(args.problem)
+    names = cls.fields()
+    for key in [*fixed, *grids]:
+        if key not in names:
+            raise InputError(key, (fixed | grids)[key], f"a parameter of {args.problem}: one of {', '.join(names)}")
+    if args.cases:
+        if grids:
+            raise InputError("--cases", args.cases, "either --cases or --grid, not both")
+        cases = sweeps.csv_cases(args.cases, fixed, parse_value)
+        for key in (cases[0] if cases else {}):
+            if key not in names:
+                raise InputError("--cases", key, f"columns named after parameters of {args.problem}")
+    else:
+        cases = sweeps.grid_cases(grids, fixed, paired=args.zip)
+    out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"sweep-{cls.name or 'problem'}")
+    executor, close = sweeps.executor_for(args.workers, args.scheduler)
+    bar = None
+    if not (args.quiet or args.json) and sys.stdout.isatty():
+        from tqdm import tqdm
+
+        tqdm.monitor_interval = 0  # no monitor thread: local workers are forked
+        bar = tqdm(total=len(cases), unit=" case", desc=f"sweep {args.problem}", file=sys.stderr)
+    try:
+        with OutputLock(out):
+            summary = sweeps.sweep(args.problem, cases, out, executor, progress=bar.update if bar else None,
+                                   in_flight=4 * args.workers if not (args.scheduler or os.environ.get(
+                                       "DASK_SCHEDULER_ADDRESS")) else 1024)
+            if args.plot:
+                records = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
+                keys = {sweeps.case_key(args.problem, c) for c in cases}
+                figure = sweeps.plot_sweep(out / f"sweep_{args.plot}.png", [r for r in records if r["key"] in keys],
+                                           args.plot, list(grids))
+                summary["figure"] = str(figure)
+    finally:
+        if bar is not None:
+            bar.close()
+        close()
+    if args.json:
+        print(json.dumps(summary, allow_nan=False))
+    elif not args.quiet:
+        c = summary["status_counts"]
+        print(f"{summary['cases']} cases: {summary['ran']} run, {summary['skipped']} already recorded; "
+              f"status 0: {c['0']}, 2: {c['2']}, 3: {c['3']}, 4: {c['4']}; {summary['wall_time_s']:.2f} s")
+        print(f"wrote {summary['csv']} and {summary['jsonl']}" + (f" and {summary['figure']}" if args.plot else ""))
+    return 0
+
+
 def cmd_study(args):
     from .studies import convergence, stability, work_precision
 
@@ -480,6 +549,23 @@ def build_parser():
     study.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     study.add_argument("--quiet", action="store_true")
     study.set_defaults(func=cmd_study)
+    sw = sub.add_parser("sweep", help="many cases of a problem: a grid, paired lists or a CSV; resumable")
+    sw.add_argument("problem", help="a registered name or path/to/file.py:ClassName")
+    sw.add_argument("--grid", action="append", metavar="KEY=V1,V2,...",
+                    help="values of one parameter (repeatable: the Cartesian product)")
+    sw.add_argument("--zip", action="store_true", help="pair the grids in order instead of crossing them")
+    sw.add_argument("--cases", metavar="FILE.csv", help="one case per row, columns named after the parameters")
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="a fixed parameter (repeatable)")
+    sw.add_argument("--out", help="directory for results.csv and results.jsonl (default cosserat-out/sweep-PROBLEM); "
+                                  "a rerun into it skips the cases it holds")
+    sw.add_argument("--workers", type=int, default=1, help="local worker processes (default 1: serial)")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run on a Dask cluster (or set DASK_SCHEDULER_ADDRESS); needs the [dask] extra")
+    sw.add_argument("--plot", metavar="KEY", help="draw this scalar result against the first grid key, a curve per "
+                                                  "value of the second")
+    sw.add_argument("--json", action="store_true", help="print one JSON object (the summary) and nothing else")
+    sw.add_argument("--quiet", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
     bench = sub.add_parser("bench", help="performance benchmarks, as ratios against baselines of the same run")
     bench.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     bench.add_argument("--repeats", type=int, default=5, help="repeats per case (the median is kept)")

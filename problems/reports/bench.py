@@ -369,8 +369,62 @@ def catenary_case(repeats, log, n_points=1000):
                  newton_iterations=result.counters.newton_iterations, residual_evaluations=result.counters.n_fev)]
 
 
+def sweep_cases(log, n_cases=64):
+    """``sweep-64-workers-2``: 64 ring cases (about 0.4 s each) on 2 local worker processes
+    against the same sweep run serially, pool start-up included; ``sweep-dask-overhead``: the
+    time a Dask cluster of 2 workers adds to one trivial case (a 4-point catenary) submitted
+    alone and awaited, against calling it directly, per case over 64 (skipped without dask)."""
+    import tempfile
+
+    from ...framework.meta import sweep as sweeps
+
+    cases = [dict(n_points=32, t_end=10.0, spin0=1.0 + 0.01 * k) for k in range(n_cases)]
+    walls = {}
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            executor, close = sweeps.executor_for(workers)
+            try:
+                sweeps.sweep("rotating-circle", cases, out, executor, in_flight=4 * workers)
+            finally:
+                close()
+            walls[workers] = time.perf_counter() - t0
+    ratio = walls[2] / walls[1]
+    log(f"  sweep-{n_cases}-workers-2: {walls[2]:.2f} s on 2 workers, serially {walls[1]:.2f} s; ratio {ratio:.3f} "
+        f"(speed-up {1 / ratio:.2f}x)")
+    out = [dict(name=f"sweep-{n_cases}-workers-2", n_points=32, wall_time_s=walls[2], us_per_point_per_iteration=None,
+                baseline=f"sweep-{n_cases}-serial", baseline_wall_time_s=walls[1], ratio_to_baseline=ratio)]
+    try:
+        import distributed
+    except ImportError:
+        log("  sweep-dask-overhead: skipped (dask is not installed: pip install 'cosserat-strings[dask]')")
+        return out
+    trivial = [{"problem": "catenary", "params": {"n_points": 4, "length": 1.1 + 1e-3 * k}, "key": str(k)}
+               for k in range(n_cases)]
+    sweeps.run_case(trivial[0])
+    t0 = time.perf_counter()
+    for spec in trivial:
+        sweeps.run_case(spec)
+    direct = (time.perf_counter() - t0) / n_cases
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=50) as cluster, distributed.Client(cluster) as client:
+        executor = client.get_executor(pure=False)
+        executor.submit(sweeps.run_case, trivial[0]).result()  # the workers warm
+        t0 = time.perf_counter()
+        for spec in trivial:
+            executor.submit(sweeps.run_case, spec).result()
+        remote = (time.perf_counter() - t0) / n_cases
+    log(f"  sweep-dask-overhead: {1e3 * (remote - direct):.1f} ms a case ({1e3 * remote:.1f} ms through the cluster, "
+        f"{1e3 * direct:.1f} ms directly)")
+    out.append(dict(name="sweep-dask-overhead", n_points=4, wall_time_s=remote, us_per_point_per_iteration=None,
+                    baseline="direct-call", baseline_wall_time_s=direct, ratio_to_baseline=remote / direct,
+                    overhead_s=remote - direct))
+    return out
+
+
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
-         "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000")
+         "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
+         "sweep-64-workers-2", "sweep-dask-overhead")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -413,6 +467,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += tolerance_case(min(repeats, 3), log)
     if wanted("catenary-N1000"):
         out["cases"] += catenary_case(repeats, log)
+    if wanted("sweep-64-workers-2") or wanted("sweep-dask-overhead"):
+        out["cases"] += sweep_cases(log)
     out["wall_time_s"] = time.perf_counter() - start
     log(f"  bench finished in {out['wall_time_s']:.0f} s")
     return out
