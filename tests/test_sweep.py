@@ -9,6 +9,7 @@ import sys
 import textwrap
 import time
 
+import numpy as np
 import pytest
 
 from cosserat_strings.framework.meta import sweep as sweeps
@@ -165,3 +166,21 @@ def test_a_worker_that_dies_mid_case_is_retried(tmp_path, capsys, cluster):
     keys = [json.loads(line)["key"] for line in (tmp_path / "s" / "results.jsonl").read_text().splitlines()]
     assert len(keys) == 4 == len(set(keys))
     assert all(r["status"] == "0" for r in rows(tmp_path / "s" / "results.csv"))
+
+
+def test_a_long_run_keeps_its_records_bounded():
+    """Memory flat in the number of steps: beyond ``max_records`` every other record goes and
+    the run records half as often; the records kept are the same states a sparser run records."""
+    from cosserat_strings.problems.rotating_circle import RotatingCircle
+    from cosserat_strings.framework.solvers import create_integrator
+
+    p = RotatingCircle(t_end=2.0, dt=1e-3)
+    model = p.build()
+    full = create_integrator(model, p.integrator, dt=1e-3, t_end=2.0).solve()
+    capped = create_integrator(model, p.integrator, dt=1e-3, t_end=2.0, max_records=300).solve()
+    assert len(full.t) == 2001 and 150 <= len(capped.t) <= 301
+    kept = np.isin(np.round(full.t, 9), np.round(capped.t, 9))
+    assert kept.sum() == len(capped.t) and capped.t[-1] == 2.0
+    np.testing.assert_allclose(capped.x, full.x[kept], rtol=0, atol=1e-12)
+    step = np.diff(capped.t[:-1])
+    assert np.allclose(step, step[0])  # evenly spaced: steps 0, 8, 16, ... at dt = 1e-3

@@ -244,6 +244,13 @@ class Recorder:
         self.states[:, self.n:self.n + k] = np.moveaxis(states, 1, 0)
         self.n += k
 
+    def thin(self) -> None:
+        """Keep every other record, the first included (the run then records half as often)."""
+        keep = np.arange(0, self.n, 2)
+        self.t[:keep.size] = self.t[keep]
+        self.states[:, :keep.size] = self.states[:, keep]
+        self.n = keep.size
+
     def arrays(self):
         """``t (n,)`` and ``x, v, acc (n, n_nodes, dim)``."""
         n = self.n
@@ -265,6 +272,11 @@ class TimeIntegrator(Solver):
     t_end : float
     record_every : int
         Keep every k-th step in the trajectory (the first and last always).
+    max_records : int, optional
+        Records kept at most (default: ``MAX_RECORDS``, or fewer to stay within
+        ``RECORD_BYTES``); beyond, every other record is dropped and ``record_every`` doubled,
+        so memory stays flat however many steps a run takes. Write a long run's every step
+        with a series writer (``--xdmf``) instead.
     force : bool
         Run an explicit integrator above its critical step anyway.
     energy_growth : float or None
@@ -298,8 +310,13 @@ class TimeIntegrator(Solver):
         if cls.__dict__.get("name") and cls.__dict__.get("registered", True):
             registry.integrators.register(cls.name, cls)
 
+    #: Records kept at most: beyond, every other one is dropped and ``record_every`` doubled, so a
+    #: long run's memory stays flat in its number of steps (and at most ``RECORD_BYTES``).
+    MAX_RECORDS = 100_000
+    RECORD_BYTES = 64 * 2**20
+
     def __init__(self, model, *, dt: float | None, t_end: float, record_every: int = 1, force: bool = False,
-                 energy_growth: float | None = 0.1, **options):
+                 energy_growth: float | None = 0.1, max_records: int | None = None, **options):
         super().__init__(model, **options)
         self.t_end = positive("t_end", t_end)
         self.dt_crit = critical_time_step(model) * self.stability_factor if self.is_explicit() else None
@@ -313,6 +330,9 @@ class TimeIntegrator(Solver):
                              f"({self.stability_factor:.3g} x 2/omega_max of the linearised system at t = 0; dt/dt_crit = "
                              f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
         self.record_every = integer("record_every", record_every, low=1)
+        per_record = 3 * model.X.size * 8
+        self.max_records = (integer("max_records", max_records, low=2) if max_records is not None
+                            else max(2, min(self.MAX_RECORDS, self.RECORD_BYTES // per_record)))
         self.energy_growth = None if energy_growth is None else real("energy_growth", energy_growth, low=0.0)
         self._conservative = not model.loads and not any(isinstance(c, Prescribed) for c in model.constraints)
         self._mass_lu = None
@@ -373,7 +393,13 @@ class TimeIntegrator(Solver):
         self.x = m.expand(m.free_part(m.x0).copy(), xp)
         self.v = m.expand(m.free_part(m.v0).copy(), vp)
         self.acc = m.expand(self.acceleration(self.x, 0.0, ap), ap)
-        self.recorder = Recorder(self.x.shape, self.n_steps // self.record_every + 2)
+        self.recorder = Recorder(self.x.shape, min(self.n_steps // self.record_every, self.max_records) + 2)
+
+    def steps_allowed(self) -> int:
+        """As the callbacks allow, and no further than the records kept may grow (a compiled
+        batch stores its records before they can be thinned)."""
+        room = max(1, self.max_records - self.recorder.n + 1) * self.record_every
+        return min(super().steps_allowed(), room)
 
     @property
     def n_steps(self) -> int:
@@ -437,6 +463,9 @@ class TimeIntegrator(Solver):
     def _record(self):
         if self.step_index % self.record_every == 0 or self.done:
             self.recorder.add(self.t, self.x, self.v, self.acc)
+        while self.recorder.n > self.max_records and not self.done:  # steps 0, 2r, 4r, ... stay
+            self.recorder.thin()
+            self.record_every *= 2
 
     def _result(self, wall_time_s, **extra):
         t, x, v, acc = self.recorder.arrays()
