@@ -184,3 +184,39 @@ def test_a_long_run_keeps_its_records_bounded():
     np.testing.assert_allclose(capped.x, full.x[kept], rtol=0, atol=1e-12)
     step = np.diff(capped.t[:-1])
     assert np.allclose(step, step[0])  # evenly spaced: steps 0, 8, 16, ... at dt = 1e-3
+
+
+def test_studies_send_their_independent_runs_through_the_seam(tmp_path, capsys):
+    from cosserat_strings.framework.meta.studies import convergence
+
+    from cosserat_strings.problems import TautString
+
+    problem = TautString(t_end=0.5)
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    serial = convergence(problem, tmp_path / "a", log=lambda m: None, sizes=(4, 8, 16))
+    executor, close = sweeps.executor_for(2)
+    try:
+        pooled = convergence(problem, tmp_path / "b", log=lambda m: None, sizes=(4, 8, 16), executor=executor)
+    finally:
+        close()
+    assert pooled["runs"] == serial["runs"] and pooled["observed_orders"] == serial["observed_orders"]
+    # a problem loaded from a file cannot travel to workers: refused, never silently serial
+    (tmp_path / "slow.py").write_text(SLOW)
+    code, _, err = run(capsys, "study", "convergence", f"{tmp_path / 'slow.py'}:SlowCatenary", "--workers", "2",
+                       "--out", str(tmp_path / "c"))
+    assert code == 2 and "importable by name" in err
+    # the work-precision study times its runs: it runs them one at a time
+    code, _, err = run(capsys, "study", "work-precision", "taut-string", "--workers", "2", "--out", str(tmp_path / "d"))
+    assert code == 2 and "timed" in err
+
+
+def test_the_tolerance_solver_shares_out_its_independent_solves(capsys):
+    argv = ["run", "rotating-straight", "--set", "tol=1e-3", "--json"]
+    code, serial, _ = run(capsys, *argv)
+    code2, pooled, _ = run(capsys, *argv, "--workers", "2")
+    assert code == code2 == 0
+    a, b = json.loads(serial), json.loads(pooled)
+    assert a["result"] == b["result"] and a["tolerance"]["alpha_used"] == b["tolerance"]["alpha_used"]
+    code, _, err = run(capsys, "run", "rotating-straight", "--set", "rtol=1e-3", "--workers", "2")
+    assert code == 2 and "tol=" in err

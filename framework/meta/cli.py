@@ -216,9 +216,9 @@ def cmd_describe(args):
     return 0
 
 
-def run_to_tolerance(problem, tol, knob_open, graded=False) -> dict:
+def run_to_tolerance(problem, tol, knob_open, graded=False, executor=None) -> dict:
     """``--set tol=...``: choose N (and dt, and the accuracy knob where it was left open) to meet ``tol``."""
-    out = solve_to_tolerance(problem, tol, alpha="auto" if knob_open else None, graded=graded)
+    out = solve_to_tolerance(problem, tol, alpha="auto" if knob_open else None, graded=graded, executor=executor)
     p, result = out.problem, out.result
     summary = jsonable(out.summary)
     exact, reduced = (jsonable(r) for r in p.references(result))
@@ -250,10 +250,15 @@ def cmd_run(args):
         if not (args.vtu or args.xdmf):
             raise InputError("--vtu-interval", args.vtu_interval, "--vtu or --xdmf together with it")
         positive("--vtu-interval", args.vtu_interval)
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "an integer >= 1")
     if args.xdmf:
         if not h5py_available():
             raise InputError("--xdmf", True, "h5py installed (pip install 'cosserat-strings[xdmf]'), or --vtu")
     settings = parse_settings(args.set)
+    if (args.workers > 1 or args.scheduler) and "tol" not in settings:
+        raise InputError("--workers", args.workers, "--set tol=... with it (one run has nothing to share out; "
+                         "cosserat sweep runs many)")
     restart = load_state(args.restart) if args.restart else None
     if restart is not None and "dim" not in settings and "dim" in load_problem(args.problem).fields():
         settings["dim"] = int(restart.x.shape[1])  # the saved run's dimension
@@ -275,8 +280,15 @@ def cmd_run(args):
             raise InputError("tol", tol, "no --vtu, --xdmf, --plot, --out, --save-state or --restart with it: run "
                              "the chosen n_points and dt (in the JSON) again to write files")
         require(problem, Refinable, "tol=")
-        record = run_to_tolerance(problem, positive("tol", tol), knob_open=problem.knob not in settings,
-                                  graded=boolean("graded", graded))
+        from . import sweep as sweeps
+
+        parallel = args.workers > 1 or args.scheduler
+        executor, close = sweeps.executor_for(args.workers, args.scheduler) if parallel else (None, lambda: None)
+        try:
+            record = run_to_tolerance(problem, positive("tol", tol), knob_open=problem.knob not in settings,
+                                      graded=boolean("graded", graded), executor=executor)
+        finally:
+            close()
         record["notes"] = [note] if note else []
         if args.json:
             print(json.dumps(record, allow_nan=False))
@@ -487,11 +499,22 @@ def cmd_study(args):
     problem = make_problem(args.problem, parse_settings(args.set))
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
     log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
+    from . import sweep as sweeps
+
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "an integer >= 1")
+    parallel = args.workers > 1 or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if parallel and args.kind == "work-precision":
+        raise InputError("--workers", args.workers, "1 for the work-precision study: its runs are timed, and runs "
+                         "that share the machine time each other")
+    executor, close = sweeps.executor_for(args.workers, args.scheduler) if parallel else (None, lambda: None)
     try:
         study = {"convergence": convergence, "work-precision": work_precision, "stability": stability}[args.kind]
-        summary = study(problem, out, log=log)
+        summary = study(problem, out, log=log, **({"executor": executor} if executor is not None else {}))
     except OSError as exc:
         raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
+    finally:
+        close()
     record = jsonable({"study": args.kind, "problem": problem.name, "params": problem.params(), **summary})
     _finite(record)
     if args.json:
@@ -533,6 +556,10 @@ def build_parser():
     run.add_argument("--restart", metavar="FILE",
                      help="continue a dynamic run from a state saved by --save-state, to this run's t_end")
     run.add_argument("--plot", action="store_true", help="write PNG figures of the run")
+    run.add_argument("--workers", type=int, default=1, help="with --set tol=...: local workers for its independent "
+                                                            "solves (default 1)")
+    run.add_argument("--scheduler", metavar="ADDRESS", help="with --set tol=...: run its independent solves on a "
+                                                            "Dask cluster")
     run.add_argument("--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
     paper = sub.add_parser("paper", help="reproduce the paper: Table 1, Figs 3-5, ring dynamics")
@@ -547,6 +574,9 @@ def build_parser():
     study.add_argument("--set", action="append", metavar="KEY=VALUE", help="base parameters (repeatable)")
     study.add_argument("--out", help="output directory (default cosserat-out/study-KIND-PROBLEM)")
     study.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    study.add_argument("--workers", type=int, default=1, help="local worker processes for the independent runs "
+                                                              "(convergence, stability; default 1)")
+    study.add_argument("--scheduler", metavar="ADDRESS", help="run the independent runs on a Dask cluster")
     study.add_argument("--quiet", action="store_true")
     study.set_defaults(func=cmd_study)
     sw = sub.add_parser("sweep", help="many cases of a problem: a grid, paired lists or a CSV; resumable")

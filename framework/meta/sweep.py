@@ -122,6 +122,40 @@ def scalars(result: dict) -> dict:
     return {k: v for k, v in result.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
 
 
+def problem_case(problem) -> dict:
+    """A problem as a plain case: its class by import path and its fields as a dict (what a
+    worker needs to rebuild it; no model travels). A class that cannot be imported by name
+    (loaded from a file path) cannot travel: ``InputError``."""
+    import attrs
+    import importlib
+
+    cls = type(problem)
+    path = f"{cls.__module__}:{cls.__qualname__}"
+    try:
+        found = getattr(importlib.import_module(cls.__module__), cls.__qualname__)
+    except (ImportError, AttributeError):
+        found = None
+    if found is not cls:
+        raise InputError("--workers", path, "a problem importable by name to run on workers (a registered "
+                         "one); one loaded from a file runs serially")
+    return {"cls": path, "params": attrs.asdict(problem, recurse=False)}
+
+
+def rebuild(case: dict):
+    """The problem of :func:`problem_case`'s dict."""
+    import importlib
+
+    module, name = case["cls"].split(":")
+    return getattr(importlib.import_module(module), name)(**case["params"])
+
+
+def map_cases(fn, cases, executor=None) -> list:
+    """``[fn(case) for case in cases]`` through ``executor`` (serial when None), in order."""
+    if executor is None or isinstance(executor, SerialExecutor):
+        return [fn(case) for case in cases]
+    return [f.result() for f in [executor.submit(fn, case) for case in cases]]
+
+
 class SerialExecutor(concurrent.futures.Executor):
     """Runs each case when it is submitted, in this process (the default for one worker)."""
 

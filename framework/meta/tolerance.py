@@ -168,8 +168,17 @@ def _dynamic_levels(problem, keys, tol, n0, max_points, log):
         n, dt = 2 * n, 0.5 * dt
 
 
+def summary_of_case(case) -> dict:
+    """Solve one case (a problem, or :func:`~cosserat_strings.framework.meta.sweep.problem_case`'s
+    dict on a worker) and return its summary."""
+    from .sweep import rebuild
+
+    p = rebuild(case) if isinstance(case, dict) else case
+    return p.summary(p.solve())
+
+
 def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_points=2048, graded=False,
-                       log=lambda msg: None) -> ToleranceResult:
+                       log=lambda msg: None, executor=None) -> ToleranceResult:
     """The cheapest refinement (within the sequence tried) whose estimated error is <= ``tol``.
 
     Parameters
@@ -184,6 +193,10 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
     graded : bool
         Refine on the problem's graded mesh family (:class:`Graded`), its grading taken
         from the indicator (see :func:`grading_from_indicator`).
+    executor : concurrent.futures.Executor, optional
+        Runs the independent solves (the two cheap levels of every candidate of the knob) at
+        once. The refinement levels themselves run one after another: from the fourth on,
+        each decides whether the next is needed, and the last one's result is returned.
     """
     tol = positive("tol", tol)
     require(problem, Refinable, "tol=")
@@ -201,12 +214,19 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
     if alpha not in ("auto", None):
         problem = problem.with_knob(float(alpha))
     if len(candidates) > 1:
-        scores = {}
+        from .sweep import map_cases, problem_case
+
+        runs = []
         for a in candidates:  # compare on two cheap levels (a time-converged pair for dynamics)
             q = problem.with_knob(a)
             if dynamic:
                 q = q.with_step(q.t_end / 200.0, records=50)
-            vals = [_values(q.refined(n).summary(q.refined(n).solve()), keys) for n in (2 * n0, 4 * n0)]
+            runs += [q.refined(n) for n in (2 * n0, 4 * n0)]
+        cases = runs if executor is None else [problem_case(r) for r in runs]
+        summaries = map_cases(summary_of_case, cases, executor)
+        scores = {}
+        for i, a in enumerate(candidates):
+            vals = [_values(s, keys) for s in summaries[2 * i: 2 * i + 2]]
             scores[a] = max(problem.difference(vals[1][k], vals[0][k]) for k in keys)
         best = min(scores, key=scores.get)
         log(f"  {problem.knob} candidates {scores} -> {problem.knob} = {best:g}")

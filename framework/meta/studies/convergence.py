@@ -15,6 +15,7 @@ from ...core.errors import InputError
 from ...services.plotting import Curve, Panel, save_panels
 from ...solvers import integrator_class
 from ..problem import Dynamic, Refinable, Studyable, require
+from ..sweep import map_cases, problem_case, rebuild
 
 
 def study_keys(problem) -> list:
@@ -29,22 +30,34 @@ def _explicit(problem) -> bool:
     return isinstance(problem, Dynamic) and integrator_class(problem.integrator)[0].explicit
 
 
-def convergence(problem, out_dir, log=print, sizes=(4, 8, 16, 32, 64)) -> dict:
+def errors_of_case(case) -> dict:
+    """Solve one case (:func:`~cosserat_strings.framework.meta.sweep.problem_case`, or the problem
+    itself in this process) and return its errors against the references."""
+    p = rebuild(case) if isinstance(case, dict) else case
+    result = p.solve()
+    exact, reduced = p.references(result)
+    return p.errors(p.summary(result), exact, reduced)
+
+
+def convergence(problem, out_dir, log=print, sizes=(4, 8, 16, 32, 64), executor=None) -> dict:
+    """Errors against N for each method; the runs are independent and go through ``executor``
+    (serial when None: see :func:`~cosserat_strings.framework.meta.sweep.executor_for`)."""
     out_dir = Path(out_dir)
     require(problem, Refinable, "the convergence study")
     keys = study_keys(problem)
     methods = problem.study_methods()
     rows, orders = [], {}
+    runs = []
     for label, settings in methods.items():
         for n in sizes:
             p = problem.with_settings(**settings).refined(n)
-            if _explicit(p):
-                continue  # its step is tied to N; the spatial study uses implicit steps
-            result = p.solve()
-            exact, reduced = p.references(result)
-            err = p.errors(p.summary(result), exact, reduced)
-            rows.append({"method": label, "n_points": n, **{k: err[k] for k in keys}})
-            log(f"  {label:<30s} N={n:<5d} " + " ".join(f"{k} {err[k]:.3e}" for k in keys))
+            if not _explicit(p):  # an explicit step is tied to N; the spatial study uses implicit steps
+                runs.append((label, n, p))
+    cases = [p if executor is None else problem_case(p) for _, _, p in runs]
+    errors = map_cases(errors_of_case, cases, executor)
+    for (label, n, _), err in zip(runs, errors):
+        rows.append({"method": label, "n_points": n, **{k: err[k] for k in keys}})
+        log(f"  {label:<30s} N={n:<5d} " + " ".join(f"{k} {err[k]:.3e}" for k in keys))
     for label in methods:
         rs = [r for r in rows if r["method"] == label]
         for k in keys:

@@ -22,6 +22,7 @@ import scipy.linalg
 from ...core import registry
 from ...core.errors import SolverError
 from ...services.plotting import Curve, Panel, save_panels
+from ..sweep import map_cases, problem_case, rebuild
 from .work_precision import MARKERS
 
 
@@ -80,25 +81,36 @@ def largest_stable_step(problem, lo, hi, iterations=10):
     return lo, False
 
 
-def stability(problem, out_dir, log=print, t_end=10.0, amplitudes=(2.0, 3.0)) -> dict:
+def stable_step_of_case(args) -> tuple:
+    """``largest_stable_step`` of one (problem or problem case, lo, hi): what a worker runs."""
+    case, lo, hi = args
+    return largest_stable_step(rebuild(case) if isinstance(case, dict) else case, lo, hi)
+
+
+def stability(problem, out_dir, log=print, t_end=10.0, amplitudes=(2.0, 3.0), executor=None) -> dict:
+    """The largest stable step of every integrator on each variant (independent bisections,
+    through ``executor``: serial when None), and the energy drift at large amplitude."""
     out_dir = Path(out_dir)
     require(problem, Dynamic, "the stability study")
     study_keys(problem)
     base = problem.with_settings(t_end=t_end, record_every=10**6, force=True)
     variants = base.stability_variants()
     specs = integrator_specs()
-    rows = []
+    rows, jobs = [], []
     for label, settings in variants.items():
         p_var = base.with_settings(**settings)
         model = p_var.build()
         crit, bound = exact_critical_step(model), critical_time_step(model)
         for integ in specs:
             p = p_var.with_settings(integrator=integ)
-            dt_max, capped = largest_stable_step(p, 0.25 * crit, min(t_end / 4.0, 200.0 * crit))
-            rows.append({"integrator": integ, "variant": label, "dt_crit": crit, "dt_crit_bound": bound,
-                         "dt_max": dt_max, "ratio": dt_max / crit, "capped": capped})
-            log(f"  {label:<10s} {integ:<22s} dt_max/dt_crit = {dt_max / crit:8.3f}"
-                + ("  (stable up to the largest step tried)" if capped else ""))
+            jobs.append((label, integ, crit, bound, (p if executor is None else problem_case(p), 0.25 * crit,
+                                                     min(t_end / 4.0, 200.0 * crit))))
+    for (label, integ, crit, bound, _), (dt_max, capped) in zip(jobs, map_cases(stable_step_of_case,
+                                                                                [j[-1] for j in jobs], executor)):
+        rows.append({"integrator": integ, "variant": label, "dt_crit": crit, "dt_crit_bound": bound,
+                     "dt_max": dt_max, "ratio": dt_max / crit, "capped": capped})
+        log(f"  {label:<10s} {integ:<22s} dt_max/dt_crit = {dt_max / crit:8.3f}"
+            + ("  (stable up to the largest step tried)" if capped else ""))
     with open(out_dir / "stability_map.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()

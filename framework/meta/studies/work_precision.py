@@ -12,6 +12,7 @@ import csv
 import time
 from pathlib import Path
 
+from ...core.errors import InputError
 from ...services.plotting import save_figure
 from ..problem import Dynamic, Refinable
 from ..semidiscrete import solve_with_scipy
@@ -43,8 +44,16 @@ def _pareto(points):
     return front
 
 
-def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e-8, 1e-10)) -> dict:
-    """Run the sweep, write ``work_precision.csv`` and ``work_precision.png``; returns a summary."""
+def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e-8, 1e-10), executor=None) -> dict:
+    """Run the sweep, write ``work_precision.csv`` and ``work_precision.png``; returns a summary.
+
+    Its runs are timed, and runs sharing the cores would time each other: so it takes no
+    ``executor`` but the serial one (``InputError`` otherwise)."""
+    from ..sweep import SerialExecutor
+
+    if executor is not None and not isinstance(executor, SerialExecutor):
+        raise InputError("--workers", "several", "1 for the work-precision study: its runs are timed, and runs "
+                         "that share the machine time each other")
     out_dir = Path(out_dir)
     keys = study_keys(problem)
     runs = []
