@@ -2,6 +2,7 @@
 from .catenary import Catenary
 from .falling_chain import FallingChain
 from .mooring_line import MooringLine
+from .released_cable import ReleasedCable
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
 from .taut_string import TautString
@@ -9,4 +10,4 @@ from .tethered_mass import TetheredMass
 from .whirling_rope import WhirlingRope
 
 __all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope", "FallingChain",
-           "MooringLine"]
+           "MooringLine", "ReleasedCable"]

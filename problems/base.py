@@ -138,6 +138,7 @@ class DynamicStringProblem(StringProblem, Dynamic):
     adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
     damping: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
+    stiffness_damping: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
     start: str = attrs.field(default="given", validator=attrs_validator(one_of, options=("given", "static")))
 
     meanings = {
@@ -145,6 +146,8 @@ class DynamicStringProblem(StringProblem, Dynamic):
                  "found from the given start, then dynamics from rest in it",
         "damping": "mass-proportional viscous damping c (per unit time): a force -c M v (implicit Newmark "
                    "integrators)",
+        "stiffness_damping": "stiffness-proportional viscous damping b (a time): a force -b K v, K the tangent at "
+                             "each step's start (with damping: Rayleigh damping, ratio c/(2w) + b w/2 for a mode w)",
         "integrator": "time integrator (cosserat list shows them)",
         "dt": "time step (a time); None: the problem's default",
         "t_end": "end time of the run",
@@ -161,14 +164,15 @@ class DynamicStringProblem(StringProblem, Dynamic):
         options = dict(dt=self.time_step(model), t_end=self.t_end, record_every=self.record_every, force=self.force)
         if self.adaptive:
             options.update(adaptive=True, rtol=self.rtol)
-        if self.damping:
-            options["damping"] = self.damping
+        damped = {k: v for k, v in (("damping", self.damping), ("stiffness_damping", self.stiffness_damping)) if v}
+        options.update(damped)
         try:
             integrator = create_integrator(model, self.integrator, **options)
-        except TypeError:
-            if not self.damping:
+        except (TypeError, InputError) as exc:
+            if not damped or (isinstance(exc, InputError) and exc.param not in damped):
                 raise
-            raise InputError("damping", self.damping, f"0 with the {self.integrator} integrator (damping needs an "
+            key = next(iter(damped))
+            raise InputError(key, damped[key], f"0 with the {self.integrator} integrator (damping needs an "
                              "implicit Newmark-family one: average-acceleration, linear-acceleration, hht-alpha)") from None
         return integrator.solve(callbacks)
 

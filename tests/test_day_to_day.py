@@ -153,6 +153,25 @@ def test_mass_proportional_damping_decays_a_mode_as_exp_minus_ct_over_2(capsys):
     assert np.abs(u - q).max() < 2e-3 * abs(u[0])  # the envelope has fallen to 30 % by t = 6
 
 
+def test_stiffness_proportional_damping_gives_the_rayleigh_ratio(capsys):
+    """``-b K v`` on a mode of frequency w: ``q'' + b w^2 q' + w^2 q = 0``, damping ratio
+    ``zeta = b w / 2``, so from rest ``q = A e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t)``."""
+    b = 0.2
+    code, out, _ = run(capsys, "run", "taut-string", "--set", f"stiffness_damping={b}", "--set", "t_end=6",
+                       "--set", "dt=0.002", "--set", "n_points=32", "--set", "alpha=2.0", "--json")
+    rec = json.loads(out)
+    assert code == 0
+    t = np.array(rec["result"]["t"])
+    u = np.array(rec["result"]["midpoint_displacement"])
+    w = rec["exact"]["frequencies"][0]
+    zeta = b * w / 2
+    wd = w * math.sqrt(1 - zeta * zeta)
+    q = u[0] * np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta * zeta) * np.sin(wd * t))
+    assert np.abs(u - q).max() < 2e-3 * abs(u[0])  # the envelope has fallen to 37 % by t = 6
+    code, _, err = run(capsys, "run", "taut-string", "--set", "integrator=yoshida-4", "--set", "stiffness_damping=0.1")
+    assert code == 2 and "stiffness_damping" in err
+
+
 # -- results read back, restarts --------------------------------------------------------------
 @needs_h5py
 def test_xdmf_and_vtu_series_read_back_alike(tmp_path, capsys):
@@ -296,3 +315,23 @@ def test_round_off_is_not_drawn_as_a_zig_zag():
     _flat_limits(ax2, z)  # real variation: the limits are matplotlib's
     assert ax2.get_ylim() == before
     plt.close("all")
+
+
+def test_a_catenary_released_under_a_new_load_sways_about_the_new_equilibrium(capsys):
+    """The cable starts at rest in the catenary under start_gravity (start=static) and moves under
+    gravity: the first sag is Irvine's under the old load, the sag averaged over ten sways
+    Irvine's under the new one, and the total energy stays put."""
+    errors = {}
+    for n in (20, 40):
+        code, out, _ = run(capsys, "run", "released-cable", "--set", f"n_points={n}", "--json")
+        rec = json.loads(out)
+        assert code == 0 and rec["params"]["start"] == "static"
+        errors[n] = rec["error"]
+        assert np.ptp(rec["result"]["sag"]) > 5e-3  # it does move
+    assert errors[20]["initial_sag"] < 2e-3 and errors[40]["initial_sag"] < 0.5 * errors[20]["initial_sag"]
+    assert errors[40]["mean_sag"] < 1.5e-3 and errors[40]["energy_drift"] < 1e-6
+    from cosserat_strings.problems import Catenary, ReleasedCable
+
+    p = ReleasedCable(n_points=20, dim=2, t_end=0.01)
+    start = p.solve().x[0]
+    np.testing.assert_allclose(start, Catenary(n_points=20, dim=2, gravity=p.start_gravity).solve().x, atol=1e-12)

@@ -119,9 +119,10 @@ def run_problem(problem, callbacks=(), model=None, t0: float = 0.0):
     summary = jsonable(problem.summary(result))
     notes = []
     try:
-        if problem.params().get("start", "given") != "given":
-            raise ValueError("the references are those of the problem's given start, not of start="
-                             f"{problem.params()['start']}")
+        start = attrs.fields_dict(type(problem)).get("start")
+        if start is not None and problem.params()["start"] != start.default:
+            raise ValueError(f"the references are those of the problem's own start (start={start.default}), not of "
+                             f"start={problem.params()['start']}")
         exact, reduced = (jsonable(r) for r in problem.references(result))
     except (SolverError, ArithmeticError, RuntimeError, ValueError) as exc:
         # the answer stands; only the check against the reference is lost

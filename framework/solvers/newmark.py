@@ -70,6 +70,10 @@ class Newmark(TimeIntegrator):
         Mass-proportional viscous damping ``c``: a force ``-c M v`` on the free dofs
         (implicit schemes; used for dynamic relaxation to a static state, where supports
         are fixed; the mass coupling to moving supports is not damped).
+    stiffness_damping : float
+        Stiffness-proportional viscous damping ``b`` (a time): a force ``-b K v`` with the
+        tangent stiffness ``K`` of the step's start (Rayleigh damping together with
+        ``damping``: a mode of frequency ``w`` has the damping ratio ``c / (2 w) + b w / 2``).
     **options
         ``dt``, ``t_end``, ``record_every``, ``force``, ``energy_growth``, ``newton``,
         ``storage``: see :class:`~cosserat_strings.framework.solvers.base.TimeIntegrator`.
@@ -81,14 +85,17 @@ class Newmark(TimeIntegrator):
     registered = False
     description = "the Newmark beta-gamma family with HHT-alpha (scheme=NewmarkScheme(...))"
 
-    def __init__(self, model, *, scheme: NewmarkScheme, damping: float = 0.0, **options):
+    def __init__(self, model, *, scheme: NewmarkScheme, damping: float = 0.0, stiffness_damping: float = 0.0,
+                 **options):
         if not isinstance(scheme, NewmarkScheme):
             raise InputError("scheme", scheme, "a NewmarkScheme (or a registered preset such as average-acceleration)")
         self.scheme = scheme
         super().__init__(model, **options)
         self.damping = real("damping", damping, low=0.0)
-        if self.damping and self.scheme.explicit:
-            raise InputError("damping", damping, f"0 for the explicit {self.label()} (damping needs an implicit scheme)")
+        self.stiffness_damping = real("stiffness_damping", stiffness_damping, low=0.0)
+        for name, value in (("damping", self.damping), ("stiffness_damping", self.stiffness_damping)):
+            if value and self.scheme.explicit:
+                raise InputError(name, value, f"0 for the explicit {self.label()} (damping needs an implicit scheme)")
         self.memory = StepMemory()
         self._floor = None
 
@@ -152,8 +159,11 @@ class Newmark(TimeIntegrator):
         f_ext0 = m.free_part(asm.external_force(self.x, self.t)) if loaded else 0.0
         old = s.alpha_hht * (memory.f_int - f_ext0) if s.alpha_hht else 0.0
         cache = {}
-        damp = self.damping
+        damp, stiff = self.damping, self.stiffness_damping
         extra = None if (np.isscalar(coupling) and coupling == 0.0 and np.isscalar(old)) else coupling - old
+        if stiff:  # -b K_n v1, with K_n the tangent at the step's start (a copy: the buffer is reused)
+            K_n = asm.internal_force_and_stiffness(self.x).stiffness.copy()
+            K_nm = asm.as_matrix(K_n)
 
         def fun(q):
             x1 = m.expand(q, xp)
@@ -164,6 +174,8 @@ class Newmark(TimeIntegrator):
                 r = w * r
             acc = c * (q - x_pred)
             r = r + M @ (acc if not damp else acc + damp * (v_pred + s.gamma * dt * acc))
+            if stiff:
+                r = r + stiff * (K_nm @ (v_pred + s.gamma * dt * acc))
             return r if extra is None else r + extra
 
         def jac(q):
@@ -171,6 +183,8 @@ class Newmark(TimeIntegrator):
             K = asm.internal_force_and_stiffness(x1).stiffness
             Kext = asm.external_tangent(x1, t1) if loaded else None
             data = c * (1.0 + damp * s.gamma * dt) * asm.mass() + w * (K if Kext is None else K - Kext)
+            if stiff:
+                data = data + (stiff * s.gamma * dt * c) * K_n
             return asm.as_matrix(data)
 
         scale = step_force_scale(memory.f_scale, f_ext0, asm.mass_norm(), m.free_part(self.v), dt)
@@ -194,7 +208,8 @@ class Newmark(TimeIntegrator):
         """``(kdata, f_ext, mass, free)`` when implicit steps compile (see
         :meth:`compiled_force`; no damping; dense, banded or cyclic storage), else None."""
         kdata = self.compiled_force()
-        if kdata is None or self.scheme.explicit or self.damping or self.asm.storage == "sparse":
+        if kdata is None or self.scheme.explicit or self.damping or self.stiffness_damping \
+                or self.asm.storage == "sparse":
             return None
         m = self.model
         M = self.asm.as_matrix(self.asm.mass())
