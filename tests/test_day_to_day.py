@@ -226,10 +226,12 @@ def test_restart_continues_a_run(tmp_path, capsys):
     assert rest["solver"]["restarted_at"] == pytest.approx(0.5) and rest["params"]["t_end"] == 1.0
     k = len(full["result"]["t"]) - len(rest["result"]["t"])
     np.testing.assert_allclose(rest["result"]["t"], full["result"]["t"][k:], rtol=0, atol=1e-12)
-    # the same steps from the same state: equal to the Newton tolerance (modified Newton starts
-    # the second half from a fresh tangent, so the iterates differ below it)
-    np.testing.assert_allclose(rest["result"]["stretch"], full["result"]["stretch"][k:], rtol=1e-8)
-    assert rest["error"]["stretch_vs_exact"] == pytest.approx(full["error"]["stretch_vs_exact"], rel=1e-6)
+    # the same steps from the same state and the same integrator memory (the reused tangent is
+    # formed again where it was): equal to round-off
+    assert set(saved.memory) >= {"f_int", "acc_prev", "tangent_at", "tangent_dt"}
+    np.testing.assert_allclose(rest["result"]["stretch"], full["result"]["stretch"][k:], rtol=1e-13)
+    assert rest["solver"]["newton_iterations"] == full["solver"]["newton_iterations"] // 2
+    assert rest["error"]["stretch_vs_exact"] == pytest.approx(full["error"]["stretch_vs_exact"], rel=1e-12)
     code, _, err = run(capsys, "run", "tethered-mass", "--restart", str(state))
     assert code == 2 and "a state saved by tethered-mass" in err
     code, _, err = run(capsys, "run", "rotating-circle", "--set", "t_end=0.4", "--restart", str(state))

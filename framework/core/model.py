@@ -78,6 +78,8 @@ class Model:
             ld.bind(self)
         self.x0 = X.copy() if x0 is None else finite_array("x0", x0, shape=X.shape)
         self.v0 = np.zeros_like(X) if v0 is None else finite_array("v0", v0, shape=X.shape)
+        self.a0 = None  # accelerations of a continued run (with_state)
+        self.resume = None
         self.xi_given = xi is not None
         if xi is None:
             xi = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
@@ -105,14 +107,18 @@ class Model:
         return Model(self.X, groups, constraints=self.constraints, loads=self.loads, x0=self.x0, v0=self.v0,
                      xi=self.xi)
 
-    def with_state(self, x0=None, v0=None) -> "Model":
+    def with_state(self, x0=None, v0=None, a0=None, resume=None) -> "Model":
         """The same model (groups, constraints, loads and assembled system shared) started
-        from other initial positions and velocities."""
+        from other initial positions and velocities; a run that continues another also gives
+        its accelerations ``a0`` (else they are computed from the balance) and its solver's
+        ``resume`` record (:meth:`TimeIntegrator.solver_state`)."""
         other = copy.copy(self)
         if x0 is not None:
             other.x0 = finite_array("x0", x0, shape=self.X.shape)
         if v0 is not None:
             other.v0 = finite_array("v0", v0, shape=self.X.shape)
+        other.a0 = None if a0 is None else finite_array("a0", a0, shape=self.X.shape)
+        other.resume = resume
         return other
 
     def _number_dofs(self):

@@ -381,12 +381,14 @@ class TimeShifted:
 
 def _save_final_state(path, problem, result, record) -> Path:
     """``--save-state FILE``: the final state, for ``--restart`` (and :func:`load`)."""
+    memory = None
     if isinstance(result, Trajectory):
         t, x, v, acc = float(result.t[-1]), result.x[-1], result.v[-1], result.acc[-1]
+        memory = result.solver_state
     else:
         t, x, v, acc = 0.0, result.x, result.velocity, result.acceleration
     params = dict(record["params"])
-    return save_state(path, t, x, v, acc, problem.name, params)
+    return save_state(path, t, x, v, acc, problem.name, params, memory)
 
 
 def cmd_paper(args):

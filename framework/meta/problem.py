@@ -216,7 +216,8 @@ class Dynamic(Capability):
 
     def restarted(self, state, model=None):
         """``(problem, model)`` that continue a run from a saved state (``--restart``): the model
-        started from the state's positions and velocities, run for the time left to ``t_end``;
+        started from the state's positions, velocities and accelerations, with the integrator's
+        memory (so the steps are those the run would have taken), run for the time left to ``t_end``;
         the caller adds ``state.t`` to the times. Exact for autonomous models (fixed supports,
         loads constant in time), the only ones it accepts: there a shift of time changes nothing."""
         from ..core.constraints import Fixed
@@ -234,7 +235,7 @@ class Dynamic(Capability):
             raise InputError("t_end", self.t_end, f"a time after the saved state's t = {state.t:.6g}")
         dt = self.dt if self.dt is not None else state.params.get("dt") or self.time_step(model)
         rest = self.with_settings(t_end=self.t_end - state.t, dt=dt)  # the saved run's step
-        return rest, model.with_state(x0=state.x, v0=state.v)
+        return rest, model.with_state(x0=state.x, v0=state.v, a0=state.acc, resume=getattr(state, "memory", None))
 
     def record_times(self, model=None) -> np.ndarray:
         """The times a fixed-step run records: step k ends at ``min(k dt, t_end)``."""

@@ -37,7 +37,8 @@ class Series:
 @attrs.frozen
 class SavedState:
     """A state saved at the end of a run: ``t``, nodal ``x``, ``v``, ``acc`` (n_nodes, dim),
-    the ``problem`` name and its ``params`` (a dict)."""
+    the ``problem`` name and its ``params`` (a dict), and the integrator's ``memory`` (arrays
+    by name: what it carries from step to step, so that a continued run takes the same steps)."""
 
     t: float
     x: np.ndarray
@@ -45,6 +46,7 @@ class SavedState:
     acc: np.ndarray
     problem: str
     params: dict
+    memory: dict = attrs.field(factory=dict)
 
 
 def load(path):
@@ -113,14 +115,17 @@ def _read_xdmf(path: Path) -> Series:
                   cells=[(c.type, c.data) for c in cells])
 
 
-def save_state(path, t, x, v, acc, problem: str, params: dict):
-    """Write a state as ``.npz`` (arrays, and the problem and its parameters as JSON)."""
+def save_state(path, t, x, v, acc, problem: str, params: dict, memory: dict | None = None):
+    """Write a state as ``.npz`` (arrays, the problem and its parameters as JSON, and the
+    integrator's memory as ``memory.NAME`` arrays)."""
     from .output import write_atomically
+
+    extra = {f"memory.{k}": np.asarray(v) for k, v in (memory or {}).items()}
 
     def write(tmp):
         with open(tmp, "wb") as fh:
             np.savez(fh, t=np.float64(t), x=np.asarray(x), v=np.asarray(v), acc=np.asarray(acc),
-                     problem=np.str_(problem), params=np.str_(json.dumps(params)))
+                     problem=np.str_(problem), params=np.str_(json.dumps(params)), **extra)
     return write_atomically(Path(path), write)
 
 
@@ -129,8 +134,9 @@ def load_state(path) -> SavedState:
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as data:
+            memory = {k.split(".", 1)[1]: data[k].copy() for k in data.files if k.startswith("memory.")}
             state = SavedState(t=float(data["t"]), x=data["x"].copy(), v=data["v"].copy(), acc=data["acc"].copy(),
-                               problem=str(data["problem"]), params=json.loads(str(data["params"])))
+                               problem=str(data["problem"]), params=json.loads(str(data["params"])), memory=memory)
     except (OSError, KeyError, ValueError) as exc:
         raise InputError("--restart", str(path), f"a state written by --save-state ({exc})") from None
     if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.v)) and np.all(np.isfinite(state.acc))):

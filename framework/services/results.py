@@ -98,6 +98,7 @@ class Trajectory:
     accepted_dt: np.ndarray | None = attrs.field(default=None, repr=False)  # adaptive runs: every step
     rejected: tuple = ()  # adaptive runs: (t, dt, reason) of every rejected step
     potential_energy: np.ndarray | None = attrs.field(default=None, repr=False)  # (n_rec,): of the dead loads
+    solver_state: dict | None = attrs.field(default=None, repr=False)  # for a run that continues this one
 
     @property
     def total_energy(self) -> np.ndarray:

@@ -392,8 +392,15 @@ class TimeIntegrator(Solver):
         self.t = 0.0
         self.x = m.expand(m.free_part(m.x0).copy(), xp)
         self.v = m.expand(m.free_part(m.v0).copy(), vp)
-        self.acc = m.expand(self.acceleration(self.x, 0.0, ap), ap)
+        a0 = getattr(m, "a0", None)  # a continued run: the accelerations it stopped with, to the bit
+        self.acc = m.expand(self.acceleration(self.x, 0.0, ap) if a0 is None else m.free_part(a0).copy(), ap)
         self.recorder = Recorder(self.x.shape, min(self.n_steps // self.record_every, self.max_records) + 2)
+
+    def solver_state(self) -> dict | None:
+        """What the integrator carries from step to step beyond the state (plain arrays), for a run
+        that continues this one to take the same steps (:meth:`Model.with_state`'s ``resume``);
+        None where it carries nothing."""
+        return None
 
     def steps_allowed(self) -> int:
         """As the callbacks allow, and no further than the records kept may grow (a compiled
@@ -472,6 +479,7 @@ class TimeIntegrator(Solver):
         diag = self.asm.diagnostics(x, v)  # all recorded states at once
         self._check_recorded_energy(t, diag)
         return Trajectory(model=self.model, scheme=self.label(), dt=self.dt, t=t, x=x, v=v, acc=acc,
+                          solver_state=self.solver_state(),
                           strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
                           potential_energy=diag["potential_energy"], linear_momentum=diag["linear_momentum"],
                           angular_momentum=diag["angular_momentum"],

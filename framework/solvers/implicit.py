@@ -43,6 +43,8 @@ class Tangent:
 
     factorization: object = attrs.field(repr=False)
     dt: float
+    #: The free positions it was formed at, where known (a restart forms it there again).
+    at: object = attrs.field(default=None, repr=False, eq=False)
 
     def reusable(self, dt: float):
         """The factorisation if it was formed for this ``dt``, else None."""

@@ -13,7 +13,7 @@ import attrs
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.linalg import CyclicBandedMatrix
+from ..core.linalg import CyclicBandedMatrix, factorize
 from ..core.validation import attrs_validator, real
 from .base import TimeIntegrator
 from .implicit import Tangent, roundoff_options, solve_step, step_force_scale
@@ -114,6 +114,46 @@ class Newmark(TimeIntegrator):
         super()._start()
         self._fast = self._compiled_route()
         self._numpy_next = False
+        resume = getattr(self.model, "resume", None)
+        if resume:
+            self._resume(resume)
+
+    def solver_state(self):
+        """The step memory: internal force, its scale, the previous acceleration, and where the
+        reused tangent was formed (a restart forms it there again, so it takes the same steps)."""
+        mem = self.memory
+        if mem.f_int is None:
+            return None
+        out = {"f_int": mem.f_int, "f_scale": np.float64(mem.f_scale)}
+        if mem.acc_prev is not None:
+            out["acc_prev"] = mem.acc_prev
+        if mem.tangent is not None and mem.tangent.at is not None and not self.stiffness_damping:
+            out["tangent_at"], out["tangent_dt"] = mem.tangent.at, np.float64(mem.tangent.dt)
+        return out
+
+    def _resume(self, state):
+        tangent = None
+        if "tangent_at" in state:
+            dt = float(state["tangent_dt"])
+            q = np.asarray(state["tangent_at"], dtype=float)
+            xp = self.model.prescribed(0.0)[0]
+            tangent = Tangent(factorize(self._step_matrix(q, dt, 0.0, xp)), dt, at=q.copy())
+        self.memory = StepMemory(np.asarray(state["f_int"], dtype=float).copy(), float(state["f_scale"]),
+                                 None if "acc_prev" not in state else np.asarray(state["acc_prev"], dtype=float).copy(),
+                                 tangent)
+
+    def _step_matrix(self, q, dt, t1, xp, K_n=None):
+        """The step's tangent ``c (1 + c_M gamma dt) M + w (K - K_ext) (+ c_K gamma dt c K_n)`` at free positions ``q``."""
+        m, asm, s = self.model, self.asm, self.scheme
+        c = 1.0 / (s.beta * dt * dt)
+        w = 1.0 + s.alpha_hht
+        x1 = m.expand(q, xp)
+        K = asm.internal_force_and_stiffness(x1).stiffness
+        Kext = asm.external_tangent(x1, t1) if m.loads else None
+        data = c * (1.0 + self.damping * s.gamma * dt) * asm.mass() + w * (K if Kext is None else K - Kext)
+        if K_n is not None:
+            data = data + (self.stiffness_damping * s.gamma * dt * c) * K_n
+        return asm.as_matrix(data)
 
     def _step_impl(self):
         remaining = self.n_steps - self.step_index
@@ -179,13 +219,8 @@ class Newmark(TimeIntegrator):
             return r if extra is None else r + extra
 
         def jac(q):
-            x1 = m.expand(q, xp)
-            K = asm.internal_force_and_stiffness(x1).stiffness
-            Kext = asm.external_tangent(x1, t1) if loaded else None
-            data = c * (1.0 + damp * s.gamma * dt) * asm.mass() + w * (K if Kext is None else K - Kext)
-            if stiff:
-                data = data + (stiff * s.gamma * dt * c) * K_n
-            return asm.as_matrix(data)
+            cache["jac_q"] = q.copy()
+            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None)
 
         scale = step_force_scale(memory.f_scale, f_ext0, asm.mass_norm(), m.free_part(self.v), dt)
         # predictor: the acceleration extrapolated linearly from the last two steps (constant
@@ -197,6 +232,8 @@ class Newmark(TimeIntegrator):
         q0 = x_pred + dt * dt * s.beta * a_guess
         q, tangent = solve_step(fun, jac, q0, self._options_for(dt, c, q0), scale, memory.tangent, (t1, dt),
                                 self.counters)
+        kept = memory.tangent is not None and tangent.factorization is memory.tangent.factorization
+        tangent = attrs.evolve(tangent, at=memory.tangent.at if kept else cache.get("jac_q"))
         if cache.get("q") is not q:
             fun(q)
         f_int = cache["f"].copy()
