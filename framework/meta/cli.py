@@ -24,7 +24,6 @@ from ..core.validation import boolean, positive
 from ..services.loading import load_state, save_state
 from ..services.output import (OutputError, OutputLock, VTUWriter, XDMFWriter, ensure_writable, h5py_available,
                                write_atomically)
-from ..services.plotting import plot_result
 from ..services.progress import Progress
 from ..services.results import Trajectory
 from .problem import Dynamic, Graded, Problem, Refinable, check_memory, jsonable, require
@@ -350,6 +349,8 @@ def _run_and_report(args, problem, model, note, out):
     if args.vtu or args.xdmf or args.plot or args.out:
         written.append(write_atomically(out / f"{problem.name}.json", lambda tmp: tmp.write_text(text)))
         if args.plot:
+            from ..services.plotting import plot_result  # matplotlib only when a figure is asked for
+
             written += plot_result(result, out, problem.name, exact=record["exact"])
         written += [cb.path for cb in (getattr(c, "inner", c) for c in callbacks) if hasattr(cb, "path")]
     if args.save_state:
