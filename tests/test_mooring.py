@@ -135,3 +135,18 @@ def test_against_moorpy(name):
     fe = (s["fAH"], s["fAV"], s["fBH"], s["fBV"])
     assert np.allclose(fe, (fAH, fAV, fBH, fBV), rtol=0, atol=1e-4 * scale)  # the discretisation error at N = 200
     assert s["LBot"] == pytest.approx(info["LBot"], abs=1e-4 * L)
+
+
+def test_paraview_shows_the_seabed_force(tmp_path, capsys):
+    import meshio
+
+    code = main(["run", "mooring-line", "--set", "CB=0.5", "--set", "n_points=30", "--vtu", "--out", str(tmp_path),
+                 "--quiet"])
+    assert code == 0
+    mesh = meshio.read(tmp_path / "mooring-line_000001.vtu")
+    f = mesh.point_data["seabed_force"]
+    p = MooringLine(CB=0.5, n_points=30)
+    s = p.summary(p.solve())
+    # solved in the x-z plane as 2-D and written padded: the vertical is the second coordinate
+    assert f[:, 1].sum() == pytest.approx(s["seabed_reaction"], rel=1e-9)  # the vertical part is the reaction
+    assert np.all(f[:, 0] <= 1e-12)  # friction pulls towards the anchor, never away

@@ -55,6 +55,10 @@ class Load:
     def bind(self, model) -> None:
         """Check this load against the model it is declared on (node numbers, shapes)."""
 
+    def point_data(self, model, x, t) -> dict:
+        """Fields of this load per node for output (``{name: (n_nodes, ...)}``), e.g. a contact force."""
+        return {}
+
 
 class NodalForce(Load):
     """Dead forces at nodes, e.g. an end force, optionally scaled by ``scale(t)``.
@@ -314,6 +318,15 @@ class Seabed(Load):
                 K[:, rows, :dim] += np.where(capped, block, 0.0)
                 K[:, rows, dim:] -= np.where(capped, block, 0.0)
         return K
+
+    def point_data(self, model, x, t) -> dict:
+        """``seabed_force``: the seabed's force on each node (normal and friction), for ParaView."""
+        out = np.zeros(x.shape)
+        for g in model.groups:
+            f = self.element_forces(g, x, t)
+            if f is not None:
+                np.add.at(out, g.conn, f)
+        return {"seabed_force": out}
 
     def in_plane(self, axis):
         return axis != len(self.direction) - 1 and self.direction[axis] == 0.0

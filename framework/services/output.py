@@ -113,9 +113,10 @@ def _alive(pid: int) -> bool:
 def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
     """The meshio mesh of one state: current positions as points, line (and vertex) cells.
 
-    Point data ``displacement``, ``velocity``, ``acceleration``; cell data from each
-    group's ``cell_data`` (``stretch``, ``tension``, ``director`` for strings) and
-    the contact forces on each cell's ends, ``contact_force_1`` and ``contact_force_2``.
+    Point data ``displacement``, ``velocity``, ``acceleration`` and the fields the loads
+    offer (``seabed_force``); cell data from each group's ``cell_data`` (``stretch``,
+    ``tension``, ``director`` for strings) and the contact forces on each cell's ends,
+    ``contact_force_1`` and ``contact_force_2``.
     """
     contact = model.assembler().contact_forces(x, acc, t)
     blocks, per_block = [], []
@@ -134,10 +135,11 @@ def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
             arr = fields.get(name, np.zeros((group.n_elems,) + shapes[0]))
             arrays.append(_as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr)
         cell_data[name] = arrays
-    return meshio.Mesh(
-        _as3d(x), blocks,
-        point_data={"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(acc)},
-        cell_data=cell_data)
+    point_data = {"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(acc)}
+    for load in model.loads:  # fields a load offers per node (the seabed's force, ...)
+        for name, arr in load.point_data(model, x, t).items():
+            point_data[name] = _as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr
+    return meshio.Mesh(_as3d(x), blocks, point_data=point_data, cell_data=cell_data)
 
 
 def write_pvd(path: Path, entries) -> None:
