@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import csv
+import functools
 import hashlib
 import io
 import itertools
@@ -30,6 +31,7 @@ from ..core.errors import InputError
 COLUMNS = ("key", "status", "message", "wall_time_s")
 
 
+@functools.lru_cache(maxsize=None)
 def version() -> str:
     from importlib.metadata import PackageNotFoundError, version as dist_version
 
@@ -269,10 +271,11 @@ def sweep(problem: str, cases: list[dict], out_dir, executor=None, progress=None
     the cases running). ``progress(n)`` is called as cases finish, ``log(line)`` for each."""
     out = Path(out_dir)
     book = ResultLog(out)
-    specs = []
-    for params in cases:
-        key = case_key(problem, params)
-        if key not in book.records and key not in {s["key"] for s in specs}:
+    specs, queued = [], set()
+    keys = [case_key(problem, params) for params in cases]
+    for params, key in zip(cases, keys):
+        if key not in book.records and key not in queued:
+            queued.add(key)
             specs.append({"problem": problem, "params": params, "key": key})
     executor = executor or SerialExecutor()
     start = time.perf_counter()
@@ -293,7 +296,6 @@ def sweep(problem: str, cases: list[dict], out_dir, executor=None, progress=None
             if log is not None:
                 log(f"  {record['key']} status {record['status']} {record['wall_time_s']:.3f} s "
                     + ", ".join(f"{k}={v!r}" for k, v in record["params"].items()))
-    keys = [case_key(problem, p) for p in cases]
     records = [book.records[k] for k in dict.fromkeys(keys) if k in book.records]
     table = write_table(out / "results.csv", records)
     counts = {s: sum(r["status"] == s for r in records) for s in (0, 2, 3, 4)}
