@@ -103,11 +103,10 @@ class MooringLine(PlanarScene, Problem, Refinable):
         d = np.zeros(self.dim)
         d[0] = 1.0
         k = self.seabed_stiffness * self.w / self.length
-        bed = Seabed(stiffness=k, friction=self.friction(), direction=d, smoothing=SMOOTHING * self.w / k)
-        bed = Seabed(z=-self.seabed_height() + bed.resting_depth(self.w), stiffness=k, friction=self.friction(),
-                     direction=d, smoothing=bed.smoothing)
-        bed.seabed_level = -self.seabed_height()
-        return bed
+        e = SMOOTHING * self.w / k
+        floor = -self.seabed_height()
+        return Seabed(z=floor + Seabed.resting_depth(k, e, self.w), stiffness=k, friction=self.friction(),
+                      direction=d, smoothing=e, level=floor)
 
     def _ends(self):
         X = np.zeros((self.n_points + 1, self.dim))

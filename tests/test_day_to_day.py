@@ -137,37 +137,28 @@ def test_non_analytic_callable_gets_the_central_difference():
 
 
 # -- damping ---------------------------------------------------------------------------------
-def test_mass_proportional_damping_decays_a_mode_as_exp_minus_ct_over_2(capsys):
-    """A mode of the linearised string under ``-c M v``: ``q'' + c q' + w^2 q = 0`` exactly, so from
-    rest ``q = A e^{-ct/2} (cos wd t + c/(2 wd) sin wd t)``, ``wd^2 = w^2 - c^2/4``."""
-    c = 0.4
-    code, out, _ = run(capsys, "run", "taut-string", "--set", f"damping={c}", "--set", "t_end=6",
+@pytest.mark.parametrize("setting, value, zeta", [
+    ("damping", 0.4, lambda w: 0.4 / (2 * w)),  # -c M v: e^{-ct/2}, the envelope at 30 % by t = 6
+    ("stiffness_damping", 0.2, lambda w: 0.2 * w / 2),  # -b K v: zeta = b w / 2, at 37 % by t = 6
+])
+def test_rayleigh_damping_decays_a_mode_as_the_damped_oscillator(capsys, setting, value, zeta):
+    """A mode of the linearised string under ``-c M v - b K v``: ``q'' + 2 zeta w q' + w^2 q = 0``
+    exactly, ``zeta = c / (2 w) + b w / 2``, so from rest
+    ``q = A e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t)``, ``wd = w sqrt(1 - zeta^2)``."""
+    code, out, _ = run(capsys, "run", "taut-string", "--set", f"{setting}={value}", "--set", "t_end=6",
                        "--set", "dt=0.002", "--set", "n_points=32", "--set", "alpha=2.0", "--json")
     rec = json.loads(out)
     assert code == 0
     t = np.array(rec["result"]["t"])
     u = np.array(rec["result"]["midpoint_displacement"])
     w = rec["exact"]["frequencies"][0]
-    wd = math.sqrt(w * w - c * c / 4)
-    q = u[0] * np.exp(-c * t / 2) * (np.cos(wd * t) + c / (2 * wd) * np.sin(wd * t))
-    assert np.abs(u - q).max() < 2e-3 * abs(u[0])  # the envelope has fallen to 30 % by t = 6
+    z = zeta(w)
+    wd = w * math.sqrt(1 - z * z)
+    q = u[0] * np.exp(-z * w * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
+    assert np.abs(u - q).max() < 2e-3 * abs(u[0])
 
 
-def test_stiffness_proportional_damping_gives_the_rayleigh_ratio(capsys):
-    """``-b K v`` on a mode of frequency w: ``q'' + b w^2 q' + w^2 q = 0``, damping ratio
-    ``zeta = b w / 2``, so from rest ``q = A e^{-zeta w t} (cos wd t + zeta / sqrt(1 - zeta^2) sin wd t)``."""
-    b = 0.2
-    code, out, _ = run(capsys, "run", "taut-string", "--set", f"stiffness_damping={b}", "--set", "t_end=6",
-                       "--set", "dt=0.002", "--set", "n_points=32", "--set", "alpha=2.0", "--json")
-    rec = json.loads(out)
-    assert code == 0
-    t = np.array(rec["result"]["t"])
-    u = np.array(rec["result"]["midpoint_displacement"])
-    w = rec["exact"]["frequencies"][0]
-    zeta = b * w / 2
-    wd = w * math.sqrt(1 - zeta * zeta)
-    q = u[0] * np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta * zeta) * np.sin(wd * t))
-    assert np.abs(u - q).max() < 2e-3 * abs(u[0])  # the envelope has fallen to 37 % by t = 6
+def test_explicit_integrators_refuse_damping(capsys):
     code, _, err = run(capsys, "run", "taut-string", "--set", "integrator=yoshida-4", "--set", "stiffness_damping=0.1")
     assert code == 2 and "stiffness_damping" in err
 

@@ -216,8 +216,10 @@ class Seabed(Load):
     tangent is not symmetric.
     """
 
-    def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0):
+    def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None):
         self.z = real("z", z)
+        #: Where plots draw the seabed (the penalty surface ``z`` may sit a resting depth above it).
+        self.seabed_level = self.z if level is None else real("level", level)
         self.stiffness = real("stiffness", stiffness, low=0.0, low_open=True)
         self.smoothing = real("smoothing", smoothing, low=0.0)
         self.friction = real("friction", friction, low=0.0)
@@ -228,7 +230,6 @@ class Seabed(Load):
         self.direction = d / norm
         self.symmetric_tangent = self.friction == 0.0
         self._held = None
-        self.seabed_level = self.z
 
     def bind(self, model):
         """Remember the nodes whose height is held (supports): such a node rests on the seabed
@@ -257,16 +258,15 @@ class Seabed(Load):
         r = depth / e
         return k * e * np.logaddexp(0.0, r), k * 0.5 * (1.0 + np.tanh(0.5 * r))
 
-    def resting_depth(self, load_per_length: float) -> float:
-        """The depth at which the penalty carries ``load_per_length`` (a line's weight)."""
-        k, e = self.stiffness, self.smoothing
+    @staticmethod
+    def resting_depth(stiffness: float, smoothing: float, load_per_length: float) -> float:
+        """The depth at which a penalty ``stiffness`` with ``smoothing`` carries ``load_per_length``
+        (a line's weight)."""
+        k, e = stiffness, smoothing
         if e == 0.0:
             return load_per_length / k
         r = load_per_length / (k * e)
         return e * (r + math.log(-math.expm1(-r)))  # e log(exp(r) - 1), without overflow
-
-    #: Where plots draw the seabed (the penalty surface may sit a resting depth above it).
-    seabed_level = None
 
     def penetration(self, x) -> float:
         """The largest depth of a node below the seabed (0 if none): the penalty's error."""

@@ -280,10 +280,7 @@ def cmd_run(args):
             raise InputError("tol", tol, "no --vtu, --xdmf, --plot, --out, --save-state or --restart with it: run "
                              "the chosen n_points and dt (in the JSON) again to write files")
         require(problem, Refinable, "tol=")
-        from . import sweep as sweeps
-
-        parallel = args.workers > 1 or args.scheduler
-        executor, close = sweeps.executor_for(args.workers, args.scheduler) if parallel else (None, lambda: None)
+        executor, close = _executor(args)
         try:
             record = run_to_tolerance(problem, positive("tol", tol), knob_open=problem.knob not in settings,
                                       graded=boolean("graded", graded), executor=executor)
@@ -429,6 +426,21 @@ def cmd_bench(args):
     return 0
 
 
+def _remote(args) -> bool:
+    return bool(args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS"))
+
+
+def _executor(args):
+    """``(executor, close)`` for ``--workers`` / ``--scheduler``: None (run here) for one local worker."""
+    from . import sweep as sweeps
+
+    if args.workers < 1:
+        raise InputError("--workers", args.workers, "an integer >= 1")
+    if args.workers > 1 or _remote(args):
+        return sweeps.executor_for(args.workers, args.scheduler)
+    return None, lambda: None
+
+
 def parse_grid(pairs) -> dict:
     """``--grid KEY=V1,V2,...`` (repeatable) as ``{key: [values]}``."""
     grids = {}
@@ -446,8 +458,6 @@ def parse_grid(pairs) -> dict:
 def cmd_sweep(args):
     from . import sweep as sweeps
 
-    if args.workers < 1:
-        raise InputError("--workers", args.workers, "an integer >= 1")
     fixed = parse_settings(args.set)
     grids = parse_grid(args.grid)
     cls = load_problem(args.problem)
@@ -465,7 +475,7 @@ def cmd_sweep(args):
     else:
         cases = sweeps.grid_cases(grids, fixed, paired=args.zip)
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"sweep-{cls.name or 'problem'}")
-    executor, close = sweeps.executor_for(args.workers, args.scheduler)
+    executor, close = _executor(args)
     bar = None
     if not (args.quiet or args.json) and sys.stdout.isatty():
         from tqdm import tqdm
@@ -475,8 +485,7 @@ def cmd_sweep(args):
     try:
         with OutputLock(out):
             summary = sweeps.sweep(args.problem, cases, out, executor, progress=bar.update if bar else None,
-                                   in_flight=4 * args.workers if not (args.scheduler or os.environ.get(
-                                       "DASK_SCHEDULER_ADDRESS")) else 1024)
+                                   in_flight=1024 if _remote(args) else 4 * args.workers)
             if args.plot:
                 records = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
                 keys = {sweeps.case_key(args.problem, c) for c in cases}
@@ -503,15 +512,10 @@ def cmd_study(args):
     problem = make_problem(args.problem, parse_settings(args.set))
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
     log = (lambda msg: None) if (args.json or args.quiet) else (lambda msg: print(msg, flush=True))
-    from . import sweep as sweeps
-
-    if args.workers < 1:
-        raise InputError("--workers", args.workers, "an integer >= 1")
-    parallel = args.workers > 1 or args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    if parallel and args.kind == "work-precision":
+    if (args.workers > 1 or _remote(args)) and args.kind == "work-precision":
         raise InputError("--workers", args.workers, "1 for the work-precision study: its runs are timed, and runs "
                          "that share the machine time each other")
-    executor, close = sweeps.executor_for(args.workers, args.scheduler) if parallel else (None, lambda: None)
+    executor, close = _executor(args)
     try:
         study = {"convergence": convergence, "work-precision": work_precision, "stability": stability}[args.kind]
         summary = study(problem, out, log=log, **({"executor": executor} if executor is not None else {}))

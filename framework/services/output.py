@@ -252,11 +252,9 @@ class VTUWriter(_SeriesWriter):
 
 
 def h5py_available() -> bool:
-    try:
-        import h5py  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    import importlib.util
+
+    return importlib.util.find_spec("h5py") is not None
 
 
 class XDMFWriter(_SeriesWriter):
@@ -319,13 +317,13 @@ class XDMFWriter(_SeriesWriter):
 
     def _list(self):
         self._writer.h5_file.close()  # consistent on disk before the listing names it
-        self._write_listing()
+        self._write_listing(self._writer)
         self._segment()
 
-    def _write_listing(self):
+    def _write_listing(self, writer):
         import xml.etree.ElementTree as ET
 
-        write_atomically(self.path, lambda tmp: ET.ElementTree(self._writer.xdmf_file).write(tmp))
+        write_atomically(self.path, lambda tmp: ET.ElementTree(writer.xdmf_file).write(tmp))
 
     def close(self, model, t, state):
         try:
@@ -344,9 +342,7 @@ class XDMFWriter(_SeriesWriter):
         try:
             if self._listed != len(self.entries):
                 writer.h5_file.close()
-                self._writer = writer
-                self._write_listing()
-                self._writer = None
+                self._write_listing(writer)
                 self._listed = len(self.entries)
         finally:
             if writer.h5_file.id.valid:
@@ -365,11 +361,7 @@ class XDMFWriter(_SeriesWriter):
                 file, sep, key = item.text.strip().partition(":")
                 if file in names:
                     item.text = f"{self.h5.name}:{key}"
-        self._writer = writer
-        try:
-            self._write_listing()  # until this is on disk, the listing names the segments, still there
-        finally:
-            self._writer = None
+        self._write_listing(writer)  # until this is on disk, the listing names the segments, still there
         for segment in self._segments:
             segment.unlink(missing_ok=True)
         self._segments = []
