@@ -105,7 +105,7 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
         methods = {f"{i}, alpha={a:g}": {"integrator": i, "alpha": a}
                    for i in ("average-acceleration", "hht-alpha") for a in (1.0, 2.0, 3.0)}
         methods["central-difference, alpha=3 (lumped)"] = {"integrator": "central-difference", "alpha": 3.0}
-        for i in ("yoshida-4", "suzuki-4", "yoshida-6"):
+        for i in ("yoshida-4", "suzuki-4", "blanes-moan-4", "yoshida-6"):
             methods[f"{i}, alpha=2"] = {"integrator": i, "alpha": 2.0}
         return methods
 

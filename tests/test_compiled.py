@@ -7,14 +7,15 @@ from cosserat_strings.framework import create_integrator
 from cosserat_strings.framework.core import jit
 from cosserat_strings.framework.core.linalg import CyclicBanded, factorize, factorize_cyclic
 from cosserat_strings.framework.solvers import critical_time_step
-from cosserat_strings.framework.solvers.composition import stability_interval, triple_jump
+from cosserat_strings.framework.solvers.composition import (BlanesMoan4, Suzuki4, stability_interval, triple_jump,
+                                                           verlet_splitting)
 from cosserat_strings.problems import RotatingCircle, RotatingStraight
 
 needs_numba = pytest.mark.skipif(not jit.available(), reason="numba is not installed: the numpy route runs alone")
 
 
 @needs_numba
-@pytest.mark.parametrize("integrator", ["yoshida-4", "suzuki-4", "yoshida-6"])
+@pytest.mark.parametrize("integrator", ["yoshida-4", "suzuki-4", "blanes-moan-4", "yoshida-6"])
 @pytest.mark.parametrize("material", ["quadratic", "linear", "slack-linear"])
 def test_compiled_composition_matches_the_numpy_route(monkeypatch, integrator, material):
     p = RotatingCircle(n_points=9, alpha=2.0, material=material, stretch0=1.3, spin0=1.0, t_end=2.0,
@@ -158,6 +159,29 @@ def test_triple_jump_weights_and_stability():
     assert sum(w) == pytest.approx(1.0, abs=1e-15) and sum(x**3 for x in w) == pytest.approx(0.0, abs=1e-14)
     assert stability_interval((1.0,)) == pytest.approx(2.0, abs=1e-9)  # velocity Verlet: omega dt < 2
     assert stability_interval(w) == pytest.approx(1.5734, abs=1e-3)  # Yoshida's triple jump
+    kicks, drifts = verlet_splitting(w)  # the same composition written as kicks and drifts
+    assert stability_interval(kicks=kicks, drifts=drifts) == stability_interval(w)
+    assert kicks == pytest.approx((w[0] / 2, (w[0] + w[1]) / 2, (w[1] + w[2]) / 2, w[2] / 2), abs=1e-15)
+
+
+def _oscillator_phase_error(cls, z):
+    """The step's rotation angle on x'' = -x at omega dt = z, minus the exact z."""
+    T = np.eye(2)
+    for b, a in zip(cls.kicks[:-1], cls.drifts):
+        T = np.array([[1.0, a * z], [0.0, 1.0]]) @ np.array([[1.0, 0.0], [-b * z, 1.0]]) @ T
+    T = np.array([[1.0, 0.0], [-cls.kicks[-1] * z, 1.0]]) @ T
+    return np.arccos(np.trace(T) / 2) - z
+
+
+def test_blanes_moan_splitting_is_fourth_order_with_a_small_error_constant():
+    """On the harmonic oscillator (a hand-checkable map): the phase error falls by 2^5 per
+    halving of the step (a fourth-order global error), and per force evaluation it is far
+    below Suzuki's, the property the splitting was optimised for."""
+    e = [_oscillator_phase_error(BlanesMoan4, z) for z in (0.4, 0.2)]
+    assert np.log2(e[0] / e[1]) == pytest.approx(5.0, abs=0.05)
+    z = 0.3  # the same work per unit time: 6 and 5 evaluations a step
+    assert abs(_oscillator_phase_error(BlanesMoan4, 6 * z)) * 20 < abs(_oscillator_phase_error(Suzuki4, 5 * z))
+    assert BlanesMoan4.stages == 6 and stability_interval(kicks=BlanesMoan4.kicks, drifts=BlanesMoan4.drifts) > 3.1
 
 
 @pytest.mark.parametrize("alpha", [1.0, 2.0, 3.0])

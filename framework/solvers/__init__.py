@@ -11,7 +11,7 @@ from __future__ import annotations
 from ..core import registry
 from ..core.errors import InputError
 from .adaptive import AdaptiveNewmark
-from .composition import Composition, Suzuki4, Yoshida4, Yoshida6
+from .composition import BlanesMoan4, Composition, Suzuki4, Yoshida4, Yoshida6
 from .base import Recorder, Solver, TimeIntegrator
 from .critical_step import critical_time_step, element_frequency_bound
 from .energy_momentum import EnergyMomentum
@@ -23,7 +23,7 @@ from .static import StaticSolver
 
 __all__ = [
     "AdaptiveNewmark", "AverageAcceleration", "CentralDifference", "Composition", "EnergyMomentum", "HHTAlpha",
-    "Suzuki4", "Yoshida4", "Yoshida6",
+    "BlanesMoan4", "Suzuki4", "Yoshida4", "Yoshida6",
     "LinearAcceleration", "Newmark", "NewmarkPreset", "NewmarkScheme", "NewtonOptions", "NewtonResult",
     "Recorder", "Solver", "StaticSolver", "StepMemory", "TimeIntegrator", "critical_time_step",
     "create_integrator", "dynamic_relaxation", "element_frequency_bound", "integrator_class", "newton",

@@ -38,13 +38,14 @@ def cyclic_solve(mass, b, z):
 
 
 @jit.jit
-def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
-    """Composed velocity-Verlet steps, compiled.
+def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
+    """Symmetric kick-drift splitting steps, compiled.
 
     Advances ``state = (x, v, acc)`` (arrays (n_nodes, dim), updated in place) over the
     free nodes ``free`` by ``steps = (dt, n_steps, every, offset, last)`` (the last step is
-    of ``last``, landing on the end time): for each weight ``c``, with ``h = c dt``: ``v += h/2 acc``, ``x += h v``, ``acc = M^-1 (f_ext - f_int(x))``,
-    ``v += h/2 acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
+    of ``last``, landing on the end time): for each drift ``a_i`` with the kick ``b_i``
+    before it, ``v += b_i dt acc``, ``x += a_i dt v``, ``acc = M^-1 (f_ext - f_int(x))``;
+    then ``v += b_m dt acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
     ``M = M_s (x) I_dim`` over whole free nodes, so ``mass`` is the factor of the scalar
     ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
     Constrained nodes stay fixed. After step ``s`` (counted from ``offset``), a multiple of
@@ -61,16 +62,17 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
     rhs = np.empty((nf, dim))
     z = np.empty((mass[2].size, dim))
     x_start = np.empty_like(x)
+    m = drifts.size
     for s in range(1, n_steps + 1):
         dt = last if s == n_steps else dt_full
         x_start[:] = x
-        for c in weights:
-            h = c * dt
+        for stage in range(m):
+            hb, ha = kicks[stage] * dt, drifts[stage] * dt
             for i in range(nf):
                 k = free[i]
                 for q in range(dim):
-                    v[k, q] += 0.5 * h * acc[k, q]
-                    x[k, q] += h * v[k, q]
+                    v[k, q] += hb * acc[k, q]
+                    x[k, q] += ha * v[k, q]
             f[:] = 0.0
             if element_force(x, kdata, f) >= 0:
                 return s  # a state outside an element's domain: the caller reports the step
@@ -82,7 +84,11 @@ def composition_run(state, free, weights, steps, kdata, f_ext, mass, rec):
                 k = free[i]
                 for q in range(dim):
                     acc[k, q] = rhs[i, q]
-                    v[k, q] += 0.5 * h * rhs[i, q]
+        hb = kicks[m] * dt
+        for i in range(nf):
+            k = free[i]
+            for q in range(dim):
+                v[k, q] += hb * acc[k, q]
         if element_reversed(x_start, x, kdata) >= 0:
             return s  # an element passed through its domain's edge within the step
         if (offset + s) % every == 0 and row < rec.shape[0]:

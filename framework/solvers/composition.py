@@ -1,12 +1,16 @@
-"""Higher-order explicit integration: symmetric compositions of the velocity-Verlet step.
+"""Higher-order explicit integration: symmetric splittings of the kick-drift step.
 
 The Hamiltonian of a model without dissipation is separable, with a constant mass
-matrix and a potential in the positions only, so compositions of the symmetric
-kick-drift-kick step, ``v += h/2 M^-1 F(x); x += h v; v += h/2 M^-1 F(x)`` with
-``h = w_i dt``, reach any even order (Yoshida 1990; Suzuki 1990). They are symplectic:
-no energy drift over long runs, and angular momentum kept exactly by each substep. The
-consistent mass (any director inertia alpha) is factorised once; a step costs one
-force evaluation and one back-substitution per stage. Weights are data.
+matrix and a potential in the positions only, so a step can be split into kicks
+``v += b_i dt M^-1 F(x)`` and drifts ``x += a_i dt v``, in the palindromic sequence
+``b_0, a_1, b_1, ..., a_m, b_m``. Compositions of the velocity-Verlet step with weights
+``w_i`` (Yoshida 1990; Suzuki 1990) are the special case ``a_i = w_i``,
+``b_i = (w_i + w_(i+1)) / 2``; optimised splittings (Blanes and Moan 2002) choose the
+``a_i`` and ``b_i`` freely and reach the same order with a far smaller error constant.
+All are symplectic: no energy drift over long runs, and angular momentum kept exactly
+by each substep. The consistent mass (any director inertia alpha) is factorised once;
+a step costs one force evaluation and one back-substitution per drift (the last kick
+of a step and the first of the next share an evaluation). Coefficients are data.
 
 Where numba is installed, every element group provides a compiled force and the loads
 are constant, whole runs between records go through one compiled loop
@@ -23,15 +27,23 @@ from ..core.linalg import CyclicBanded, factorize_cyclic
 from .base import TimeIntegrator
 
 
-def stability_interval(weights) -> float:
-    """The largest ``omega dt`` for which the composition is stable on ``x'' = -omega^2 x``."""
+def verlet_splitting(weights) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``(kicks, drifts)`` of the composition of velocity-Verlet steps with ``weights``."""
+    w = tuple(float(c) for c in weights)
+    kicks = (0.5 * w[0], *(0.5 * (a + b) for a, b in zip(w[:-1], w[1:])), 0.5 * w[-1])
+    return kicks, w
+
+
+def stability_interval(weights=None, *, kicks=None, drifts=None) -> float:
+    """The largest ``omega dt`` for which the splitting (``kicks``, ``drifts``), or the
+    composition with ``weights``, is stable on ``x'' = -omega^2 x``."""
+    if weights is not None:
+        kicks, drifts = verlet_splitting(weights)
+
     def stable(z):
-        T = np.eye(2)
-        for w in weights:
-            h = w * z
-            kick = np.array([[1.0, 0.0], [-0.5 * h, 1.0]])  # (x, v) with omega = 1
-            drift = np.array([[1.0, h], [0.0, 1.0]])
-            T = kick @ drift @ kick @ T
+        T = np.array([[1.0, 0.0], [-kicks[-1] * z, 1.0]])  # (x, v) with omega = 1
+        for b, a in zip(kicks[-2::-1], drifts[::-1]):  # T = K_m D_m K_(m-1) ... D_1 K_0
+            T = T @ np.array([[1.0, a * z], [0.0, 1.0]]) @ np.array([[1.0, 0.0], [-b * z, 1.0]])
         return abs(np.trace(T)) < 2.0 - 1e-12
 
     z, step = 0.0, 0.01
@@ -55,14 +67,29 @@ def triple_jump(order: int) -> tuple:
 
 
 class Composition(TimeIntegrator):
-    """A symmetric composition of velocity-Verlet steps with weights ``weights`` (sum 1)."""
+    """A symmetric splitting: ``kicks`` ``(b_0, ..., b_m)`` and ``drifts`` ``(a_1, ..., a_m)``,
+    each summing to 1, palindromic. A subclass gives either both, or the ``weights`` of a
+    composition of velocity-Verlet steps, from which they follow."""
 
     registered = False
     explicit = True
-    weights: ClassVar[tuple[float, ...]] = (1.0,)
+    weights: ClassVar[tuple[float, ...] | None] = (1.0,)
+    kicks: ClassVar[tuple[float, ...]] = (0.5, 0.5)
+    drifts: ClassVar[tuple[float, ...]] = (1.0,)
+    stages: ClassVar[int] = 1  # force evaluations a step
 
     def __init_subclass__(cls, **kwargs):
-        cls.stability_factor = stability_interval(cls.weights) / 2.0
+        if "drifts" not in cls.__dict__:
+            cls.kicks, cls.drifts = verlet_splitting(cls.weights)
+        else:
+            cls.weights = None
+        kicks, drifts = np.asarray(cls.kicks), np.asarray(cls.drifts)
+        if not (kicks.size == drifts.size + 1 and abs(kicks.sum() - 1) < 1e-12 and abs(drifts.sum() - 1) < 1e-12
+                and np.allclose(kicks, kicks[::-1], rtol=0, atol=1e-14)
+                and np.allclose(drifts, drifts[::-1], rtol=0, atol=1e-14)):
+            raise TypeError(f"{cls.__name__}: kicks (m + 1) and drifts (m) must each sum to 1 and be palindromic")
+        cls.stages = drifts.size
+        cls.stability_factor = stability_interval(kicks=cls.kicks, drifts=cls.drifts) / 2.0
         super().__init_subclass__(**kwargs)
 
     def mass_factor(self):
@@ -97,15 +124,14 @@ class Composition(TimeIntegrator):
         dt = t1 - self.t
         q, w, a = m.free_part(self.x).copy(), m.free_part(self.v).copy(), m.free_part(self.acc)
         tau = self.t
-        for k, c in enumerate(self.weights):
-            h = c * dt
-            w += 0.5 * h * a
-            q += h * w
-            tau = t1 if k == len(self.weights) - 1 else tau + h
+        for k, (b, c) in enumerate(zip(self.kicks, self.drifts)):
+            w += b * dt * a
+            q += c * dt * w
+            tau = t1 if k == self.stages - 1 else tau + c * dt
             xp, vp, ap = m.prescribed(tau)
             x = m.expand(q, xp)
             a = self.acceleration(x, tau, ap)
-            w += 0.5 * h * a
+        w += self.kicks[-1] * dt * a
         self.x, self.v, self.acc = x, m.expand(w, vp), m.expand(a, ap)
         self.t = t1
 
@@ -158,14 +184,15 @@ class Composition(TimeIntegrator):
         every = self.record_every if n_steps > 1 else 10**18
         rows = (first + n_steps) // every - first // every
         rec = np.empty((rows, 3) + self.x.shape)
-        failed = run((self.x, self.v, self.acc), free_nodes, np.asarray(self.weights, dtype=float),
+        failed = run((self.x, self.v, self.acc), free_nodes, np.asarray(self.kicks, dtype=float),
+                     np.asarray(self.drifts, dtype=float),
                      (float(dt), int(n_steps), int(every), int(first), float(last)), kdata, f_ext, mass, rec)
         if failed:
             self.t = (first + failed) * dt
             raise DomainError("a state left an element's domain, or an element reversed within the step "
                               "(a director through zero length, stretch a = 0, eqn 1c)", step=first + failed)
-        self.counters.n_fev += len(self.weights) * n_steps  # as the numpy route counts them
-        self.counters.n_solve += len(self.weights) * n_steps
+        self.counters.n_fev += self.stages * n_steps  # as the numpy route counts them
+        self.counters.n_solve += self.stages * n_steps
         steps = (first // every + 1 + np.arange(rows)) * every
         self.recorder.extend(np.minimum(steps * self.dt, self.t_end), rec)
         self.checks_records = True
@@ -210,3 +237,18 @@ class Yoshida6(Composition):
     order = 6
     _w = (0.784513610477560, 0.235573213359357, -1.17767998417887)
     weights = (*_w, 1.0 - 2.0 * sum(_w), *_w[::-1])
+
+
+class BlanesMoan4(Composition):
+    """Blanes and Moan's optimised fourth-order splitting for ``x'' = M^-1 F(x)`` (SRKN_6^b,
+    J. Comput. Appl. Math. 142, 2002): 6 force evaluations a step, a stability interval of
+    3.13 (0.52 per evaluation, as Suzuki's), and a phase error constant about 70 times
+    below Suzuki's, so that at a step near the stability limit the time error is small."""
+
+    name = "blanes-moan-4"
+    description = "explicit symplectic splitting (Blanes-Moan SRKN6b): fourth order, 6 stages, small error constant"
+    order = 4
+    _b = (0.0792036964311957, 0.353172906049774, -0.0420650803577195)
+    _a = (0.209515106613362, -0.143851773179818)
+    kicks = (*_b, 1.0 - 2.0 * sum(_b), *_b[::-1])
+    drifts = (*_a, 0.5 - sum(_a), 0.5 - sum(_a), *_a[::-1])

@@ -203,7 +203,7 @@ def _peer_cheapest(target, exact, t_end):
 
 
 WP_RING = dict(stretch0=1.2, spin0=1.0, length=2.0 * math.pi, P=1.0, rho0=1.0, material="linear", alpha=2.0)
-WP_INTEGRATORS = ("yoshida-4", "suzuki-4", "yoshida-6")
+WP_INTEGRATORS = ("yoshida-4", "suzuki-4", "blanes-moan-4", "yoshida-6")
 
 
 def _ours_error(p, exact):
@@ -220,7 +220,7 @@ def ring_work_precision(target, repeats, log, t_end=20.0):
     found = []  # (work, error, problem): work = force evaluations x points, a noise-free cost
     n0 = {1e-4: 18, 1e-6: 56}.get(target, 16)
     for integrator in WP_INTEGRATORS:
-        stages = len(integrator_class(integrator)[0].weights)
+        stages = integrator_class(integrator)[0].stages
         best, worse = None, 0
         for n in range(n0, 4 * n0, 2 if n0 < 40 else 4):
             base = RotatingCircle(n_points=n, t_end=t_end, integrator=integrator, **WP_RING)
