@@ -293,36 +293,43 @@ class Assembler:
         """``d f_alg / d x1`` over the free dofs as flat data (not symmetric in general)."""
         return self.matrix([g.algorithmic_tangent(x0, x1) for g in self.model.groups])
 
-    def element_external_forces(self, x, t, fictitious=True, loads=None):
-        """Per-group element-level external forces (``None`` where a group has none)."""
+    def element_external_forces(self, x, t, fictitious=True, loads=None, v=None):
+        """Per-group element-level external forces (``None`` where a group has none); ``v``
+        (None: at rest) reaches the velocity-dependent loads."""
         out = []
         for g in self.model.groups:
             total = None
             for ld in self.model.loads if loads is None else loads:
                 if ld.fictitious and not fictitious:
                     continue
-                f = ld.element_forces(g, x, t)
+                f = ld.element_forces(g, x, t, v=v) if ld.velocity_dependent else ld.element_forces(g, x, t)
                 if f is not None:
                     total = f if total is None else total + f
             out.append(total)
         return out
 
-    def _external(self, loads, x, t):
-        f = self.vector(self.element_external_forces(x, t, loads=loads))
+    @property
+    def velocity_dependent(self) -> bool:
+        """Whether a load depends on the velocity (then pass ``v`` to the external force)."""
+        return any(ld.velocity_dependent for ld in self.model.loads)
+
+    def _external(self, loads, x, t, v=None):
+        f = self.vector(self.element_external_forces(x, t, loads=loads, v=v))
         for ld in loads:
             fn = ld.nodal_forces(self.model, x, t)
             if fn is not None:
                 f += fn.reshape(-1)
         return f
 
-    def external_force(self, x, t) -> np.ndarray:
-        """``f_ext`` from every load at state ``x`` and time ``t``, shape (n_dofs,).
+    def external_force(self, x, t, v=None) -> np.ndarray:
+        """``f_ext`` from every load at state ``x`` and time ``t``, shape (n_dofs,); ``v``, the
+        velocity (None: at rest), reaches the loads that depend on it.
 
         Loads that declare a ``constant_force`` are assembled once and kept."""
         fixed, varying = self._dead_force(), self._work["fext_varying"]
         if not varying:
             return np.zeros(self.model.n_dofs) if fixed is None else fixed.copy()
-        f = self._external(varying, x, t)
+        f = self._external(varying, x, t, v)
         return f if fixed is None else f + fixed
 
     def _dead_force(self):
@@ -333,8 +340,9 @@ class Assembler:
             self._work["fext_varying"] = [ld for ld in self.model.loads if not ld.constant_force]
         return self._work["fext_constant"]
 
-    def external_tangent(self, x, t):
-        """``d f_ext / d x`` over the free dofs as flat data, or ``None`` for dead loads.
+    def external_tangent(self, x, t, v=None):
+        """``d f_ext / d x`` over the free dofs as flat data, or ``None`` for dead loads (``v``
+        as in :meth:`external_force`).
 
         Assembled once when every load with a tangent declares it constant."""
         loads = [ld for ld in self.model.loads if type(ld).element_tangents is not Load.element_tangents]
@@ -342,14 +350,26 @@ class Assembler:
             if "Kext" not in self._work:
                 self._work["Kext"] = self._external_tangent(x, t)
             return self._work["Kext"]
-        return self._external_tangent(x, t)
+        return self._external_tangent(x, t, v)
 
-    def _external_tangent(self, x, t):
+    def external_damping(self, x, t, v=None):
+        """``-d f_ext / d v`` over the free dofs as flat data, or ``None`` where no load depends
+        on the velocity."""
+        if not self.velocity_dependent:
+            return None
+        return self._per_group(lambda ld, g: ld.element_damping(g, x, t, v=v) if ld.velocity_dependent else None)
+
+    def _external_tangent(self, x, t, v=None):
+        return self._per_group(lambda ld, g: ld.element_tangents(g, x, t, v=v) if ld.velocity_dependent
+                               else ld.element_tangents(g, x, t))
+
+    def _per_group(self, element_matrix):
+        """The sum over loads of ``element_matrix(load, group)`` assembled, or None if all are None."""
         mats = []
         for g in self.model.groups:
             total = None
             for ld in self.model.loads:
-                k = ld.element_tangents(g, x, t)
+                k = element_matrix(ld, g)
                 if k is not None:
                     total = k if total is None else total + k
             mats.append(total)
@@ -445,12 +465,12 @@ class Assembler:
         """``sum_I x_I x (M v)_I`` about the origin, shape (3,) (planar models: (0, 0, Lz))."""
         return self.diagnostics(x, v)["angular_momentum"]
 
-    def contact_forces(self, x, acc, t):
+    def contact_forces(self, x, acc, t, v=None):
         """Per-group contact forces on each element's nodes (:meth:`ElementGroup.contact_forces`).
 
         Fictitious (frame) loads are left out: their effect is in ``acc``, which must
         be the inertial acceleration.
         """
-        ext = self.element_external_forces(x, t, fictitious=False)
+        ext = self.element_external_forces(x, t, fictitious=False, v=v)
         return [g.contact_forces(x, acc, np.zeros((g.n_elems, g.n_nodes_e, g.dim)) if f is None else f)
                 for g, f in zip(self.model.groups, ext)]

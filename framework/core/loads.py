@@ -8,6 +8,7 @@ contact forces, which use the inertial acceleration it reports instead.
 """
 from __future__ import annotations
 
+import copy
 import math
 from typing import Callable
 
@@ -28,6 +29,10 @@ class Load:
     #: Whether the force itself is independent of the state and time (compiled integrators
     #: evaluate it once).
     constant_force = False
+    #: Whether the force depends on the velocity too (drag, contact damping). The assembler then
+    #: passes ``v`` (None: at rest) to ``element_forces`` and ``element_tangents`` as a keyword,
+    #: and asks ``element_damping`` for ``-d f_ext / d v``; explicit integrators refuse such loads.
+    velocity_dependent = False
 
     def element_forces(self, group, x, t):
         """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""
@@ -35,6 +40,10 @@ class Load:
 
     def element_tangents(self, group, x, t):
         """``d f_ext / d x`` per element, shape (n_elems, n_dofs_e, n_dofs_e)."""
+        return None
+
+    def element_damping(self, group, x, t, v=None):
+        """``-d f_ext / d v`` per element, shape (n_elems, n_dofs_e, n_dofs_e) (velocity-dependent loads)."""
         return None
 
     def nodal_forces(self, model, x, t):
@@ -55,8 +64,23 @@ class Load:
     def bind(self, model) -> None:
         """Check this load against the model it is declared on (node numbers, shapes)."""
 
-    def point_data(self, model, x, t) -> dict:
-        """Fields of this load per node for output (``{name: (n_nodes, ...)}``), e.g. a contact force."""
+    def nodal_sum(self, model, x, t, v=None) -> np.ndarray:
+        """This load's element forces summed at the nodes, shape (n_nodes, dim) (for output)."""
+        out = np.zeros(x.shape)
+        for g in model.groups:
+            f = self.element_forces(g, x, t, v=v) if self.velocity_dependent else self.element_forces(g, x, t)
+            if f is not None:
+                np.add.at(out, g.conn, f)
+        return out
+
+    def at_rest(self):
+        """The load as it acts on a model at rest, for a static solve: itself, or None where it
+        vanishes there; a load that depends on the velocity returns one that does not."""
+        return None if self.velocity_dependent else self
+
+    def point_data(self, model, x, t, v=None) -> dict:
+        """Fields of this load per node for output (``{name: (n_nodes, ...)}``), e.g. a contact force;
+        ``v`` is the velocity where known (a trajectory's states)."""
         return {}
 
 
@@ -214,10 +238,17 @@ class Seabed(Load):
     tension falls by ``CB w`` per unit length towards the anchor, to zero, and stays there.
     This is the static, fully mobilised law (the path to the state is not modelled); its
     tangent is not symmetric.
+
+    Damping (``damping`` > 0, per unit length, MoorDyn's ``cBot`` times the diameter): a node
+    in contact feels ``-damping v_z`` per unit natural length of its elements as well, for
+    dynamics.
     """
 
-    def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None):
+    def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None,
+                 damping=0.0):
         self.z = real("z", z)
+        self.damping = real("damping", damping, low=0.0)
+        self.velocity_dependent = self.damping > 0.0
         #: Where plots draw the seabed (the penalty surface ``z`` may sit a resting depth above it).
         self.seabed_level = self.z if level is None else real("level", level)
         self.stiffness = real("stiffness", stiffness, low=0.0, low_open=True)
@@ -281,19 +312,47 @@ class Seabed(Load):
         p, dp = self._contact(depth)
         return D, depth, 0.5 * D[:, None] * p, 0.5 * D[:, None] * dp  # normal force per end, d/d depth
 
-    def element_forces(self, group, x, t):
+    def element_forces(self, group, x, t, v=None):
         if self._lengths(group) is None:
             return None
         D, depth, normal, _ = self._parts(group, x)
         f = np.zeros((group.n_elems, 2, group.dim))
         f[:, :, -1] = normal
+        if self.damping > 0.0 and v is not None:
+            f[:, :, -1] -= self._damping_share(D, depth) * v[group.conn, -1]
         if self.friction > 0.0:
             T = np.maximum(group.tension(x), 0.0)
             F = np.minimum(self.friction * normal, T[:, None])  # (n_elems, 2)
             f -= F[:, :, None] * self._horizontal(group.dim)
         return f
 
-    def element_tangents(self, group, x, t):
+    def at_rest(self):
+        """The seabed without its damping (no force at rest)."""
+        if self.damping == 0.0:
+            return self
+        other = copy.copy(self)
+        other.damping, other.velocity_dependent = 0.0, False
+        return other
+
+    def _damping_share(self, D, depth):
+        """Each end's damping coefficient: ``damping`` x half the element's length, in contact
+        (with ``smoothing``, switched on as smoothly as the penalty's stiffness is, so that the
+        force stays continuous as a node reaches the seabed moving)."""
+        on = self._contact(depth)[1] / self.stiffness
+        return 0.5 * self.damping * D[:, None] * on
+
+    def element_damping(self, group, x, t, v=None):
+        if self._lengths(group) is None or self.damping == 0.0:
+            return None
+        D, depth, _, _ = self._parts(group, x)
+        c = self._damping_share(D, depth)
+        dim = group.dim
+        out = np.zeros((group.n_elems, 2 * dim, 2 * dim))
+        for a in range(2):
+            out[:, a * dim + dim - 1, a * dim + dim - 1] = c[:, a]
+        return out
+
+    def element_tangents(self, group, x, t, v=None):
         if self._lengths(group) is None:
             return None
         dim = group.dim
@@ -301,6 +360,12 @@ class Seabed(Load):
         K = np.zeros((group.n_elems, 2 * dim, 2 * dim))
         for a in range(2):  # d normal / d z = -d normal / d depth
             K[:, a * dim + dim - 1, a * dim + dim - 1] = -dnormal[:, a]
+        if self.damping > 0.0 and v is not None and self.smoothing > 0.0:
+            # f_z = -c(depth) v_z with c switched on smoothly: d f_z / d z = c'(depth) v_z
+            r = 0.5 * depth / self.smoothing
+            dc = 0.5 * self.damping * D[:, None] * 0.25 * (1.0 - np.tanh(r) ** 2) / self.smoothing
+            for a in range(2):
+                K[:, a * dim + dim - 1, a * dim + dim - 1] += dc[:, a] * v[group.conn[:, a], -1]
         if self.friction > 0.0:
             h = self._horizontal(dim)
             T = group.tension(x)
@@ -319,14 +384,9 @@ class Seabed(Load):
                 K[:, rows, dim:] -= np.where(capped, block, 0.0)
         return K
 
-    def point_data(self, model, x, t) -> dict:
-        """``seabed_force``: the seabed's force on each node (normal and friction), for ParaView."""
-        out = np.zeros(x.shape)
-        for g in model.groups:
-            f = self.element_forces(g, x, t)
-            if f is not None:
-                np.add.at(out, g.conn, f)
-        return {"seabed_force": out}
+    def point_data(self, model, x, t, v=None) -> dict:
+        """``seabed_force``: the seabed's force on each node (normal, damping and friction), for ParaView."""
+        return {"seabed_force": self.nodal_sum(model, x, t, v)}
 
     def in_plane(self, axis):
         return axis != len(self.direction) - 1 and self.direction[axis] == 0.0

@@ -107,6 +107,11 @@ class Model:
         return Model(self.X, groups, constraints=self.constraints, loads=self.loads, x0=self.x0, v0=self.v0,
                      xi=self.xi)
 
+    def with_loads(self, loads) -> "Model":
+        """The model with other loads (a new model with its own assembler), started as this one."""
+        return Model(self.X, self.groups, constraints=self.constraints, loads=loads, x0=self.x0, v0=self.v0,
+                     xi=self.xi)
+
     def with_state(self, x0=None, v0=None, a0=None, resume=None) -> "Model":
         """The same model (groups, constraints, loads and assembled system shared) started
         from other initial positions and velocities; a run that continues another also gives

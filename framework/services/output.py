@@ -114,11 +114,11 @@ def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
     """The meshio mesh of one state: current positions as points, line (and vertex) cells.
 
     Point data ``displacement``, ``velocity``, ``acceleration`` and the fields the loads
-    offer (``seabed_force``); cell data from each group's ``cell_data`` (``stretch``,
+    offer (``seabed_force``, ``drag_force``); cell data from each group's ``cell_data`` (``stretch``,
     ``tension``, ``director`` for strings) and the contact forces on each cell's ends,
     ``contact_force_1`` and ``contact_force_2``.
     """
-    contact = model.assembler().contact_forces(x, acc, t)
+    contact = model.assembler().contact_forces(x, acc, t, v)
     blocks, per_block = [], []
     for group, cf in zip(model.groups, contact):
         blocks.append((CELL_TYPES.get(group.n_nodes_e, "line"), group.conn))
@@ -137,7 +137,7 @@ def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
         cell_data[name] = arrays
     point_data = {"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(acc)}
     for load in model.loads:  # fields a load offers per node (the seabed's force, ...)
-        for name, arr in load.point_data(model, x, t).items():
+        for name, arr in load.point_data(model, x, t, v).items():
             point_data[name] = _as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr
     return meshio.Mesh(_as3d(x), blocks, point_data=point_data, cell_data=cell_data)
 

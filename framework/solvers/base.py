@@ -294,6 +294,8 @@ class TimeIntegrator(Solver):
     explicit: ClassVar[bool] = False
     #: Whether energy (and angular momentum) of a conservative model is kept to round-off.
     conserves_energy: ClassVar[bool] = False
+    #: Whether the steps pass the velocity to loads that depend on it (drag): else such a model is refused.
+    velocity_loads: ClassVar[bool] = False
     #: An explicit integrator's stable step as a fraction of central difference's ``2/omega_max``.
     stability_factor: ClassVar[float] = 1.0
     #: Set by integrators whose steps run in compiled batches: energy growth is then checked
@@ -329,6 +331,12 @@ class TimeIntegrator(Solver):
             raise InputError("dt", self.dt, f"dt <= dt_crit = {self.dt_crit:.4g} for {self.label()} "
                              f"({self.stability_factor:.3g} x 2/omega_max of the linearised system at t = 0; dt/dt_crit = "
                              f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
+        if self.asm.velocity_dependent and (self.is_explicit() or not self.velocity_loads):
+            names = ", ".join(sorted({type(ld).__name__ for ld in model.loads if ld.velocity_dependent}))
+            raise InputError("integrator", self.label(),
+                             f"an implicit Newmark integrator (average-acceleration, linear-acceleration, hht-alpha): "
+                             f"the model has loads that depend on the velocity ({names}), which {self.label()} "
+                             f"does not evaluate at the step's own velocity")
         self.record_every = integer("record_every", record_every, low=1)
         per_record = 3 * model.X.size * 8
         self.max_records = (integer("max_records", max_records, low=2) if max_records is not None
@@ -378,10 +386,11 @@ class TimeIntegrator(Solver):
             return 0.0
         return m.free_part(self.asm.mass_times(m.expand(np.zeros(m.n_free), acc_fixed)))
 
-    def acceleration(self, x, t, acc_fixed):
-        """Free accelerations from the balance ``M acc = f_ext - f_int`` at ``x`` (full (n_nodes, dim))."""
+    def acceleration(self, x, t, acc_fixed, v=None):
+        """Free accelerations from the balance ``M acc = f_ext - f_int`` at ``x`` (full (n_nodes, dim))
+        and velocity ``v`` (None: at rest; only loads that depend on it see it)."""
         m, asm = self.model, self.asm
-        rhs = m.free_part(asm.external_force(x, t) - asm.internal_force(x)) - self.coupling(acc_fixed)
+        rhs = m.free_part(asm.external_force(x, t, v) - asm.internal_force(x)) - self.coupling(acc_fixed)
         self.counters.n_fev += 1
         self.counters.n_solve += 1
         return self.mass_factor().solve(rhs)
@@ -393,7 +402,7 @@ class TimeIntegrator(Solver):
         self.x = m.expand(m.free_part(m.x0).copy(), xp)
         self.v = m.expand(m.free_part(m.v0).copy(), vp)
         a0 = getattr(m, "a0", None)  # a continued run: the accelerations it stopped with, to the bit
-        self.acc = m.expand(self.acceleration(self.x, 0.0, ap) if a0 is None else m.free_part(a0).copy(), ap)
+        self.acc = m.expand(self.acceleration(self.x, 0.0, ap, self.v) if a0 is None else m.free_part(a0).copy(), ap)
         self.recorder = Recorder(self.x.shape, min(self.n_steps // self.record_every, self.max_records) + 2)
 
     def solver_state(self) -> dict | None:

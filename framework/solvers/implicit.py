@@ -28,12 +28,16 @@ def step_force_scale(f_int_scale: float, f_ext, mass_norm: float, v_free, dt: fl
                mass_norm * float(np.abs(v_free).max(initial=0.0)) / dt, 1e-300)
 
 
-def roundoff_options(options: NewtonOptions, c: float, mass_norm: float, q, factor: float = 4.0) -> NewtonOptions:
-    """``options`` with ``atol`` raised to the round-off floor ``factor eps c |M| |q|`` of a
+def roundoff_options(options: NewtonOptions, c: float, mass_norm: float, q, factor: float = 4.0,
+                     stiffness: float = 0.0) -> NewtonOptions:
+    """``options`` with ``atol`` raised to the round-off floor ``factor eps (c |M| + k) |q|`` of a
     residual whose inertia term is ``c M q`` (``c = 1/(beta dt^2)`` for Newmark, ``2/dt^2``
-    for the midpoint rule). ``factor`` 4 leaves room for the sums of the assembly; an
-    integrator whose conservation rests on the last digits of the residual asks for less."""
-    floor = factor * _EPS * c * mass_norm * max(float(np.abs(q).max(initial=0.0)), 1e-300)
+    for the midpoint rule) and whose stiffest dof has stiffness ``k`` (the largest diagonal
+    entry of the tangent: positions known to ``eps |q|`` give element forces known to
+    ``k eps |q|``, which matters for a stiff line, EA / D large, far from the origin).
+    ``factor`` 4 leaves room for the sums of the assembly; an integrator whose conservation
+    rests on the last digits of the residual asks for less."""
+    floor = factor * _EPS * (c * mass_norm + stiffness) * max(float(np.abs(q).max(initial=0.0)), 1e-300)
     return options if options.atol >= floor else attrs.evolve(options, atol=floor)
 
 

@@ -84,6 +84,7 @@ class Newmark(TimeIntegrator):
     name = "newmark"
     registered = False
     description = "the Newmark beta-gamma family with HHT-alpha (scheme=NewmarkScheme(...))"
+    velocity_loads = True  # implicit steps evaluate drag at the step's end velocity, with its tangent
 
     def __init__(self, model, *, scheme: NewmarkScheme, damping: float = 0.0, stiffness_damping: float = 0.0,
                  **options):
@@ -98,6 +99,7 @@ class Newmark(TimeIntegrator):
                 raise InputError(name, value, f"0 for the explicit {self.label()} (damping needs an implicit scheme)")
         self.memory = StepMemory()
         self._floor = None
+        self._stiffness = None
 
     @staticmethod
     def default_newton() -> NewtonOptions:
@@ -142,15 +144,20 @@ class Newmark(TimeIntegrator):
                                  None if "acc_prev" not in state else np.asarray(state["acc_prev"], dtype=float).copy(),
                                  tangent)
 
-    def _step_matrix(self, q, dt, t1, xp, K_n=None):
-        """The step's tangent ``c (1 + c_M gamma dt) M + w (K - K_ext) (+ c_K gamma dt c K_n)`` at free positions ``q``."""
+    def _step_matrix(self, q, dt, t1, xp, K_n=None, v=None):
+        """The step's tangent ``c (1 + c_M gamma dt) M + w (K - K_ext + gamma dt c D_ext)
+        (+ c_K gamma dt c K_n)`` at free positions ``q`` and velocity ``v`` (full; for loads
+        that depend on it, ``D_ext = -d f_ext / d v``)."""
         m, asm, s = self.model, self.asm, self.scheme
         c = 1.0 / (s.beta * dt * dt)
         w = 1.0 + s.alpha_hht
         x1 = m.expand(q, xp)
         K = asm.internal_force_and_stiffness(x1).stiffness
-        Kext = asm.external_tangent(x1, t1) if m.loads else None
+        Kext = asm.external_tangent(x1, t1, v) if m.loads else None
         data = c * (1.0 + self.damping * s.gamma * dt) * asm.mass() + w * (K if Kext is None else K - Kext)
+        D = asm.external_damping(x1, t1, v) if m.loads else None
+        if D is not None:
+            data = data + (w * s.gamma * dt * c) * D
         if K_n is not None:
             data = data + (self.stiffness_damping * s.gamma * dt * c) * K_n
         return asm.as_matrix(data)
@@ -196,7 +203,9 @@ class Newmark(TimeIntegrator):
         if memory.f_int is None:
             f_int = m.free_part(asm.internal_force(self.x)).copy()
             memory = attrs.evolve(memory, f_int=f_int, f_scale=float(np.abs(f_int).max(initial=0.0)))
-        f_ext0 = m.free_part(asm.external_force(self.x, self.t)) if loaded else 0.0
+        f_ext0 = m.free_part(asm.external_force(self.x, self.t, self.v)) if loaded else 0.0
+        moving = asm.velocity_dependent  # loads that see the step's end velocity v1(q)
+        vp = m.prescribed(t1)[1] if moving else None
         old = s.alpha_hht * (memory.f_int - f_ext0) if s.alpha_hht else 0.0
         cache = {}
         damp, stiff = self.damping, self.stiffness_damping
@@ -209,10 +218,11 @@ class Newmark(TimeIntegrator):
             x1 = m.expand(q, xp)
             f_int = m.free_part(asm.internal_force(x1))
             cache["q"], cache["x"], cache["f"] = q, x1, f_int
-            r = f_int - m.free_part(asm.external_force(x1, t1)) if loaded else f_int
+            acc = c * (q - x_pred)
+            v1 = m.expand(v_pred + s.gamma * dt * acc, vp) if moving else None
+            r = f_int - m.free_part(asm.external_force(x1, t1, v1)) if loaded else f_int
             if w != 1.0:
                 r = w * r
-            acc = c * (q - x_pred)
             r = r + M @ (acc if not damp else acc + damp * (v_pred + s.gamma * dt * acc))
             if stiff:
                 r = r + stiff * (K_nm @ (v_pred + s.gamma * dt * acc))
@@ -220,7 +230,8 @@ class Newmark(TimeIntegrator):
 
         def jac(q):
             cache["jac_q"] = q.copy()
-            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None)
+            v1 = m.expand(v_pred + s.gamma * dt * c * (q - x_pred), vp) if moving else None
+            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None, v1)
 
         scale = step_force_scale(memory.f_scale, f_ext0, asm.mass_norm(), m.free_part(self.v), dt)
         # predictor: the acceleration extrapolated linearly from the last two steps (constant
@@ -301,7 +312,11 @@ class Newmark(TimeIntegrator):
     def _options_for(self, dt, c, q):
         """Newton options with the round-off floor, cached per step size."""
         if self._floor is None or abs(self._floor[0] - dt) > 1e-9 * dt:
-            self._floor = (dt, roundoff_options(self.newton_options, c, self.asm.mass_norm(), q))
+            if self._stiffness is None:  # the stiffest dof at the start (a scale, kept for the run)
+                K = self.asm.internal_force_and_stiffness(self.x).stiffness
+                self._stiffness = float(np.abs(K[self.asm.diagonal_index]).max(initial=0.0))
+            self._floor = (dt, roundoff_options(self.newton_options, c, self.asm.mass_norm(), q,
+                                                stiffness=self._stiffness))
         return self._floor[1]
 
 

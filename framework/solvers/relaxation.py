@@ -5,6 +5,7 @@ Newton fails or finds a spurious branch: the string simply falls into its equili
 """
 from __future__ import annotations
 
+import math
 import time
 
 import attrs
@@ -59,6 +60,9 @@ def kinetic_relaxation(model, *, max_steps: int = 200_000, rtol: float = 1e-4,
     """
     start = time.perf_counter()
     dt = 0.9 * critical_time_step(model)
+    if not math.isfinite(dt):
+        raise ConvergenceError("kinetic relaxation: the start has no stiffness (every element slack), so no "
+                               "step to relax with")
     solver = CentralDifference(model, dt=dt, t_end=max_steps * dt, energy_growth=None, record_every=10**9)
     solver.start()
     asm, free = solver.asm, model.free
