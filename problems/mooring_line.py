@@ -27,23 +27,50 @@ import scipy.optimize
 from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
-from ..framework import BodyForce, Fixed, Model, StaticSolver, chain_connectivity
+from ..framework import BodyForce, Fixed, Model, Prescribed, StaticSolver, chain_connectivity, create_integrator
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
+from ..framework.core.hydrodynamics import Current, MorisonDrag
+from ..framework.core.internal_damping import AxialDamping
 from ..framework.core.loads import Seabed
+from ..framework.core.motion import Motion
 from ..framework.solvers.static import stiffness_continuation
-from ..framework.core.validation import attrs_validator, integer, positive, real
-from ..framework.meta.problem import Problem, Refinable
+from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
+from ..framework.meta.problem import Dynamic, Problem, Refinable
 from ..materials.laws import Linear
-from .base import PlanarScene, dim_field
+from ..materials.tension_only import SlackLinear
+from .base import PlanarScene, dim_field, integrator_field
 
 
 #: The seabed penalty's smoothing length, in units of the penetration under the line's weight.
 SMOOTHING = 0.25
+#: The same for the line in water: a node reaches the seabed moving, within a step, and Newton
+#: needs the contact rounded over a few steps' travel (measured: 1x fails, 10x converges in
+#: about 5 modified-Newton iterations a step); the line then rests about 2 w / k above the seabed.
+SMOOTHING_IN_WATER = 10.0
+
+
+def _optional(validator, **kw):
+    inner = attrs_validator(validator, **kw)
+
+    def check(instance, attribute, value):
+        if value is not None:
+            inner(instance, attribute, value)
+    check.expected = "None or " + getattr(inner, "expected", "a value")
+    return check
+
+
+def _csv_file(name, value):
+    """a CSV file of fairlead offsets (rows t, x, y, z)"""
+    if not isinstance(value, str) or not value.lower().endswith(".csv"):
+        raise InputError(name, value, "a CSV file of fairlead offsets: rows t, x, y, z")
+    return value
 
 
 @attrs.frozen
-class MooringLine(PlanarScene, Problem, Refinable):
-    """A mooring line, anchor to fairlead, partly on the seabed (MoorPy's catenary() inputs)."""
+class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
+    """A mooring line, anchor to fairlead, partly on the seabed (MoorPy's catenary() inputs);
+    with ``analysis=dynamic``, the same line in water under fairlead motion (MoorDyn's line-type
+    inputs), started from its static equilibrium."""
 
     name = "mooring-line"
     description = "mooring line from anchor to fairlead with seabed contact and friction (MoorPy's catenary case)"
@@ -58,6 +85,29 @@ class MooringLine(PlanarScene, Problem, Refinable):
     seabed_stiffness: float = attrs.field(default=1e7, validator=attrs_validator(positive))
     alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
     dim: int = dim_field()
+    analysis: str = attrs.field(default="static", validator=attrs_validator(one_of, options=("static", "dynamic")))
+    # -- the line in water (analysis=dynamic) --
+    diameter: float = attrs.field(default=0.09, validator=attrs_validator(positive))
+    mass_per_length: float | None = attrs.field(default=None, validator=_optional(positive))
+    BA: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
+    Cdn: float = attrs.field(default=1.2, validator=attrs_validator(real, low=0.0))
+    Cdt: float = attrs.field(default=0.008, validator=attrs_validator(real, low=0.0))
+    rho_water: float = attrs.field(default=1025.0, validator=attrs_validator(positive))
+    g: float = attrs.field(default=9.81, validator=attrs_validator(positive))
+    kbot: float = attrs.field(default=3.0e6, validator=attrs_validator(positive))
+    cbot: float = attrs.field(default=3.0e5, validator=attrs_validator(real, low=0.0))
+    surge_amplitude: float = attrs.field(default=5.0, validator=attrs_validator(real))
+    surge_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    heave_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    heave_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    motion: str | None = attrs.field(default=None, validator=_optional(_csv_file))
+    ramp: float | None = attrs.field(default=None, validator=_optional(real, low=0.0))
+    current: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    integrator: str = integrator_field()
+    dt: float | None = attrs.field(default=0.05, validator=_optional(positive))
+    t_end: float = attrs.field(default=36.0, validator=attrs_validator(positive))
+    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
+    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
 
     meanings = {
         "x": "horizontal distance from the anchor to the fairlead (a length)",
@@ -72,15 +122,47 @@ class MooringLine(PlanarScene, Problem, Refinable):
                             "length / seabed_stiffness",
         "alpha": "director inertia y11 = alpha/12 (no effect on a static line)",
         "dim": "space dimension: 3, or 2 (the line lies in a vertical plane: chosen for you unless set)",
+        "analysis": "static (the catenary; MoorPy's case) or dynamic (the line in water under fairlead motion, "
+                    "from its static equilibrium; MoorDyn's case)",
+        "diameter": "dynamic: the line's volume-equivalent diameter (buoyancy, drag)",
+        "mass_per_length": "dynamic: mass per unit length; None: w / g plus the displaced water. Given, it sets "
+                           "the wet weight w = (mass_per_length - rho_water pi diameter^2 / 4) g",
+        "BA": "dynamic: axial internal damping, a tension per unit strain rate (N s), as MoorDyn's BA >= 0",
+        "Cdn": "dynamic: normal drag coefficient (on the projected area, diameter x length)",
+        "Cdt": "dynamic: tangential drag coefficient (on the surface area, pi diameter x length; MoorDyn's CdAx)",
+        "rho_water": "dynamic: water density",
+        "g": "dynamic: gravitational acceleration",
+        "kbot": "dynamic: seabed stiffness per unit area (Pa/m), as MoorDyn's kBot (times the diameter per length)",
+        "cbot": "dynamic: seabed damping per unit area (Pa s/m), as MoorDyn's cBot",
+        "surge_amplitude": "dynamic: fairlead surge (along anchor -> fairlead) amplitude",
+        "surge_period": "dynamic: fairlead surge period",
+        "heave_amplitude": "dynamic: fairlead heave amplitude",
+        "heave_period": "dynamic: fairlead heave period",
+        "motion": "dynamic: a CSV file of fairlead offsets t, x, y, z (in place of the sinusoids), or None",
+        "ramp": "dynamic: seconds over which the fairlead motion is ramped in (smoothly); None: one surge period",
+        "current": "dynamic: a uniform current along anchor -> fairlead (a speed)",
+        "integrator": "dynamic: time integrator (implicit Newmark: drag needs the step's own velocity)",
+        "dt": "dynamic: time step",
+        "t_end": "dynamic: end time of the run",
+        "record_every": "dynamic: keep every k-th step in the result",
+        "force": "dynamic: run even where the integrator's stability check refuses the step",
     }
 
     quantities = ("fBH", "fBV")
     knob = None
 
     def law(self):
-        return Linear()  # T = EA (a - 1), MoorPy's line
+        """``T = EA (a - 1)``, MoorPy's line; in water (dynamic) slack below a = 1 (no compression),
+        as MoorDyn's lines are."""
+        return Linear() if self.analysis == "static" else SlackLinear()
+
+    def in_time(self) -> bool:
+        return self.analysis == "dynamic"
 
     def __attrs_post_init__(self):
+        if self.analysis == "dynamic" and self.wet_weight() <= 0.0:
+            raise InputError("mass_per_length", self.mass_per_length,
+                             f"a line heavier than the water it displaces (> {self._displaced():.6g} per length)")
         if self.z < -self.seabed_height() - 1e-12 * self.length:
             raise InputError("z", self.z, f"a fairlead at or above the seabed (z >= {-self.seabed_height():g})")
         if math.hypot(self.x, self.z) > self.length * (1.0 + 0.5):
@@ -93,7 +175,30 @@ class MooringLine(PlanarScene, Problem, Refinable):
         return max(0.0, -self.CB)
 
     def friction(self) -> float:
-        return max(0.0, self.CB)
+        """The seabed friction coefficient of the static line (a dynamic line has none: the fully
+        mobilised law holds only at rest)."""
+        return max(0.0, self.CB) if self.analysis == "static" else 0.0
+
+    def _displaced(self) -> float:
+        return self.rho_water * math.pi * self.diameter**2 / 4.0
+
+    def mass(self) -> float:
+        """The mass per unit length of the line in water."""
+        return self.mass_per_length if self.mass_per_length is not None else self.w / self.g + self._displaced()
+
+    def wet_weight(self) -> float:
+        """Weight less buoyancy per unit length: ``w``, or from ``mass_per_length`` where given (dynamic)."""
+        if self.analysis == "dynamic" and self.mass_per_length is not None:
+            return (self.mass_per_length - self._displaced()) * self.g
+        return self.w
+
+    def motion_of_fairlead(self) -> Motion:
+        base = self._ends()[-1]
+        ramp = self.surge_period if self.ramp is None else self.ramp
+        if self.motion is not None:
+            return Motion.from_csv(self.motion, base, ramp=ramp)
+        waves = [(0, self.surge_amplitude, self.surge_period), (self.dim - 1, self.heave_amplitude, self.heave_period)]
+        return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=ramp)
 
     def _seabed(self):
         """The penalty surface sits the penetration under the line's own weight, ``w / k``, above
@@ -116,11 +221,37 @@ class MooringLine(PlanarScene, Problem, Refinable):
 
     def build(self) -> Model:
         N = self.n_points
+        if self.analysis == "dynamic":
+            return self._build_in_water()
         b = np.zeros(self.dim)
         b[-1] = -self.w
         line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.w / 9.81, alpha=self.alpha,
                               material=self.law(), D=self.length / N)
         return Model(self._ends(), [line], constraints=[Fixed([0, -1])], loads=[BodyForce(b), self._seabed()],
+                     x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
+
+    def _build_in_water(self, law=None) -> Model:
+        """The line in water: its mass (with no added mass), the wet weight, Morison drag
+        relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
+        damping (per unit area, times the diameter; no friction), the anchor fixed and the
+        fairlead moving."""
+        N, d = self.n_points, self.diameter
+        b = np.zeros(self.dim)
+        b[-1] = -self.wet_weight()
+        k = self.kbot * d
+        flow = np.zeros(self.dim)
+        flow[0] = self.current
+        line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.mass(), alpha=self.alpha,
+                              material=self.law() if law is None else law, D=self.length / N)
+        seabed = Seabed(z=-self.seabed_height(), stiffness=k, damping=self.cbot * d,
+                        smoothing=SMOOTHING_IN_WATER * self.wet_weight() / k, direction=np.eye(self.dim)[0])
+        loads = [BodyForce(b), seabed, MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water,
+                                                   current=Current(flow) if self.current else None)]
+        if self.BA > 0.0:
+            loads.append(AxialDamping(self.BA))
+        m = self.motion_of_fairlead()
+        fairlead = Prescribed([N], m.position, m.velocity, m.acceleration)
+        return Model(self._ends(), [line], constraints=[Fixed([0]), fairlead], loads=loads,
                      x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
 
     def guess(self) -> np.ndarray:
@@ -145,7 +276,12 @@ class MooringLine(PlanarScene, Problem, Refinable):
         nearly inextensible line a start a little off in shape carries forces that dwarf the
         weight. The static solver's own fallbacks follow where that fails."""
         model = self.build() if model is None else model
-        soft = StaticSolver.STIFF * self.w * self.length
+        if self.analysis == "dynamic":
+            return self._solve_in_time(model, callbacks)
+        return self._solve_static(model, callbacks)
+
+    def _solve_static(self, model, callbacks=()):
+        soft = StaticSolver.STIFF * self.wet_weight() * self.length
         if self.EA > soft:
             try:
                 res, stages = stiffness_continuation(model, self.with_settings(EA=soft).guess(), soft / self.EA,
@@ -156,8 +292,39 @@ class MooringLine(PlanarScene, Problem, Refinable):
                 pass
         return StaticSolver(model).solve(callbacks)
 
+    def static_start(self, model):
+        """The model at rest in its static equilibrium with the fairlead at its mean position
+        (each load as it acts at rest, :meth:`Load.at_rest`: no drag in still water, no damping),
+        with the linear law: the equilibrium is in tension, where the slack law is the same, and
+        Newton's start may have slack elements, where the slack law has no tangent."""
+        static = self._build_in_water(law=Linear()) if self.analysis == "dynamic" else model
+        at_rest = [ld.at_rest() for ld in static.loads]  # the equilibrium is in tension: the slack
+        res = self._solve_static(static.with_loads([ld for ld in at_rest if ld is not None]))  # law's kink is moot
+        if res.flags:
+            raise SolverError("the static equilibrium to start from is flagged (" + "; ".join(res.flags) + ")")
+        return model.with_state(x0=res.x, v0=np.zeros_like(res.x))
+
+    def _solve_in_time(self, model, callbacks=()):
+        start = self.static_start(model)
+        run = create_integrator(start, self.integrator, dt=self.dt, t_end=self.t_end, record_every=self.record_every,
+                                force=self.force)
+        return run.solve(callbacks)
+
+    def end_tensions(self, result):
+        """The tension at the fairlead and at the anchor (magnitudes of the forces the line
+        exerts on its ends) at every recorded state, each (n_records,)."""
+        model = result.model
+        asm = model.assembler()
+        fair, anchor = np.empty(len(result.t)), np.empty(len(result.t))
+        for k, t in enumerate(result.t):  # a loop over records, each a vectorised assembly
+            cf = asm.contact_forces(result.x[k], result.acc[k], t, result.v[k])[0]
+            fair[k], anchor[k] = np.linalg.norm(cf[-1, 1]), np.linalg.norm(cf[0, 0])
+        return fair, anchor
+
     # -- results --------------------------------------------------------------------------------
     def summary(self, result) -> dict:
+        if self.analysis == "dynamic":
+            return self._summary_in_time(result)
         model, x = result.model, result.x
         g = model.groups[0]
         cf = result.contact_forces[0]
@@ -175,6 +342,24 @@ class MooringLine(PlanarScene, Problem, Refinable):
             "seabed_penetration": float(max(0.0, -self.seabed_height() - x[:, -1].min())),
             "xi": model.xi.tolist(), "x": x[:, 0].tolist(), "z": x[:, -1].tolist(), "tension": tension.tolist(),
         }
+
+    def _summary_in_time(self, result) -> dict:
+        fair, anchor = self.end_tensions(result)
+        t = np.asarray(result.t)
+        ramp = self.surge_period if self.ramp is None else self.ramp
+        after = t >= ramp
+        if not after.any():
+            after = np.ones_like(t, dtype=bool)
+        return {"t": t.tolist(), "fairlead_tension": fair.tolist(), "anchor_tension": anchor.tolist(),
+                "fairlead_tension_max": float(fair[after].max()), "fairlead_tension_min": float(fair[after].min()),
+                "anchor_tension_max": float(anchor[after].max()), "anchor_tension_min": float(anchor[after].min()),
+                "fairlead_tension_static": float(fair[0]), "after_ramp_s": float(ramp),
+                "seabed_penetration": float(max(0.0, -self.seabed_height() - np.asarray(result.x)[..., -1].min()))}
+
+    def references(self, result):
+        if self.analysis == "dynamic":
+            return None, None
+        return super().references(result)
 
     def exact(self) -> dict:
         """The elastic catenary with seabed contact and friction (see the module docstring)."""

@@ -26,7 +26,7 @@ from ..services.output import (OutputError, OutputLock, VTUWriter, XDMFWriter, e
                                write_atomically)
 from ..services.progress import Progress
 from ..services.results import Trajectory
-from .problem import Dynamic, Graded, Problem, Refinable, check_memory, jsonable, require
+from .problem import Dynamic, Graded, Problem, Refinable, check_memory, jsonable, require, runs_in_time
 from .tolerance import per_quantity, solve_to_tolerance
 
 
@@ -305,7 +305,7 @@ def cmd_run(args):
 def _run_and_report(args, problem, model, note, out):
     """Solve, print the record, and write the files asked for; the exit status."""
     callbacks = []
-    dynamic = isinstance(problem, Dynamic)
+    dynamic = runs_in_time(problem)
     t0 = 0.0
     if args.restart_state is not None:  # continue the saved run: its state, the time left, times shifted
         t0 = args.restart_state.t

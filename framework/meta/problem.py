@@ -200,10 +200,20 @@ class Refinable(Capability):
         return self.with_settings(**{self.knob: value})
 
 
+def runs_in_time(problem) -> bool:
+    """Whether ``problem`` is integrated in time, as its settings stand."""
+    return isinstance(problem, Dynamic) and problem.in_time()
+
+
 class Dynamic(Capability):
     """Integrated in time by a registered integrator."""
 
     required_fields = ("integrator", "dt", "t_end", "record_every", "force")
+
+    def in_time(self) -> bool:
+        """Whether this instance runs in time (a problem with a static and a dynamic analysis
+        says which its settings choose)."""
+        return True
 
     def time_step(self, model=None) -> float | None:
         """The step to run with (``dt``; None lets an explicit integrator choose its own)."""
@@ -328,7 +338,7 @@ def memory_estimate(problem) -> int:
     params = problem.params()
     n = int(params.get("n_points") or 0)
     need = BYTES_PER_POINT * n
-    dt = params.get("dt") if isinstance(problem, Dynamic) else None
+    dt = params.get("dt") if runs_in_time(problem) else None
     if dt:
         records = math.ceil(problem.t_end / dt) // max(1, int(problem.record_every)) + 2
         need += records * (n + 1) * int(params.get("dim", 3)) * 3 * 8 * 2  # the recorder and the result

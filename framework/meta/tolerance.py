@@ -24,7 +24,7 @@ import numpy as np
 from ..core.errors import ConvergenceError, InputError
 from ..core.validation import positive
 from ..solvers import integrator_class
-from .problem import Dynamic, Graded, Refinable, relative_difference, require
+from .problem import Dynamic, Graded, Refinable, relative_difference, require, runs_in_time
 
 
 @attrs.frozen
@@ -206,7 +206,7 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
     if graded:
         require(problem, Graded, "graded=True")
     start = time.perf_counter()
-    dynamic = isinstance(problem, Dynamic)
+    dynamic = runs_in_time(problem)
     if dynamic:
         require(problem, Dynamic, "tol=")
     n0 = n0 or (4 if dynamic else 2)

@@ -41,7 +41,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from ...elements import CosseratString
-from ...framework import Fixed, Model, NodalForce, chain_connectivity
+from ...framework import Fixed, Model, NodalForce, chain_connectivity, create_integrator
 from ...framework.core.linalg import factorize
 from ...framework.meta.semidiscrete import solve_with_scipy
 from ...framework.meta.studies.stability_map import exact_critical_step
@@ -369,6 +369,34 @@ def catenary_case(repeats, log, n_points=1000):
                  newton_iterations=result.counters.newton_iterations, residual_evaluations=result.counters.n_fev)]
 
 
+def mooring_case(repeats, log, n_points=40):
+    """The dynamic mooring line (N = 40 segments, 30 s of surge) against MoorDyn on the same
+    line, N and motion, at MoorDyn's step 5e-4 s (RK2; its default scheme): time stepping
+    alone on both sides, the static starts left out. Skipped, with a note, without MoorDyn."""
+    try:
+        import moordyn  # noqa: F401
+    except ImportError:
+        log("  mooring-dynamic-N40: skipped (moordyn is not installed: pip install '.[peers]')")
+        return []
+    from ..mooring_line import MooringLine
+    from .moordyn_peer import run_moordyn
+
+    p = MooringLine(analysis="dynamic", n_points=n_points, dt=0.1, t_end=30.0, mass_per_length=28.4, EA=5e7,
+                    BA=3e5, surge_amplitude=5.0, surge_period=10.0)
+    start = p.static_start(p.build())
+    ours, theirs = [], []
+    for _ in range(max(repeats, 3)):
+        run = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end)
+        ours.append(_timed(run.solve, 1)[0])
+        theirs.append(run_moordyn(p, dt=5e-4)[3])
+    wall, base = statistics.median(ours), statistics.median(theirs)
+    log(f"  mooring-dynamic-N{n_points}: {wall * 1e3:.1f} ms (average acceleration, dt = {p.dt:g} s), MoorDyn "
+        f"{base * 1e3:.1f} ms (RK2, dt = 5e-4 s); ratio {wall / base:.3f}")
+    return [dict(name=f"mooring-dynamic-N{n_points}", n_points=n_points, wall_time_s=wall,
+                 us_per_point_per_iteration=None, baseline="moordyn-rk2-dt5e-4", baseline_wall_time_s=base,
+                 ratio_to_baseline=wall / base, dt=p.dt, integrator=p.integrator)]
+
+
 def sweep_cases(log, n_cases=64):
     """``sweep-64-workers-2``: 64 ring cases (about 0.4 s each) on 2 local worker processes
     against the same sweep run serially, pool start-up included; ``sweep-dask-overhead``: the
@@ -424,7 +452,7 @@ def sweep_cases(log, n_cases=64):
 
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
          "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
-         "sweep-64-workers-2", "sweep-dask-overhead")
+         "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -469,6 +497,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += catenary_case(repeats, log)
     if wanted("sweep-64-workers-2") or wanted("sweep-dask-overhead"):
         out["cases"] += sweep_cases(log)
+    if wanted("mooring-dynamic-N40"):
+        out["cases"] += mooring_case(min(repeats, 3), log)
     out["wall_time_s"] = time.perf_counter() - start
     log(f"  bench finished in {out['wall_time_s']:.0f} s")
     return out

@@ -14,7 +14,7 @@ import numpy as np
 from ...core.errors import InputError
 from ...services.plotting import Curve, Panel, save_panels
 from ...solvers import integrator_class
-from ..problem import Dynamic, Refinable, Studyable, require
+from ..problem import Refinable, Studyable, require, runs_in_time
 from ..sweep import map_cases, problem_case, rebuild
 
 
@@ -27,7 +27,7 @@ def study_keys(problem) -> list:
 
 
 def _explicit(problem) -> bool:
-    return isinstance(problem, Dynamic) and integrator_class(problem.integrator)[0].explicit
+    return runs_in_time(problem) and integrator_class(problem.integrator)[0].explicit
 
 
 def errors_of_case(case) -> dict:

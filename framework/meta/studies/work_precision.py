@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ...core.errors import InputError
 from ...services.plotting import save_figure
-from ..problem import Dynamic, Refinable
+from ..problem import Refinable, runs_in_time
 from ..semidiscrete import solve_with_scipy
 from .convergence import study_keys
 
@@ -73,7 +73,7 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
                          "wall_time_s": wall, **{k: err[k] for k in keys}})
             log(f"  {label:<34s} " + " ".join(f"{k}={v:g}" for k, v in ref.items())
                 + f"  {wall:8.4f} s  " + " ".join(f"{k} {err[k]:.2e}" for k in keys))
-    if isinstance(problem, Dynamic) and isinstance(problem, Refinable) and problem.knob is not None:
+    if runs_in_time(problem) and isinstance(problem, Refinable) and problem.knob is not None:
         ns = sorted({r["n_points"] for r in refinements if "n_points" in r})
         knobs = sorted({s.get(problem.knob, problem.knob_value()) for s in methods.values()})
         for method in SCIPY_METHODS:

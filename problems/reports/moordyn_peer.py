@@ -1,0 +1,117 @@
+"""MoorDyn (lumped mass, explicit RK2) on the dynamic ``mooring-line``: a test and bench peer.
+
+:func:`run_moordyn` writes MoorDyn's input file for the same line (line type, anchor,
+fairlead, N segments, seabed, options), lets MoorDyn find its static start, drives the
+fairlead with the problem's own ramped motion, and returns the fairlead and anchor tension
+histories. MoorDyn prints to the process's standard output from C; that is silenced here.
+It is optional (the ``peers`` extra): callers skip where it is absent.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+@contextlib.contextmanager
+def _silenced():
+    """Redirect the process's stdout and stderr (file descriptors 1 and 2) to /dev/null."""
+    saved = [os.dup(1), os.dup(2)]
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)
+
+
+def moordyn_input(problem, dt: float) -> str:
+    """MoorDyn's v2 input file for ``problem`` (a dynamic :class:`MooringLine`): the anchor at
+    the seabed, the fairlead coupled; MoorDyn's z is measured from the water surface, which is
+    put at the fairlead's height."""
+    depth = problem.z + problem.seabed_height()
+    anchor = (-problem.x, 0.0, -depth - 0.0 + problem.seabed_height())
+    return f"""--------------------- MoorDyn Input File ------------------------------------
+mooring-line, analysis=dynamic
+---------------------- LINE TYPES ----------------------------------------------------------
+TypeName   Diam    Mass/m     EA     BA/-zeta    EI    Cd     Ca     CdAx    CaAx
+(name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2) (-)  (-)    (-)     (-)
+line  {problem.diameter!r}  {problem.mass()!r}  {problem.EA!r}  {problem.BA!r}  0  {problem.Cdn!r}  0.0  {problem.Cdt!r}  0.0
+---------------------- POINTS ---------------------------------------
+ID   Attachment  X       Y     Z      Mass   Volume  CdA    Ca
+(#)   (word/ID) (m)     (m)   (m)    (kg)   (m^3)   (m^2)  (-)
+1     Fixed   {anchor[0]!r}  0  {anchor[2]!r}  0  0  0  0
+2     Coupled  0  0  0  0  0  0  0
+---------------------- LINES ----------------------------------------
+ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
+(#)   (name)     (ID)     (ID)      (m)       (-)      (-)
+1     line       1        2   {problem.length!r}  {problem.n_points}  -
+---------------------- OPTIONS -----------------------------------------
+0             writeLog
+{dt!r}        dtM
+{problem.kbot!r}  kbot
+{problem.cbot!r}  cbot
+{depth!r}     WtrDpth
+{problem.rho_water!r}  rho
+{problem.g!r}  g
+1.0           dtIC
+120           TmaxIC
+1e-5          threshIC
+1             disableOutput
+1             disableOutTime
+---------------------- OUTPUTS -----------------------------------------
+FAIRTEN1
+------------------------- need this line -------------------------------------
+"""
+
+
+def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
+    """MoorDyn on ``problem`` at its step ``dt`` (RK2), coupled every ``record_dt`` (default
+    the problem's ``dt``) over ``problem.t_end``. Returns ``(t, fairlead_tension,
+    anchor_tension, wall_time_s)``, the wall time of the time stepping alone (not the input
+    or the static start)."""
+    import moordyn
+
+    if problem.current:
+        raise ValueError("the MoorDyn peer here covers still water (current = 0)")
+    record_dt = problem.dt if record_dt is None else record_dt
+    motion = problem.motion_of_fairlead()
+    fair0 = problem._ends()[-1]
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp, _silenced():
+        os.chdir(tmp)  # MoorDyn writes its output files into the working directory
+        path = Path(tmp) / "line.dat"
+        path.write_text(moordyn_input(problem, dt))
+        system = moordyn.Create(str(path))
+        moordyn.Init(system, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        line = moordyn.GetLine(system, 1)
+        n = moordyn.GetLineN(line)
+        times = np.arange(0.0, problem.t_end + 0.5 * record_dt, record_dt)
+        fair, anchor = np.empty(times.size), np.empty(times.size)
+        fair[0], anchor[0] = _tension(moordyn, line, n), _tension(moordyn, line, 0)
+        start = time.perf_counter()
+        for k in range(1, times.size):
+            x, v, _ = motion.state(times[k])
+            pos = np.zeros(3)
+            vel = np.zeros(3)
+            pos[[0, 2]] = (x - fair0)[[0, -1]]
+            vel[[0, 2]] = v[[0, -1]]
+            moordyn.Step(system, pos.tolist(), vel.tolist(), float(times[k - 1]), float(record_dt))
+            fair[k], anchor[k] = _tension(moordyn, line, n), _tension(moordyn, line, 0)
+        wall = time.perf_counter() - start
+        moordyn.Close(system)
+        os.chdir(here)
+    return times, fair, anchor, wall
+
+
+def _tension(moordyn, line, node):
+    """The magnitude of MoorDyn's tension vector at an end node."""
+    return float(np.linalg.norm(moordyn.GetLineNodeTen(line, node)))

@@ -1,0 +1,102 @@
+"""The mooring line in water (analysis=dynamic): its static start against the elastic
+catenary, the energy balance of fairlead work and dissipation, and MoorDyn as a peer."""
+import json
+
+import numpy as np
+import pytest
+
+from cosserat_strings.framework import InputError, MorisonDrag
+from cosserat_strings.framework.core.internal_damping import AxialDamping
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.problems.mooring_line import MooringLine, elastic_catenary
+
+LINE = dict(analysis="dynamic", mass_per_length=28.4, diameter=0.09, EA=5e7, BA=3e5)
+
+
+def test_dynamic_line_starts_in_the_elastic_catenary_and_stays_there_without_motion():
+    """No fairlead motion: the run starts in the static equilibrium (the closed-form elastic
+    catenary with the wet weight from mass and diameter) and stays at rest in it."""
+    p = MooringLine(n_points=40, surge_amplitude=0.0, dt=0.1, t_end=2.0, **LINE)
+    w = (28.4 - 1025.0 * np.pi * 0.09**2 / 4) * 9.81
+    assert p.wet_weight() == pytest.approx(w, rel=1e-14)
+    traj = p.solve()
+    exact = elastic_catenary(p.x, p.z, p.length, p.EA, w, 0.0)
+    fair = np.asarray(p.summary(traj)["fairlead_tension"])
+    # the fairlead's reaction carries the end element's half weight as well: the catenary's at the end
+    assert fair[0] == pytest.approx(np.hypot(exact.H, exact.VF), rel=2e-3)  # discretisation, N = 40
+    assert np.ptp(fair) < 1e-6 * fair[0] and np.abs(traj.v).max() < 1e-6
+
+
+def test_fairlead_work_equals_dissipation_plus_energy_change():
+    """A suspended line (the anchor 20 above the seabed) under surge: over the last cycle the
+    fairlead's work equals the energy dissipated by drag and axial damping plus the change of
+    the mechanical energy, each computed from the recorded states; and the cycle is nearly
+    steady (work ~ dissipation)."""
+    p = MooringLine(x=400.0, z=180.0, CB=-20.0, length=420.0, n_points=20, dt=0.05, t_end=20.0,
+                    surge_amplitude=3.0, surge_period=10.0, **LINE)
+    traj = p.solve()
+    model = traj.model
+    asm = model.assembler()
+    lossy = [ld for ld in model.loads if isinstance(ld, (MorisonDrag, AxialDamping))]
+    assert len(lossy) == 2 and traj.x[..., -1].min() > -20.0  # never on the seabed
+    power_in, power_lost = [], []
+    for k, t in enumerate(traj.t):
+        x, v, a = traj.x[k], traj.v[k], traj.acc[k]
+        reaction = (asm.mass_times(a) + asm.internal_force(x) - asm.external_force(x, t, v)).reshape(x.shape)
+        power_in.append(reaction[-1] @ v[-1])
+        f = asm.vector(asm.element_external_forces(x, t, loads=lossy, v=v)).reshape(x.shape)
+        power_lost.append(-(f * v).sum())
+    cycle = traj.t >= 10.0 - 1e-9
+    W = np.trapezoid(np.array(power_in)[cycle], traj.t[cycle])
+    D = np.trapezoid(np.array(power_lost)[cycle], traj.t[cycle])
+    dE = traj.total_energy[-1] - traj.total_energy[cycle][0]
+    assert D > 0 and abs(W - D - dE) < 2e-4 * W
+    assert abs(W - D) < 0.01 * W
+
+
+def test_dynamic_inputs_are_checked():
+    with pytest.raises(InputError, match="mass_per_length"):
+        MooringLine(analysis="dynamic", mass_per_length=1.0, diameter=0.09)  # lighter than the water it displaces
+    with pytest.raises(InputError, match="analysis"):
+        MooringLine(analysis="quasi-static")
+
+
+def test_dynamic_line_runs_from_the_command_line(capsys, tmp_path):
+    code = main(["run", "mooring-line", "--set", "analysis=dynamic", "--set", "n_points=12", "--set", "t_end=4",
+                 "--set", "surge_period=4", "--set", "EA=5e7", "--set", "dt=0.1", "--json", "--vtu",
+                 "--out", str(tmp_path)])
+    rec = json.loads(capsys.readouterr().out)
+    assert code == 0
+    s = rec["result"]
+    assert s["fairlead_tension_max"] >= s["fairlead_tension_min"] > 0 and len(s["t"]) == 41
+    import meshio
+
+    last = sorted(tmp_path.glob("*.vtu"))[-1]
+    mesh = meshio.read(last)
+    assert {"drag_force", "seabed_force"} <= set(mesh.point_data)
+    assert np.all(np.isfinite(mesh.point_data["drag_force"]))
+
+
+def test_against_moordyn_under_fairlead_surge():
+    """The same line, N = 40 segments, in MoorDyn (lumped mass, RK2 at 5e-4 s) and here
+    (consistent mass, average acceleration at 0.1 s): the fairlead and anchor tensions after
+    the ramp agree in mean and amplitude (first harmonic) within 2 % and in phase within 8 deg."""
+    pytest.importorskip("moordyn", reason="moordyn is not installed (pip install '.[peers]')")
+    from cosserat_strings.problems.reports.moordyn_peer import run_moordyn
+
+    p = MooringLine(n_points=40, dt=0.1, t_end=30.0, surge_amplitude=5.0, surge_period=10.0, **LINE)
+    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4)
+    traj = p.solve()
+    segments = np.array([traj.model.groups[0].tension(x) for x in traj.x])  # MoorDyn reports segment tensions
+
+    def harmonic(t, y):
+        keep = t >= 10.0 - 1e-9
+        A = np.stack([np.ones(keep.sum()), np.cos(2 * np.pi * t[keep] / 10.0), np.sin(2 * np.pi * t[keep] / 10.0)], 1)
+        c = np.linalg.lstsq(A, y[keep], rcond=None)[0]
+        return c[0], np.hypot(c[1], c[2]), np.arctan2(c[2], c[1])
+
+    for ours, theirs in ((segments[:, -1], fair_md), (segments[:, 0], anchor_md)):
+        m1, a1, p1 = harmonic(traj.t, ours)
+        m2, a2, p2 = harmonic(t_md, theirs)
+        assert m1 == pytest.approx(m2, rel=0.02) and a1 == pytest.approx(a2, rel=0.02)
+        assert abs(np.degrees(p1 - p2)) < 8.0
