@@ -63,7 +63,7 @@ def test_dynamic_inputs_are_checked():
 
 def test_dynamic_line_runs_from_the_command_line(capsys, tmp_path):
     code = main(["run", "mooring-line", "--set", "analysis=dynamic", "--set", "n_points=12", "--set", "t_end=4",
-                 "--set", "surge_period=4", "--set", "EA=5e7", "--set", "dt=0.1", "--json", "--vtu",
+                 "--set", "surge_period=4", "--set", "EA=5e7", "--set", "dt=0.1", "--json", "--vtu", "--plot",
                  "--out", str(tmp_path)])
     rec = json.loads(capsys.readouterr().out)
     assert code == 0
@@ -75,6 +75,7 @@ def test_dynamic_line_runs_from_the_command_line(capsys, tmp_path):
     mesh = meshio.read(last)
     assert {"drag_force", "seabed_force"} <= set(mesh.point_data)
     assert np.all(np.isfinite(mesh.point_data["drag_force"]))
+    assert (tmp_path / "mooring-line_histories.png").is_file()  # fairlead and anchor tension against time
 
 
 def test_against_moordyn_under_fairlead_surge():

@@ -348,7 +348,7 @@ def _run_and_report(args, problem, model, note, out):
         if args.plot:
             from ..services.plotting import plot_result  # matplotlib only when a figure is asked for
 
-            written += plot_result(result, out, problem.name, exact=record["exact"])
+            written += plot_result(result, out, problem.name, exact=record["exact"], summary=record["result"])
         written += [cb.path for cb in (getattr(c, "inner", c) for c in callbacks) if hasattr(cb, "path")]
     if args.save_state:
         written.append(_save_final_state(args.save_state, problem, result, record))

@@ -159,9 +159,11 @@ def _flat_limits(ax, values):
                 fontsize=7, va="top", color="0.3")
 
 
-def plot_result(result, directory, name, exact=None) -> list:
+def plot_result(result, directory, name, exact=None, summary=None) -> list:
     """The standard figures of a run: shapes, stretch and tension along the string, and
-    for dynamic runs energy and angular momentum against time. Returns the paths."""
+    for dynamic runs energy and angular momentum against time, and the problem's own
+    histories (entries of ``summary`` with a value per recorded time: a mooring line's
+    fairlead and anchor tensions, a cable's sag). Returns the paths."""
     directory = Path(directory)
     model = result.model
     dynamic = isinstance(result, Trajectory)
@@ -196,6 +198,12 @@ def plot_result(result, directory, name, exact=None) -> list:
     if dynamic:
         paths.append(save_panels(directory / f"{name}_energy.png", [energy_panel(result),
                                                                       angular_momentum_panel(result)]))
+        histories = {k: v for k, v in (summary or {}).items()
+                     if k != "t" and isinstance(v, list) and len(v) == len(result.t) and len(v) > 1}
+        if histories:
+            panels = [Panel([Curve(result.t, np.asarray(v, dtype=float), k.replace("_", " "), "-")], "time t",
+                            k.replace("_", " "), f"{k.replace('_', ' ')} against time") for k, v in histories.items()]
+            paths.append(save_panels(directory / f"{name}_histories.png", panels))
     return paths
 
 
