@@ -227,6 +227,10 @@ def test_restart_continues_a_run(tmp_path, capsys):
     assert code == 2 and "a state saved by tethered-mass" in err
     code, _, err = run(capsys, "run", "rotating-circle", "--set", "t_end=0.4", "--restart", str(state))
     assert code == 2 and "after the saved state" in err
+    empty = tmp_path / "empty.npz"
+    empty.write_bytes(b"")
+    code, _, err = run(capsys, *base, "--restart", str(empty))  # not a state at all: a clear refusal
+    assert code == 2 and "a state written by --save-state" in err
 
 
 def test_start_static_rests_in_the_hand_computed_equilibrium(capsys):

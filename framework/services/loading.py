@@ -137,7 +137,7 @@ def load_state(path) -> SavedState:
             memory = {k.split(".", 1)[1]: data[k].copy() for k in data.files if k.startswith("memory.")}
             state = SavedState(t=float(data["t"]), x=data["x"].copy(), v=data["v"].copy(), acc=data["acc"].copy(),
                                problem=str(data["problem"]), params=json.loads(str(data["params"])), memory=memory)
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError) as exc:  # EOFError: an empty file
         raise InputError("--restart", str(path), f"a state written by --save-state ({exc})") from None
     if not (np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.v)) and np.all(np.isfinite(state.acc))):
         raise InputError("--restart", str(path), "a state with finite positions, velocities and accelerations")
