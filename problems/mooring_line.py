@@ -38,7 +38,7 @@ from ..framework.core.validation import attrs_validator, boolean, integer, one_o
 from ..framework.meta.problem import Dynamic, Problem, Refinable
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
-from .base import PlanarScene, dim_field, integrator_field
+from .base import PlanarScene, dim_field, dt_field, integrator_field
 
 
 #: The seabed penalty's smoothing length, in units of the penetration under the line's weight.
@@ -47,16 +47,6 @@ SMOOTHING = 0.25
 #: needs the contact rounded over a few steps' travel (measured: 1x fails, 10x converges in
 #: about 5 modified-Newton iterations a step); the line then rests about 2 w / k above the seabed.
 SMOOTHING_IN_WATER = 10.0
-
-
-def _optional(validator, **kw):
-    inner = attrs_validator(validator, **kw)
-
-    def check(instance, attribute, value):
-        if value is not None:
-            inner(instance, attribute, value)
-    check.expected = "None or " + getattr(inner, "expected", "a value")
-    return check
 
 
 def _csv_file(name, value):
@@ -88,7 +78,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     analysis: str = attrs.field(default="static", validator=attrs_validator(one_of, options=("static", "dynamic")))
     # -- the line in water (analysis=dynamic) --
     diameter: float = attrs.field(default=0.09, validator=attrs_validator(positive))
-    mass_per_length: float | None = attrs.field(default=None, validator=_optional(positive))
+    mass_per_length: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
     BA: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
     Cdn: float = attrs.field(default=1.2, validator=attrs_validator(real, low=0.0))
     Cdt: float = attrs.field(default=0.008, validator=attrs_validator(real, low=0.0))
@@ -100,11 +90,11 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     surge_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
     heave_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
     heave_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
-    motion: str | None = attrs.field(default=None, validator=_optional(_csv_file))
-    ramp: float | None = attrs.field(default=None, validator=_optional(real, low=0.0))
+    motion: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(_csv_file)))
+    ramp: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(real, low=0.0)))
     current: float = attrs.field(default=0.0, validator=attrs_validator(real))
     integrator: str = integrator_field()
-    dt: float | None = attrs.field(default=0.05, validator=_optional(positive))
+    dt: float | None = dt_field(0.05)
     t_end: float = attrs.field(default=36.0, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
     force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
@@ -192,13 +182,16 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
             return (self.mass_per_length - self._displaced()) * self.g
         return self.w
 
+    def ramp_time(self) -> float:
+        """Seconds over which the fairlead motion is ramped in: ``ramp``, or one surge period."""
+        return self.surge_period if self.ramp is None else self.ramp
+
     def motion_of_fairlead(self) -> Motion:
         base = self._ends()[-1]
-        ramp = self.surge_period if self.ramp is None else self.ramp
         if self.motion is not None:
-            return Motion.from_csv(self.motion, base, ramp=ramp)
+            return Motion.from_csv(self.motion, base, ramp=self.ramp_time())
         waves = [(0, self.surge_amplitude, self.surge_period), (self.dim - 1, self.heave_amplitude, self.heave_period)]
-        return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=ramp)
+        return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=self.ramp_time())
 
     def _seabed(self):
         """The penalty surface sits the penetration under the line's own weight, ``w / k``, above
@@ -297,9 +290,9 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         (each load as it acts at rest, :meth:`Load.at_rest`: no drag in still water, no damping),
         with the linear law: the equilibrium is in tension, where the slack law is the same, and
         Newton's start may have slack elements, where the slack law has no tangent."""
-        static = self._build_in_water(law=Linear()) if self.analysis == "dynamic" else model
-        at_rest = [ld.at_rest() for ld in static.loads]  # the equilibrium is in tension: the slack
-        res = self._solve_static(static.with_loads([ld for ld in at_rest if ld is not None]))  # law's kink is moot
+        static = self._build_in_water(law=Linear())
+        at_rest = [ld.at_rest() for ld in static.loads]
+        res = self._solve_static(static.with_loads([ld for ld in at_rest if ld is not None]))
         if res.flags:
             raise SolverError("the static equilibrium to start from is flagged (" + "; ".join(res.flags) + ")")
         return model.with_state(x0=res.x, v0=np.zeros_like(res.x))
@@ -346,7 +339,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     def _summary_in_time(self, result) -> dict:
         fair, anchor = self.end_tensions(result)
         t = np.asarray(result.t)
-        ramp = self.surge_period if self.ramp is None else self.ramp
+        ramp = self.ramp_time()
         after = t >= ramp
         if not after.any():
             after = np.ones_like(t, dtype=bool)

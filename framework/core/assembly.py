@@ -302,7 +302,7 @@ class Assembler:
             for ld in self.model.loads if loads is None else loads:
                 if ld.fictitious and not fictitious:
                     continue
-                f = ld.element_forces(g, x, t, v=v) if ld.velocity_dependent else ld.element_forces(g, x, t)
+                f = ld.forces(g, x, t, v)
                 if f is not None:
                     total = f if total is None else total + f
             out.append(total)
@@ -357,11 +357,10 @@ class Assembler:
         on the velocity."""
         if not self.velocity_dependent:
             return None
-        return self._per_group(lambda ld, g: ld.element_damping(g, x, t, v=v) if ld.velocity_dependent else None)
+        return self._per_group(lambda ld, g: ld.element_damping(g, x, t, v=v))
 
     def _external_tangent(self, x, t, v=None):
-        return self._per_group(lambda ld, g: ld.element_tangents(g, x, t, v=v) if ld.velocity_dependent
-                               else ld.element_tangents(g, x, t))
+        return self._per_group(lambda ld, g: ld.tangents(g, x, t, v))
 
     def _per_group(self, element_matrix):
         """The sum over loads of ``element_matrix(load, group)`` assembled, or None if all are None."""

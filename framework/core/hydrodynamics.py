@@ -116,11 +116,8 @@ class MorisonDrag(Load):
         return u, s, un, e, length, dU, kn, kt
 
     def at_rest(self):
-        """Drag at rest: none in still water; a current's drag on the line at rest, which has no
-        velocity dependence left (a static load of the current)."""
-        if self.current is None:
-            return None
-        return _AtRest(self)
+        """Drag at rest: none in still water; in a current, the current's drag on the line at rest."""
+        return None if self.current is None else super().at_rest()
 
     def element_forces(self, group, x, t, v=None):
         if not self._on(group):
@@ -186,23 +183,3 @@ class MorisonDrag(Load):
     def in_plane(self, axis):
         return self.current is None or self.current.in_plane(axis)
 
-
-class _AtRest(Load):
-    """A velocity-dependent load frozen at ``v = 0``: its force and position tangent there."""
-
-    symmetric_tangent = False
-
-    def __init__(self, load):
-        self.load = load
-
-    def bind(self, model):
-        self.load.bind(model)
-
-    def element_forces(self, group, x, t):
-        return self.load.element_forces(group, x, t, v=None)
-
-    def element_tangents(self, group, x, t):
-        return self.load.element_tangents(group, x, t, v=None)
-
-    def in_plane(self, axis):
-        return self.load.in_plane(axis)

@@ -8,7 +8,6 @@ contact forces, which use the inertial acceleration it reports instead.
 """
 from __future__ import annotations
 
-import copy
 import math
 from typing import Callable
 
@@ -64,19 +63,28 @@ class Load:
     def bind(self, model) -> None:
         """Check this load against the model it is declared on (node numbers, shapes)."""
 
+    def forces(self, group, x, t, v=None):
+        """:meth:`element_forces`, passed ``v`` where the load depends on it (a load that does not
+        may leave ``v`` out of its signature)."""
+        return self.element_forces(group, x, t, v=v) if self.velocity_dependent else self.element_forces(group, x, t)
+
+    def tangents(self, group, x, t, v=None):
+        """:meth:`element_tangents`, passed ``v`` where the load depends on it."""
+        return self.element_tangents(group, x, t, v=v) if self.velocity_dependent else self.element_tangents(group, x, t)
+
     def nodal_sum(self, model, x, t, v=None) -> np.ndarray:
         """This load's element forces summed at the nodes, shape (n_nodes, dim) (for output)."""
         out = np.zeros(x.shape)
         for g in model.groups:
-            f = self.element_forces(g, x, t, v=v) if self.velocity_dependent else self.element_forces(g, x, t)
+            f = self.forces(g, x, t, v)
             if f is not None:
                 np.add.at(out, g.conn, f)
         return out
 
     def at_rest(self):
-        """The load as it acts on a model at rest, for a static solve: itself, or None where it
-        vanishes there; a load that depends on the velocity returns one that does not."""
-        return None if self.velocity_dependent else self
+        """The load as it acts on a model at rest, for a static solve: itself, or (a load that
+        depends on the velocity) the load frozen at ``v = 0``; None where it vanishes there."""
+        return AtRest(self) if self.velocity_dependent else self
 
     def point_data(self, model, x, t, v=None) -> dict:
         """Fields of this load per node for output (``{name: (n_nodes, ...)}``), e.g. a contact force;
@@ -315,37 +323,28 @@ class Seabed(Load):
     def element_forces(self, group, x, t, v=None):
         if self._lengths(group) is None:
             return None
-        D, depth, normal, _ = self._parts(group, x)
+        D, depth, normal, dnormal = self._parts(group, x)
         f = np.zeros((group.n_elems, 2, group.dim))
         f[:, :, -1] = normal
         if self.damping > 0.0 and v is not None:
-            f[:, :, -1] -= self._damping_share(D, depth) * v[group.conn, -1]
+            f[:, :, -1] -= self._damping_share(dnormal) * v[group.conn, -1]
         if self.friction > 0.0:
             T = np.maximum(group.tension(x), 0.0)
             F = np.minimum(self.friction * normal, T[:, None])  # (n_elems, 2)
             f -= F[:, :, None] * self._horizontal(group.dim)
         return f
 
-    def at_rest(self):
-        """The seabed without its damping (no force at rest)."""
-        if self.damping == 0.0:
-            return self
-        other = copy.copy(self)
-        other.damping, other.velocity_dependent = 0.0, False
-        return other
-
-    def _damping_share(self, D, depth):
-        """Each end's damping coefficient: ``damping`` x half the element's length, in contact
-        (with ``smoothing``, switched on as smoothly as the penalty's stiffness is, so that the
-        force stays continuous as a node reaches the seabed moving)."""
-        on = self._contact(depth)[1] / self.stiffness
-        return 0.5 * self.damping * D[:, None] * on
+    def _damping_share(self, dnormal):
+        """Each end's damping coefficient: ``damping`` x half the element's length, in contact,
+        switched on as the penalty's stiffness is (``dnormal``, its share of ``d normal / d
+        depth``, over the stiffness): with ``smoothing``, smoothly, so that the force stays
+        continuous as a node reaches the seabed moving."""
+        return (self.damping / self.stiffness) * dnormal
 
     def element_damping(self, group, x, t, v=None):
         if self._lengths(group) is None or self.damping == 0.0:
             return None
-        D, depth, _, _ = self._parts(group, x)
-        c = self._damping_share(D, depth)
+        c = self._damping_share(self._parts(group, x)[3])
         dim = group.dim
         out = np.zeros((group.n_elems, 2 * dim, 2 * dim))
         for a in range(2):
@@ -390,3 +389,31 @@ class Seabed(Load):
 
     def in_plane(self, axis):
         return axis != len(self.direction) - 1 and self.direction[axis] == 0.0
+
+
+class AtRest(Load):
+    """A load that depends on the velocity, frozen at ``v = 0`` (:meth:`Load.at_rest`): its
+    force and position tangent there, for a static solve (a current's drag on a line at rest,
+    a damped seabed's penalty)."""
+
+    def __init__(self, load):
+        self.load = load
+        self.symmetric_tangent = load.symmetric_tangent
+
+    def bind(self, model):
+        self.load.bind(model)
+
+    def element_forces(self, group, x, t):
+        return self.load.element_forces(group, x, t, v=None)
+
+    def element_tangents(self, group, x, t):
+        return self.load.element_tangents(group, x, t, v=None)
+
+    def nodal_forces(self, model, x, t):
+        return self.load.nodal_forces(model, x, t)
+
+    def point_data(self, model, x, t, v=None) -> dict:
+        return self.load.point_data(model, x, t, None)
+
+    def in_plane(self, axis):
+        return self.load.in_plane(axis)

@@ -14,6 +14,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import scipy.interpolate
 
 from .errors import InputError
 from .validation import finite_array, real
@@ -58,8 +59,6 @@ class Motion:
         self.ramp = real("ramp", ramp, low=0.0)
         self._spline = None
         if table is not None:
-            import scipy.interpolate
-
             times, offsets = np.asarray(table[0], dtype=float), np.asarray(table[1], dtype=float)
             if offsets.ndim != 2 or offsets.shape != (times.size, dim) or times.size < 2 \
                     or np.any(np.diff(times) <= 0) or not np.all(np.isfinite(offsets)):

@@ -214,13 +214,15 @@ class Newmark(TimeIntegrator):
             K_n = asm.internal_force_and_stiffness(self.x).stiffness.copy()
             K_nm = asm.as_matrix(K_n)
 
+        def v_end(q):  # the step's end velocity, full, for the loads that depend on it
+            return m.expand(v_pred + s.gamma * dt * c * (q - x_pred), vp) if moving else None
+
         def fun(q):
             x1 = m.expand(q, xp)
             f_int = m.free_part(asm.internal_force(x1))
             cache["q"], cache["x"], cache["f"] = q, x1, f_int
             acc = c * (q - x_pred)
-            v1 = m.expand(v_pred + s.gamma * dt * acc, vp) if moving else None
-            r = f_int - m.free_part(asm.external_force(x1, t1, v1)) if loaded else f_int
+            r = f_int - m.free_part(asm.external_force(x1, t1, v_end(q))) if loaded else f_int
             if w != 1.0:
                 r = w * r
             r = r + M @ (acc if not damp else acc + damp * (v_pred + s.gamma * dt * acc))
@@ -230,8 +232,7 @@ class Newmark(TimeIntegrator):
 
         def jac(q):
             cache["jac_q"] = q.copy()
-            v1 = m.expand(v_pred + s.gamma * dt * c * (q - x_pred), vp) if moving else None
-            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None, v1)
+            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None, v_end(q))
 
         scale = step_force_scale(memory.f_scale, f_ext0, asm.mass_norm(), m.free_part(self.v), dt)
         # predictor: the acceleration extrapolated linearly from the last two steps (constant

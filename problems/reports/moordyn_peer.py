@@ -38,7 +38,7 @@ def moordyn_input(problem, dt: float) -> str:
     the seabed, the fairlead coupled; MoorDyn's z is measured from the water surface, which is
     put at the fairlead's height."""
     depth = problem.z + problem.seabed_height()
-    anchor = (-problem.x, 0.0, -depth - 0.0 + problem.seabed_height())
+    anchor = (-problem.x, 0.0, -problem.z)
     return f"""--------------------- MoorDyn Input File ------------------------------------
 mooring-line, analysis=dynamic
 ---------------------- LINE TYPES ----------------------------------------------------------
