@@ -243,7 +243,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         if self.BA > 0.0:
             loads.append(AxialDamping(self.BA))
         m = self.motion_of_fairlead()
-        fairlead = Prescribed([N], m.position, m.velocity, m.acceleration)
+        fairlead = Prescribed.following(N, m)
         return Model(self._ends(), [line], constraints=[Fixed([0]), fairlead], loads=loads,
                      x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
 

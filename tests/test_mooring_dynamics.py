@@ -79,14 +79,15 @@ def test_dynamic_line_runs_from_the_command_line(capsys, tmp_path):
 
 
 def test_against_moordyn_under_fairlead_surge():
-    """The same line, N = 40 segments, in MoorDyn (lumped mass, RK2 at 5e-4 s) and here
-    (consistent mass, average acceleration at 0.1 s): the fairlead and anchor tensions after
-    the ramp agree in mean and amplitude (first harmonic) within 2 % and in phase within 8 deg."""
+    """The same line, N = 40 segments, in MoorDyn (lumped mass, RK2 at 5e-4 s, coupled every
+    0.01 s) and here (consistent mass, average acceleration at 0.1 s): the fairlead and anchor
+    tensions after the ramp agree in mean and amplitude (first harmonic) within 0.5 % and in
+    phase within 2 deg (measured: 0.1 %, 0.1 %, 0.3 deg at the fairlead)."""
     pytest.importorskip("moordyn", reason="moordyn is not installed (pip install '.[peers]')")
-    from cosserat_strings.problems.reports.moordyn_peer import run_moordyn
+    from cosserat_strings.problems.reports.moordyn_peer import FINE_COUPLING, run_moordyn
 
     p = MooringLine(n_points=40, dt=0.1, t_end=30.0, surge_amplitude=5.0, surge_period=10.0, **LINE)
-    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4)
+    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4, record_dt=FINE_COUPLING)
     traj = p.solve()
     segments = np.array([traj.model.groups[0].tension(x) for x in traj.x])  # MoorDyn reports segment tensions
 
@@ -99,5 +100,5 @@ def test_against_moordyn_under_fairlead_surge():
     for ours, theirs in ((segments[:, -1], fair_md), (segments[:, 0], anchor_md)):
         m1, a1, p1 = harmonic(traj.t, ours)
         m2, a2, p2 = harmonic(t_md, theirs)
-        assert m1 == pytest.approx(m2, rel=0.02) and a1 == pytest.approx(a2, rel=0.02)
-        assert abs(np.degrees(p1 - p2)) < 8.0
+        assert m1 == pytest.approx(m2, rel=0.005) and a1 == pytest.approx(a2, rel=0.005)
+        assert abs(np.degrees(p1 - p2)) < 2.0

@@ -332,6 +332,12 @@ class Assembler:
         f = self._external(varying, x, t, v)
         return f if fixed is None else f + fixed
 
+    def constant_external_force(self) -> np.ndarray:
+        """The force of the loads with ``constant_force`` alone, shape (n_dofs,) (compiled
+        integrators add the others themselves)."""
+        fixed = self._dead_force()
+        return np.zeros(self.model.n_dofs) if fixed is None else fixed.copy()
+
     def _dead_force(self):
         """The force of the loads with ``constant_force``, assembled once (None without any)."""
         if "fext_constant" not in self._work:

@@ -45,6 +45,14 @@ def element_reversed(x0, x1, data):
     raise NotImplementedError("no compiled reversal check is registered for this element data")
 
 
+@jit.jit(inline=True)
+def component(a, i, q, dim):
+    """``a[i, q]``, or 0 for the coordinates a planar model lacks: kernels hold small vectors as
+    3-tuples of scalars, which stay in registers (small arrays indexed in loops were measured
+    several times slower)."""
+    return a[i, q] if q < dim else 0.0
+
+
 @jit.jit
 def add_element_force(x, data, out):
     """``out += f_int`` of the group described by ``data`` (nodal arrays (n_nodes, dim)); the
@@ -60,6 +68,22 @@ def _entry(kind, n, u, keys, band, r, c):
     if kind == 2 and abs(r - c) > n // 2:
         return band + np.searchsorted(keys, r * n + c)
     return (u + r - c) * n + c
+
+
+@jit.jit(inline=True)
+def _scatter(layout, band, free, Ke, K):
+    """Add the element matrix ``Ke`` into the flat matrix data ``K`` at the free dofs ``free``
+    of its rows and columns (-1: constrained, skipped)."""
+    kind, n, u, keys = layout
+    nd = free.size
+    for i in range(nd):
+        r = free[i]
+        if r < 0:
+            continue
+        for j in range(nd):
+            c = free[j]
+            if c >= 0:
+                K[_entry(kind, n, u, keys, band, r, c)] += Ke[i, j]
 
 
 @jit.jit
@@ -95,13 +119,78 @@ def add_element_tangent(x, data, conn, eq, layout, f, K, scale):
                 free[i] = eq[dofs[i]]
                 f[dofs[i]] += fe[a, p]
                 top = max(top, abs(fe[a, p]))
-        for i in range(nd):
-            r = free[i]
-            if r < 0:
-                continue
-            for j in range(nd):
-                c = free[j]
-                if c >= 0:
-                    K[_entry(kind, n, u, keys, band, r, c)] += Ke[i, j]
+        _scatter(layout, band, free, Ke, K)
     scale[0] = top
+    return -1
+
+
+def load_element(x, v, data, e, fe, Ke, kx, kv, work):
+    """Add the load described by ``data`` on element ``e`` of the group it was compiled for:
+    its nodal forces into ``fe (n_nodes_e, dim)`` and, where ``kx`` or ``kv`` is nonzero,
+    ``-kx d f / d x + kv (-d f / d v)`` into ``Ke (n_nodes_e dim, n_nodes_e dim)`` (the load's
+    share of an implicit step's matrix) at positions ``x`` and velocities ``v`` (n_nodes, dim).
+    ``work (8, dim, dim)`` is scratch space the kernel may overwrite (an allocation per
+    element would cost more than the arithmetic).
+
+    A stub for compiled code, like :func:`element_force`: a load that offers a compiled
+    route returns a record of its own type from :meth:`Load.compiled` and registers the
+    implementation for that type with ``numba.extending.overload(load_element)``. Its
+    :meth:`Load.element_forces`, :meth:`Load.element_tangents` and :meth:`Load.element_damping`
+    are the reference. Such a load does not depend on the time.
+    """
+    raise NotImplementedError("no compiled load is registered for this load data")
+
+
+try:  # pragma: no cover - depends on the platform
+    from numba import literal_unroll
+except ImportError:  # pragma: no cover
+    def literal_unroll(items):
+        return items
+
+
+@jit.jit
+def add_step_system(x, v, data, loads, conn, eq, layout, coef, f_int, f_ext, K):
+    """One pass over the elements of the group ``data`` and the loads on them: the internal
+    force into ``f_int (n_dofs,)``, the loads' force into ``f_ext (n_dofs,)`` and, where
+    ``K`` is not empty, an implicit step's stiffness share ``w (K_int - d f_ext / d x) +
+    kv (-d f_ext / d v)`` into the flat free-dof matrix data ``K`` (``layout`` as in
+    :func:`add_element_tangent`; ``coef = (w, kv)``).
+
+    ``loads`` is a tuple of compiled load records on the group's elements (see
+    :func:`load_element`). Returns the first element outside its domain, or -1.
+    """
+    kind, n, u, keys = layout
+    w, kv = coef
+    n_e, n_n = conn.shape
+    dim = x.shape[1]
+    nd = n_n * dim
+    want = K.size > 0
+    fe, fl = np.empty((n_n, dim)), np.empty((n_n, dim))
+    Ke, work = np.zeros((nd, nd)), np.empty((8, dim, dim))
+    dofs, free = np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64)
+    band = (2 * u + 1) * n
+    if not want:
+        bad = element_force(x, data, f_int.reshape(x.shape))
+        if bad >= 0:
+            return bad
+    for e in range(n_e):
+        if want:
+            if not element_matrix(x, data, e, fe, Ke):
+                return e
+            for i in range(nd):
+                for j in range(nd):
+                    Ke[i, j] *= w
+        fl[:] = 0.0
+        for ld in literal_unroll(loads):  # a tuple of mixed record types, unrolled when compiled
+            load_element(x, v, ld, e, fl, Ke, w if want else 0.0, kv if want else 0.0, work)
+        for a in range(n_n):
+            for p in range(dim):
+                i = a * dim + p
+                dofs[i] = conn[e, a] * dim + p
+                free[i] = eq[dofs[i]]
+                if want:
+                    f_int[dofs[i]] += fe[a, p]
+                f_ext[dofs[i]] += fl[a, p]
+        if want:
+            _scatter(layout, band, free, Ke, K)
     return -1

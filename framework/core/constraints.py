@@ -47,6 +47,12 @@ class Constraint:
     def values(self, model, t: float):
         raise NotImplementedError
 
+    def values_many(self, model, times):
+        """``values`` at each of ``times (n,)``: ``(x, v, a)``, each (n, n_dofs of this constraint)."""
+        rows = [self.values(model, float(t)) for t in times]
+        n = len(self.dofs(model))
+        return tuple(np.array([row[k] for row in rows]).reshape(len(rows), n) for k in range(3))
+
 
 class Fixed(Constraint):
     """Nodes held at their reference position (or at ``at``), all or some components.
@@ -87,6 +93,11 @@ class Fixed(Constraint):
         zero = np.zeros_like(x)
         return x, zero, zero
 
+    def values_many(self, model, times):
+        x = self.values(model, 0.0)[0]
+        n = np.size(times)
+        return np.broadcast_to(x, (n, x.size)), np.zeros((n, x.size)), np.zeros((n, x.size))
+
 
 class Prescribed(Constraint):
     """Nodes that follow a prescribed motion ``r(t)``, all components.
@@ -106,6 +117,20 @@ class Prescribed(Constraint):
             raise InputError("position", position, "a callable position(t) -> (n, dim) array")
         self.nodes, self.position = nodes, position
         self.velocity, self.acceleration, self.h = velocity, acceleration, h
+        self.motion = None
+
+    @classmethod
+    def following(cls, node: int, motion) -> "Prescribed":
+        """One node that follows a :class:`~cosserat_strings.framework.core.motion.Motion`, whose
+        states at many times at once (:meth:`values_many`) come from one vectorised call."""
+        out = cls([node], motion.position, motion.velocity, motion.acceleration)
+        out.motion = motion
+        return out
+
+    def values_many(self, model, times):
+        if self.motion is None:
+            return super().values_many(model, times)
+        return self.motion.states(times)
 
     def dofs(self, model):
         nodes = _nodes(self.nodes, model.n_nodes)

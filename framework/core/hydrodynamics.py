@@ -14,8 +14,12 @@ given in closed form, so that implicit steps converge quadratically.
 """
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 
+from . import jit
+from .compiled import component
 from .errors import InputError
 from .loads import Load
 from .validation import finite_array, real
@@ -54,6 +58,15 @@ class Current:
             U[..., q] = np.interp(z, self.z, self.u[:, q])
             dU[..., q] = np.where(inside, slope[k, q], 0.0)
         return U, dU
+
+    def table(self, dim):
+        """``(z, u)``: the heights (k,) and the velocities (k, dim) there, for compiled code
+        (one row: uniform)."""
+        if self.velocity is not None:
+            return np.zeros(1), self.at(np.zeros(1), dim)[0]
+        u = np.zeros((len(self.z), dim))
+        u[:, :min(dim, self.u.shape[1])] = self.u[:, :dim]
+        return self.z.copy(), u
 
     def in_plane(self, axis: int) -> bool:
         u = self.velocity if self.velocity is not None else self.u
@@ -176,6 +189,16 @@ class MorisonDrag(Load):
                 K[:, a * dim:(a + 1) * dim, a * dim + dim - 1] += np.einsum("eij,ej->ei", C[:, a], dU[:, a])
         return K
 
+    def compiled(self, group):
+        """The drag, compiled (:func:`_drag_element`)."""
+        if not self._on(group):
+            return None
+        z, u = self.current.table(group.dim) if self.current is not None else (np.zeros(1), np.zeros((1, group.dim)))
+        share = 0.25 * self.rho * self.diameter * np.asarray(group.D, dtype=float) * np.ones(group.n_elems)
+        uniform = tuple(float(c) for c in np.pad(u[0], (0, 3 - group.dim)))
+        kind = DragData if z.size == 1 else ShearedDragData
+        return kind(group.conn, self.Cdn * share, np.pi * self.Cdt * share, z, np.ascontiguousarray(u), uniform)
+
     def point_data(self, model, x, t, v=None) -> dict:
         """``drag_force``: the drag on each node, for ParaView."""
         return {"drag_force": self.nodal_sum(model, x, t, v)}
@@ -183,3 +206,125 @@ class MorisonDrag(Load):
     def in_plane(self, axis):
         return self.current is None or self.current.in_plane(axis)
 
+
+
+#: What the compiled drag needs (:meth:`MorisonDrag.compiled`): the group's connectivity, the
+#: normal and tangential coefficients of a node's share per element, the current's table, and
+#: a uniform current as a 3-tuple (padded with 0 in a plane).
+DragData = collections.namedtuple("DragData", ["conn", "kn", "kt", "cz", "cu", "uniform"])
+#: The same, in a current with a depth profile (its own type: its own compiled kernel).
+ShearedDragData = collections.namedtuple("ShearedDragData", DragData._fields)
+
+
+@jit.jit(inline=True)
+def _current_at(cz, cu, z, dim):
+    """The current at height ``z`` and its slope in ``z`` (:meth:`Current.at`), as 3-tuples:
+    uniform where the table has one row, else interpolated in the depth profile (a linear
+    scan: profiles have a few rows, and a call here was measured to slow every element)."""
+    m = cz.size
+    k = 0
+    while k < m - 1 and z >= cz[k + 1]:
+        k += 1
+    if k == m - 1 or z <= cz[0]:
+        return (component(cu, k, 0, dim), component(cu, k, 1, dim), component(cu, k, 2, dim)), (0.0, 0.0, 0.0)
+    h = 1.0 / (cz[k + 1] - cz[k])
+    s0 = (component(cu, k + 1, 0, dim) - component(cu, k, 0, dim)) * h
+    s1 = (component(cu, k + 1, 1, dim) - component(cu, k, 1, dim)) * h
+    s2 = (component(cu, k + 1, 2, dim) - component(cu, k, 2, dim)) * h
+    dz = z - cz[k]
+    return ((component(cu, k, 0, dim) + s0 * dz, component(cu, k, 1, dim) + s1 * dz,
+             component(cu, k, 2, dim) + s2 * dz), (s0, s1, s2))
+
+
+@jit.jit(inline=True)
+def _drag_end(v, data, e, a, ed, inv, U, dU, fe, Ke, kx, kv, dim):
+    """The drag on end ``a`` of element ``e`` (direction ``ed``, ``inv = 1 / |d|``) in the current
+    ``U`` with slope ``dU`` there: force into ``fe``, step-matrix share into ``Ke``."""
+    node = data.conn[e, a]
+    kn, kt = data.kn[e], data.kt[e]
+    u = (component(v, node, 0, dim) - U[0], component(v, node, 1, dim) - U[1], component(v, node, 2, dim) - U[2])
+    s = u[0] * ed[0] + u[1] * ed[1] + u[2] * ed[2]
+    un = (u[0] - s * ed[0], u[1] - s * ed[1], u[2] - s * ed[2])
+    speed = np.sqrt(un[0] * un[0] + un[1] * un[1] + un[2] * un[2])
+    t = kt * abs(s) * s
+    for p in range(3):  # a constant trip count: unrolled, the tuples stay in registers
+        if p < dim:
+            fe[a, p] -= kn * speed * un[p] + t * ed[p]
+    if kx == 0.0 and kv == 0.0:
+        return
+    over = 1.0 / speed if speed > 0.0 else 1.0
+    # G = speed I + u_n u_n^T / speed and G e = speed e (u_n is normal to e), so that
+    # d f / d e = kn (speed e u^T + s G) - kt (2 |s| e u^T + |s| s I),
+    # (d f / d e) e = (2 kn speed s - 3 kt |s| s) e and d f / d x_1 = (d f / d e)(I - e e) / |d|;
+    # C = -d f / d u = kn (G - speed e e^T) + 2 kt |s| e e^T
+    along = 2.0 * kn * speed * s - 3.0 * kt * abs(s) * s
+    for p in range(3):
+        if p >= dim:
+            continue
+        row = a * dim + p
+        slope = 0.0
+        for q in range(3):
+            if q >= dim:
+                continue
+            g = un[p] * un[q] * over + (speed if p == q else 0.0)
+            ee = ed[p] * ed[q]
+            b = (kn * (speed * ed[p] * u[q] + s * g) - kt * (2.0 * abs(s) * ed[p] * u[q]
+                                                             + (abs(s) * s if p == q else 0.0))
+                 - along * ee) * inv
+            cpq = kn * (g - speed * ee) + 2.0 * kt * abs(s) * ee
+            Ke[row, q] += kx * b  # -kx d f / d x_0 = +kx B
+            Ke[row, dim + q] -= kx * b
+            Ke[row, a * dim + q] += kv * cpq
+            slope += cpq * dU[q]  # a sheared current: d f_a / d z_a = C_a dU / dz
+        Ke[row, a * dim + dim - 1] -= kx * slope
+
+
+@jit.jit(inline=True)
+def _direction(x, conn, e, dim):
+    """Element ``e``'s unit direction as a 3-tuple, and ``1 / |d|``."""
+    i0, i1 = conn[e, 0], conn[e, 1]
+    dx = component(x, i1, 0, dim) - component(x, i0, 0, dim)
+    dy = component(x, i1, 1, dim) - component(x, i0, 1, dim)
+    dz = component(x, i1, 2, dim) - component(x, i0, 2, dim)
+    length = np.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / length if length > 0.0 else 1.0
+    return (dx * inv, dy * inv, dz * inv), inv
+
+
+@jit.jit(inline=True)
+def _drag_element(x, v, data, e, fe, Ke, kx, kv, work):
+    """:meth:`MorisonDrag.element_forces`, ``element_tangents`` and ``element_damping`` of
+    element ``e`` in still water or a uniform current, compiled (see
+    :func:`~cosserat_strings.framework.core.compiled.load_element`). Vectors are 3-tuples of
+    scalars (a planar model's third is 0): small arrays indexed in loops, and a depth
+    profile's lookup in the same loop, were each measured several times slower."""
+    dim = x.shape[1]
+    ed, inv = _direction(x, data.conn, e, dim)
+    for a in range(2):
+        _drag_end(v, data, e, a, ed, inv, data.uniform, (0.0, 0.0, 0.0), fe, Ke, kx, kv, dim)
+
+
+@jit.jit(inline=True)
+def _sheared_drag_element(x, v, data, e, fe, Ke, kx, kv, work):
+    """:func:`_drag_element` in a current with a depth profile."""
+    dim = x.shape[1]
+    ed, inv = _direction(x, data.conn, e, dim)
+    for a in range(2):
+        U, dU = _current_at(data.cz, data.cu, x[data.conn[e, a], dim - 1], dim)
+        _drag_end(v, data, e, a, ed, inv, U, dU, fe, Ke, kx, kv, dim)
+
+
+if jit.available():
+    from numba import types
+    from numba.extending import overload
+
+    from .compiled import load_element
+
+    @overload(load_element, inline="always")
+    def _load_element_drag(x, v, data, e, fe, Ke, kx, kv, work):
+        if isinstance(data, types.BaseNamedTuple) and data.instance_class is DragData:
+            return lambda x, v, data, e, fe, Ke, kx, kv, work: _drag_element(x, v, data, e, fe, Ke, kx, kv, work)
+        if isinstance(data, types.BaseNamedTuple) and data.instance_class is ShearedDragData:
+            return lambda x, v, data, e, fe, Ke, kx, kv, work: _sheared_drag_element(x, v, data, e, fe, Ke, kx, kv,
+                                                                                     work)
+        return None

@@ -9,8 +9,12 @@ converge quadratically. It dissipates ``BA (strain rate)^2 D`` per element: neve
 """
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 
+from . import jit
+from .compiled import component
 from .loads import Load
 from .validation import real
 
@@ -63,8 +67,69 @@ class AxialDamping(Load):
         # f_0 = pull, f_1 = -pull; d/dx_1 = +B, d/dx_0 = -B
         return np.block([[-B, B], [B, -B]])
 
+    def compiled(self, group):
+        """The damping, compiled (:func:`_axial_damping_element`)."""
+        if not self._applies(group) or self.BA == 0.0:
+            return None
+        return AxialDampingData(group.conn, self.BA / (np.asarray(group.D, dtype=float) * np.ones(group.n_elems)))
+
     def dissipation(self, group, x, v) -> np.ndarray:
         """Power dissipated per element, ``BA (strain rate)^2 D`` (>= 0)."""
         e, _, dv, c = self._parts(group, x, v)
         rate = np.einsum("ej,ej->e", e, dv)
         return c * rate * rate
+
+
+#: What the compiled damping needs (:meth:`AxialDamping.compiled`): connectivity and ``BA / D``.
+AxialDampingData = collections.namedtuple("AxialDampingData", ["conn", "c"])
+
+
+@jit.jit(inline=True)
+def _axial_damping_element(x, v, data, e, fe, Ke, kx, kv, work):
+    """:meth:`AxialDamping.element_forces`, ``element_tangents`` and ``element_damping`` of
+    element ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`)."""
+    dim = x.shape[1]
+    i0, i1 = data.conn[e, 0], data.conn[e, 1]
+    c = data.c[e]
+    d = (component(x, i1, 0, dim) - component(x, i0, 0, dim), component(x, i1, 1, dim) - component(x, i0, 1, dim),
+         component(x, i1, 2, dim) - component(x, i0, 2, dim))
+    dv = (component(v, i1, 0, dim) - component(v, i0, 0, dim), component(v, i1, 1, dim) - component(v, i0, 1, dim),
+          component(v, i1, 2, dim) - component(v, i0, 2, dim))
+    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    inv = 1.0 / length if length > 0.0 else 1.0
+    ed = (d[0] * inv, d[1] * inv, d[2] * inv)
+    s = ed[0] * dv[0] + ed[1] * dv[1] + ed[2] * dv[2]
+    for p in range(3):  # a constant trip count: unrolled
+        if p < dim:
+            fe[0, p] += c * s * ed[p]
+            fe[1, p] -= c * s * ed[p]
+    if kx == 0.0 and kv == 0.0:
+        return
+    for p in range(3):
+        if p >= dim:
+            continue
+        for q in range(3):
+            if q >= dim:
+                continue
+            # B = c (e dv^T + s I)(I - e e) / |d| = c (e dv^T + s I - (e . dv + s) e e^T) / |d|
+            b = c * inv * (ed[p] * dv[q] + (s if p == q else 0.0) - 2.0 * s * ed[p] * ed[q])
+            ee = kv * c * ed[p] * ed[q]
+            # d f / d x = [[-B, B], [B, -B]], -d f / d v = c [[ee, -ee], [-ee, ee]]
+            Ke[p, q] += kx * b + ee
+            Ke[p, dim + q] += -kx * b - ee
+            Ke[dim + p, q] += -kx * b - ee
+            Ke[dim + p, dim + q] += kx * b + ee
+
+
+if jit.available():
+    from numba import types
+    from numba.extending import overload
+
+    from .compiled import load_element
+
+    @overload(load_element, inline="always")
+    def _load_element_axial_damping(x, v, data, e, fe, Ke, kx, kv, work):
+        if isinstance(data, types.BaseNamedTuple) and data.instance_class is AxialDampingData:
+            return lambda x, v, data, e, fe, Ke, kx, kv, work: _axial_damping_element(x, v, data, e, fe, Ke, kx, kv,
+                                                                                       work)
+        return None

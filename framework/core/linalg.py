@@ -140,6 +140,55 @@ def band_cholesky_factor(ab, u, cb, inv):
     return -1, lo, hi
 
 
+@jit.jit
+def band_lu_factor(ab, u, lu, tiny):
+    """``A = L U`` without pivoting for a band matrix in LAPACK general band storage ``ab``
+    (``ab[u + i - j, j] = A[i, j]``, ``u`` sub- and super-diagonals), written into ``lu`` of the
+    same shape (unit lower ``L`` below the diagonal, ``U`` on and above it; ``ab`` is left as it
+    is). Returns -1, or the first column whose pivot is below ``tiny`` times the largest
+    entry of its column in magnitude (the caller then takes a pivoting solver).
+
+    For the step matrices of implicit dynamics (a mass term plus a stiffness whose symmetric
+    part is positive), which need no pivoting; LAPACK's ``gbtrf``, with partial pivoting, is
+    the reference the tests hold it against."""
+    n = ab.shape[1]
+    lu[:] = ab
+    for j in range(n):
+        top = 0.0
+        for i in range(max(0, j - u), min(n, j + u + 1)):
+            top = max(top, abs(lu[u + i - j, j]))
+        d = lu[u, j]
+        if not abs(d) > tiny * top:
+            return j
+        r = 1.0 / d
+        m = min(u, n - 1 - j)
+        for i in range(j + 1, j + m + 1):
+            lu[u + i - j, j] *= r
+        for k in range(j + 1, j + m + 1):  # row j of U times column j of L, into the trailing block
+            ujk = lu[u + j - k, k]
+            if ujk == 0.0:
+                continue
+            for i in range(j + 1, j + m + 1):
+                lu[u + i - k, k] -= lu[u + i - j, j] * ujk
+    return -1
+
+
+@jit.jit
+def band_lu_solve(lu, u, b):
+    """Solve ``L U y = b`` in place, ``b (n,)``, with the factor of :func:`band_lu_factor`."""
+    n = lu.shape[1]
+    for i in range(n):
+        s = b[i]
+        for k in range(max(0, i - u), i):
+            s -= lu[u + i - k, k] * b[k]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, min(n, i + u + 1)):
+            s -= lu[u + i - k, k] * b[k]
+        b[i] = s / lu[u, i]
+
+
 class _Recycled:
     """Large work arrays handed out again once nothing refers to them any more.
 
@@ -203,6 +252,17 @@ class BandedMatrix:
     def __init__(self, ab: np.ndarray, u: int, symmetric: bool = False):
         self.ab, self.u, self.symmetric = ab, int(u), symmetric
         self.shape = (ab.shape[1], ab.shape[1])
+
+    @classmethod
+    def from_matrix(cls, A, u: int, symmetric: bool = False) -> "BandedMatrix":
+        """A dense or scipy sparse matrix whose entries lie within ``u`` of the diagonal, in band
+        storage (entries outside the band are an error)."""
+        coo = scipy.sparse.coo_matrix(A)
+        if coo.nnz and int(np.abs(coo.row - coo.col).max()) > u:
+            raise ValueError(f"the matrix has entries beyond the half-bandwidth {u}")
+        ab = np.zeros((2 * u + 1, coo.shape[1]))
+        np.add.at(ab, (u + coo.row - coo.col, coo.col), coo.data)
+        return cls(ab, u, symmetric)
 
     def diagonal(self):
         return self.ab[self.u]

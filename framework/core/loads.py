@@ -8,11 +8,13 @@ contact forces, which use the inertial acceleration it reports instead.
 """
 from __future__ import annotations
 
+import collections
 import math
 from typing import Callable
 
 import numpy as np
 
+from . import jit
 from .errors import InputError
 from .validation import finite_array, real
 
@@ -80,6 +82,13 @@ class Load:
             if f is not None:
                 np.add.at(out, g.conn, f)
         return out
+
+    def compiled(self, group):
+        """A record for compiled code of this load on ``group``'s elements (see
+        :func:`~cosserat_strings.framework.core.compiled.load_element`), or None where the load
+        offers no compiled route there (then integrators keep their numpy route). A load with
+        ``constant_force`` needs none: compiled integrators evaluate it once."""
+        return None
 
     def at_rest(self):
         """The load as it acts on a model at rest, for a static solve: itself, or (a load that
@@ -383,6 +392,19 @@ class Seabed(Load):
                 K[:, rows, dim:] -= np.where(capped, block, 0.0)
         return K
 
+    def compiled(self, group):
+        """The penalty with its damping, compiled (:func:`_seabed_element`); none with friction
+        (a static law)."""
+        D = self._lengths(group)
+        if D is None or self.friction > 0.0:
+            return None
+        conn = np.ascontiguousarray(group.conn)
+        rests_on = conn.copy()
+        if self._held is not None:
+            held = self._held[conn]
+            rests_on = np.ascontiguousarray(np.where(held, conn[:, ::-1], conn))  # as in _parts
+        return SeabedData(conn, rests_on, D, self.z, self.stiffness, self.smoothing, self.damping)
+
     def point_data(self, model, x, t, v=None) -> dict:
         """``seabed_force``: the seabed's force on each node (normal, damping and friction), for ParaView."""
         return {"seabed_force": self.nodal_sum(model, x, t, v)}
@@ -417,3 +439,58 @@ class AtRest(Load):
 
     def in_plane(self, axis):
         return self.load.in_plane(axis)
+
+
+#: What the compiled seabed needs (:meth:`Seabed.compiled`): the group's connectivity, the node
+#: whose depth each element end takes (its own, or a held end's neighbour), the natural
+#: lengths, the surface, the penalty and its smoothing, the damping.
+SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z", "k", "smoothing", "damping"])
+
+
+@jit.jit(inline=True)
+def _seabed_element(x, v, data, e, fe, Ke, kx, kv, work):
+    """:meth:`Seabed.element_forces`, ``element_tangents`` and ``element_damping`` of element
+    ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`).
+    An end more than 36 smoothing lengths above the surface feels nothing: the smooth
+    penalty there is below ``3e-16`` of its value at the surface, round-off."""
+    dim = x.shape[1]
+    z = dim - 1
+    k, eps = data.k, data.smoothing
+    half = 0.5 * data.D[e]
+    tangent = kx != 0.0 or kv != 0.0
+    for a in range(2):
+        d = data.z - x[data.rests_on[e, a], z]
+        if eps == 0.0:
+            if not d > 0.0:
+                continue
+            p, dp = k * d, k
+        else:
+            r = d / eps
+            if r < -36.0:
+                continue
+            p = k * eps * (max(r, 0.0) + np.log1p(np.exp(-abs(r))))
+            dp = k * 0.5 * (1.0 + np.tanh(0.5 * r))
+        node = data.conn[e, a]
+        c = (data.damping / k) * half * dp
+        vz = v[node, z]
+        fe[a, z] += half * p - c * vz
+        if not tangent:
+            continue
+        i = a * dim + z
+        Ke[i, i] += kx * half * dp + kv * c  # -kx d f_z / d z + kv (-d f_z / d v_z)
+        if data.damping > 0.0 and eps > 0.0:
+            th = np.tanh(0.5 * d / eps)
+            Ke[i, i] -= kx * 0.5 * data.damping * data.D[e] * 0.25 * (1.0 - th * th) / eps * vz
+
+
+if jit.available():
+    from numba import types
+    from numba.extending import overload
+
+    from .compiled import load_element
+
+    @overload(load_element, inline="always")
+    def _load_element_seabed(x, v, data, e, fe, Ke, kx, kv, work):
+        if isinstance(data, types.BaseNamedTuple) and data.instance_class is SeabedData:
+            return lambda x, v, data, e, fe, Ke, kx, kv, work: _seabed_element(x, v, data, e, fe, Ke, kx, kv, work)
+        return None

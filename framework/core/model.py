@@ -149,6 +149,14 @@ class Model:
         vals = [c.values(self, t) for c in self.constraints]
         return tuple(np.concatenate([v[k] for v in vals]) for k in range(3))
 
+    def prescribed_many(self, times):
+        """:meth:`prescribed` at each of ``times (n,)``: ``(x, v, a)``, each (n, n_fixed)."""
+        n = np.size(times)
+        if not self.constraints:
+            return tuple(np.zeros((n, 0)) for _ in range(3))
+        vals = [c.values_many(self, np.asarray(times, dtype=float)) for c in self.constraints]
+        return tuple(np.concatenate([np.reshape(v[k], (n, -1)) for v in vals], axis=1) for k in range(3))
+
     def expand(self, q_free: np.ndarray, q_fixed: np.ndarray) -> np.ndarray:
         """Nodal array ``(n_nodes, dim)`` from its free and constrained parts."""
         if not self.fixed.size:

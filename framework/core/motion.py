@@ -21,12 +21,11 @@ from .validation import finite_array, real
 
 
 def _ramp(t, T):
-    """The ramp and its first two time derivatives at ``t``."""
-    if T <= 0.0 or t >= T:
-        return 1.0, 0.0, 0.0
-    if t <= 0.0:
-        return 0.0, 0.0, 0.0
-    s = t / T
+    """The ramp and its first two time derivatives at times ``t`` (an array)."""
+    t = np.asarray(t, dtype=float)
+    if T <= 0.0:
+        return np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
+    s = np.clip(t / T, 0.0, 1.0)
     return (s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2 / T, 60 * s * (1 - s) * (1 - 2 * s) / T**2)
 
 
@@ -91,28 +90,32 @@ class Motion:
         return cls(base, table=(data[:, 0], data[:, 1:]), ramp=ramp)
 
     def _offset(self, t):
-        """``r, r', r''`` at ``t``."""
-        dim = self.base.size
-        r, dr, ddr = np.zeros(dim), np.zeros(dim), np.zeros(dim)
+        """``r, r', r''`` at times ``t (n,)``, each (n, dim)."""
+        r, dr, ddr = (np.zeros((t.size, self.base.size)) for _ in range(3))
         for axis, A, T in self.harmonics:
             w = 2.0 * math.pi / T
-            r[axis] += A * math.sin(w * t)
-            dr[axis] += A * w * math.cos(w * t)
-            ddr[axis] -= A * w * w * math.sin(w * t)
+            sin, cos = np.sin(w * t), np.cos(w * t)
+            r[:, axis] += A * sin
+            dr[:, axis] += A * w * cos
+            ddr[:, axis] -= A * w * w * sin
         if self._spline is not None:
-            s = min(max(t, self._spline.x[0]), self._t_end)
-            inside = self._spline.x[0] < t < self._t_end
+            s = np.clip(t, self._spline.x[0], self._t_end)
+            inside = ((self._spline.x[0] < t) & (t < self._t_end))[:, None]
             r += self._spline(s)
-            if inside:
-                dr += self._spline(s, 1)
-                ddr += self._spline(s, 2)
+            dr += np.where(inside, self._spline(s, 1), 0.0)
+            ddr += np.where(inside, self._spline(s, 2), 0.0)
         return r, dr, ddr
+
+    def states(self, times):
+        """Position, velocity and acceleration at ``times (n,)``, each (n, dim)."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        g, dg, ddg = (c[:, None] for c in _ramp(t, self.ramp))
+        r, dr, ddr = self._offset(t)
+        return self.base + g * r, g * dr + dg * r, g * ddr + 2.0 * dg * dr + ddg * r
 
     def state(self, t):
         """Position, velocity and acceleration at ``t``, each (dim,)."""
-        g, dg, ddg = _ramp(t, self.ramp)
-        r, dr, ddr = self._offset(t)
-        return self.base + g * r, g * dr + dg * r, g * ddr + 2.0 * dg * dr + ddg * r
+        return tuple(c[0] for c in self.states([t]))
 
     def position(self, t):
         return self.state(t)[0][None, :]

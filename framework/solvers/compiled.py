@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
-from ..core.compiled import element_force, element_reversed
-from ..core.linalg import band_cholesky_solve
+from ..core.compiled import add_step_system, element_force, element_reversed
+from ..core.linalg import band_cholesky_solve, band_lu_factor, band_lu_solve
 
 
 @jit.jit
@@ -35,6 +35,25 @@ def cyclic_solve(mass, b, z):
             c = Y[k, i]
             for q in range(m):
                 b[k, q] -= c * z[i, q]
+
+
+@jit.jit(inline=True)
+def _predict(x, v, acc, acc_prev, dt, beta, gamma):
+    """Newmark's predictors of one dof, and Newton's start: the acceleration extrapolated
+    linearly from the last two steps (only the starting point; the answer is the same)."""
+    x_pred = x + dt * v + dt * dt * (0.5 - beta) * acc
+    return x_pred, v + dt * (1.0 - gamma) * acc, x_pred + dt * dt * beta * (2.0 * acc - acc_prev)
+
+
+@jit.jit(inline=True)
+def _record(rec, row, due, x, v, acc):
+    """Copy the state into row ``row`` of ``rec`` where ``due`` (and room is left); the next row."""
+    if not due or row >= rec.shape[0]:
+        return row
+    rec[row, 0] = x
+    rec[row, 1] = v
+    rec[row, 2] = acc
+    return row + 1
 
 
 @jit.jit
@@ -91,11 +110,7 @@ def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
                 v[k, q] += hb * acc[k, q]
         if element_reversed(x_start, x, kdata) >= 0:
             return s  # an element passed through its domain's edge within the step
-        if (offset + s) % every == 0 and row < rec.shape[0]:
-            rec[row, 0] = x
-            rec[row, 1] = v
-            rec[row, 2] = acc
-            row += 1
+        row = _record(rec, row, (offset + s) % every == 0, x, v, acc)
     return 0
 
 
@@ -213,9 +228,7 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
         vmax, fmax, x_size = 0.0, 0.0, 0.0
         for i in range(nf):
             k = free[i]
-            x_pred[i] = xf[k] + dt * vf[k] + dt * dt * (0.5 - beta) * af[k]
-            v_pred[i] = vf[k] + dt * (1.0 - gamma) * af[k]
-            q[i] = x_pred[i] + dt * dt * beta * (2.0 * af[k] - acc_prev[i])
+            x_pred[i], v_pred[i], q[i] = _predict(xf[k], vf[k], af[k], acc_prev[i], dt, beta, gamma)
             old[i] = alpha_hht * (f_int[i] - f_ext[i])
             vmax = max(vmax, abs(vf[k]))
             fmax = max(fmax, abs(f_int[i]))
@@ -276,9 +289,173 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
             xf[k] = q[i]
             vf[k] = v_pred[i] + gamma * dt * a1
             af[k] = a1
-        if (offset + s) % every == 0 and row < rec.shape[0]:
-            rec[row, 0] = x
-            rec[row, 1] = v
-            rec[row, 2] = acc
-            row += 1
+        row = _record(rec, row, (offset + s) % every == 0, x, v, acc)
+    return 0, n_steps
+
+
+@jit.jit
+def _loaded_residual(xw, vw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, mass, cM, K, fi, fe, r,
+                     work):
+    """The Newmark residual ``w (f_int - f_ext) + M c (q - x_pred) + coupling - old`` at free
+    positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``,
+    set into the work state ``(xw, vw)``; ``K`` receives the step matrix (``c M`` plus the
+    stiffness share). The free internal and external forces go to ``fi``, ``fe``. Returns
+    the element outside its domain (or -1), and the residual's largest entry and squared norm."""
+    kdata, conn, eq, layout, f_const, free = system
+    K[:] = cM.reshape(-1)
+    xf, vf = xw.reshape(-1), vw.reshape(-1)
+    for i in range(free.size):
+        k = free[i]
+        xf[k] = q[i]
+        work[i] = c * (q[i] - x_pred[i])
+        vf[k] = v_pred[i] + gdt * work[i]
+    f_int, f_ext = np.zeros(xf.size), f_const.copy()
+    bad = add_step_system(xw, vw, kdata, loads, conn, eq, layout, (w, w * gdt * c), f_int, f_ext, K)
+    if bad >= 0:
+        return bad, np.inf, np.inf
+    matvec(mass, work, r)
+    norm, l2 = 0.0, 0.0
+    for i in range(free.size):
+        fi[i] = f_int[free[i]]
+        fe[i] = f_ext[free[i]]
+        r[i] += w * (fi[i] - fe[i]) + coupling[i] - old[i]
+        norm = max(norm, abs(r[i]))
+        l2 += r[i] * r[i]
+    return -1, norm, l2
+
+
+#: Why :func:`newmark_loaded_run` handed a step back to the numpy route.
+DOMAIN, ITERATIONS, PIVOT, NO_DECREASE, REVERSED = 1, 2, 3, 4, 5
+
+
+@jit.jit
+def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescribed, newton, memory, rec, counts):
+    """Implicit Newmark (and HHT) steps under loads that depend on the state and the velocity
+    (drag, seabed contact, internal damping) and with moving supports, by full Newton, compiled.
+
+    The compiled twin of :meth:`Newmark.advance` where every load is either constant or
+    offers a compiled record (:func:`~cosserat_strings.framework.core.compiled.load_element`)
+    and the free-dof matrices are banded: each iteration assembles the residual and the step
+    matrix ``c M + w (K - K_ext + gamma dt c D_ext)`` in one pass
+    (:func:`~cosserat_strings.framework.core.compiled.add_step_system`) and factorises it
+    without pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`).
+
+    ``system = (kdata, conn, eq, layout, f_const, free)``: the string group's record and
+    connectivity, the dof numbering, the band layout, the constant loads' force (n_dofs,)
+    and the free dofs. ``fixed`` lists the constrained dofs; ``prescribed = (xp, vp, ap,
+    M_fp)`` their values at the end of each step, (n_steps, n_fixed), and the mass coupling
+    ``M_fp`` (n_free, n_fixed) of their accelerations to the free dofs. ``mass = (M, cM)``:
+    the free-dof mass in :func:`matvec`'s form and ``c M`` in general band storage.
+    ``newton = (atol, rtol, xtol, max_iter, max_backtracks, armijo, mass_norm)``; ``memory =
+    (f_int, f_ext, acc_prev)``, free arrays carried from step to step; ``counts`` (iterations,
+    residuals, solves, backtracks) is incremented. Other arguments as in
+    :func:`newmark_run`, with the same return: ``(status, steps_done)``; status nonzero when
+    step ``steps_done + 1`` needs the numpy route, and why: :data:`DOMAIN` (a state outside
+    an element's domain), :data:`ITERATIONS` (too many, or a residual not finite),
+    :data:`PIVOT` (a pivot too small), :data:`NO_DECREASE` (no decrease of the residual along
+    the Newton direction within the backtracks), :data:`REVERSED` (an element reversed).
+    """
+    x, v, acc = state
+    beta, gamma, alpha_hht = scheme
+    dt, n_steps, every, offset = steps
+    atol, rtol, xtol, max_iter, max_back, armijo, mass_norm = newton
+    f_int, f_ext, acc_prev = memory
+    xp, vp, ap, M_fp = prescribed
+    M, cM = mass
+    free = system[5]
+    u = system[3][2]
+    nf, nc = free.size, fixed.size
+    c = 1.0 / (beta * dt * dt)
+    w = 1.0 + alpha_hht
+    gdt = gamma * dt
+    xw, vw = x.copy(), v.copy()
+    fi, fe, fi_t, fe_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    q, trial, x_pred, v_pred = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    old, coupling, work, r, r_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    K, lu, dq = np.empty(cM.size), np.empty_like(cM), np.empty(nf)
+    Kb = K.reshape(cM.shape)
+    xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
+    xwf, vwf = xw.reshape(-1), vw.reshape(-1)
+    row = 0
+    for s in range(1, n_steps + 1):
+        vmax, fmax, x_size = 0.0, 0.0, 0.0
+        for j in range(nc):
+            xwf[fixed[j]] = xp[s - 1, j]
+            vwf[fixed[j]] = vp[s - 1, j]
+        for i in range(nf):
+            k = free[i]
+            x_pred[i], v_pred[i], q[i] = _predict(xf[k], vf[k], af[k], acc_prev[i], dt, beta, gamma)
+            old[i] = alpha_hht * (f_int[i] - f_ext[i])
+            cp = 0.0
+            for j in range(nc):
+                cp += M_fp[i, j] * ap[s - 1, j]
+            coupling[i] = cp
+            vmax = max(vmax, abs(vf[k]))
+            fmax = max(fmax, abs(f_int[i]), abs(f_ext[i]))
+            x_size = max(x_size, abs(q[i]))
+        tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
+        bad, norm, l2 = _loaded_residual(xw, vw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, M, cM,
+                                         K, fi, fe, r, work)
+        if bad >= 0:
+            return DOMAIN, s - 1
+        counts[1] += 1
+        it = 0
+        while norm > tol:
+            it += 1
+            if it > max_iter or not np.isfinite(norm):
+                return ITERATIONS, s - 1
+            if band_lu_factor(Kb, u, lu, 1e-12) >= 0:
+                return PIVOT, s - 1
+            dq[:] = r
+            band_lu_solve(lu, u, dq)
+            counts[2] += 1
+            step_max = 0.0
+            for i in range(nf):
+                step_max = max(step_max, abs(dq[i]))
+            small = step_max <= xtol * (1.0 + x_size)
+            floor = norm <= 1e3 * tol
+            lam, back = 1.0, 0
+            while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
+                for i in range(nf):
+                    trial[i] = q[i] - lam * dq[i]
+                bad, new_norm, l2_t = _loaded_residual(xw, vw, trial, x_pred, v_pred, c, gdt, w, system, loads, coupling,
+                                                       old, M, cM, K, fi_t, fe_t, r_t, work)
+                if bad >= 0:
+                    return DOMAIN, s - 1
+                counts[1] += 1
+                if floor or small or l2_t <= (1.0 - armijo * lam) ** 2 * l2:
+                    break
+                back += 1
+                if back > max_back:
+                    return NO_DECREASE, s - 1  # no decrease along the Newton direction
+                lam *= 0.5
+            counts[3] += back
+            if floor and not l2_t < l2:
+                break  # the round-off floor: q stands
+            q[:] = trial
+            r[:] = r_t
+            fi[:] = fi_t
+            fe[:] = fe_t
+            norm, l2 = new_norm, l2_t
+            if small and norm <= 1e3 * tol:
+                break
+        counts[0] += it
+        for i in range(nf):
+            xwf[free[i]] = q[i]
+        if element_reversed(x, xw, system[0]) >= 0:
+            return REVERSED, s - 1  # the numpy route takes the step, and reports the element
+        for i in range(nf):  # the step converged at q
+            k = free[i]
+            a1 = c * (q[i] - x_pred[i])
+            acc_prev[i] = af[k]
+            f_int[i] = fi[i]
+            f_ext[i] = fe[i]
+            xf[k] = q[i]
+            vf[k] = v_pred[i] + gdt * a1
+            af[k] = a1
+        for j in range(nc):
+            xf[fixed[j]] = xp[s - 1, j]
+            vf[fixed[j]] = vp[s - 1, j]
+            af[fixed[j]] = ap[s - 1, j]
+        row = _record(rec, row, (offset + s) % every == 0, x, v, acc)
     return 0, n_steps

@@ -12,8 +12,9 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
+from ..core import jit
 from ..core.errors import InputError
-from ..core.linalg import CyclicBandedMatrix, factorize
+from ..core.linalg import BandedMatrix, CyclicBandedMatrix, factorize
 from ..core.validation import attrs_validator, real
 from .base import TimeIntegrator
 from .implicit import Tangent, roundoff_options, solve_step, step_force_scale
@@ -115,6 +116,7 @@ class Newmark(TimeIntegrator):
     def _start(self):
         super()._start()
         self._fast = self._compiled_route()
+        self._loaded = self._loaded_route() if self._fast is None else None
         self._numpy_next = False
         resume = getattr(self.model, "resume", None)
         if resume:
@@ -165,8 +167,11 @@ class Newmark(TimeIntegrator):
     def _step_impl(self):
         remaining = self.n_steps - self.step_index
         allowed = self.steps_allowed()
-        if self._fast is not None and allowed > 1 and remaining > 1 and not self._numpy_next:
-            taken = self._fast_run(min(remaining - 1, allowed))  # full steps up to the last, compiled
+        # full steps compiled: all, where the last one is full too, else up to the last
+        full = remaining if abs(self.n_steps * self.dt - self.t_end) <= 1e-12 * self.t_end else remaining - 1
+        if allowed > 1 and full > 0 and not self._numpy_next:
+            run = self._fast_run if self._fast is not None else self._loaded_run if self._loaded is not None else None
+            taken = run(min(full, allowed)) if run is not None else 0
             if taken:
                 return taken
         self._numpy_next = False
@@ -291,24 +296,100 @@ class Newmark(TimeIntegrator):
         opts = self._options_for(self.dt, 1.0 / (s.beta * self.dt**2), m.free_part(self.x))
         self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
         first, every = self.step_index, self.record_every
-        rec = np.empty(((first + n_steps) // every - first // every, 3) + self.x.shape)
-        counts = np.zeros(3, dtype=np.int64)
+        rec, counts = self._records_for(n_steps)
         status, done = newmark_run(
             (self.x, self.v, self.acc), free, (s.beta, s.gamma, s.alpha_hht),
             (float(self.dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, parts,
             (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.contraction, self.asm.mass_norm()),
             (f_int, acc_prev), rec, counts)
+        return self._absorb(status, done, rec, counts, f_int, acc_prev)
+
+    def _records_for(self, n_steps):
+        """The record rows a compiled run of ``n_steps`` fills, and the counters it increments."""
+        first, every = self.step_index, self.record_every
+        return (np.empty(((first + n_steps) // every - first // every, 3) + self.x.shape),
+                np.zeros(4, dtype=np.int64))
+
+    def _absorb(self, status, done, rec, counts, f_int, acc_prev):
+        """Take over what a compiled run of ``done`` steps left: counters, memory, time, records."""
+        first, every = self.step_index, self.record_every
         self.counters.newton_iterations += int(counts[0])
         self.counters.n_fev += int(counts[1])
         self.counters.n_solve += int(counts[2])
+        self.counters.n_backtracks += int(counts[3])
         self._numpy_next = status != 0
         if done:
-            self.memory = StepMemory(f_int, float(np.abs(f_int).max(initial=0.0)), acc_prev, memory.tangent)
-            self.t = (first + done) * self.dt
+            self.memory = StepMemory(f_int, float(np.abs(f_int).max(initial=0.0)), acc_prev, self.memory.tangent)
+            self.t = min((first + done) * self.dt, self.t_end)
             kept = (first + done) // every - first // every
-            self.recorder.extend((first // every + 1 + np.arange(kept)) * every * self.dt, rec[:kept])
+            self.recorder.extend(np.minimum((first // every + 1 + np.arange(kept)) * every * self.dt, self.t_end),
+                                 rec[:kept])
             self.checks_records = True
         return done
+
+    # -- the compiled route under varying loads ---------------------------------------------
+    def _loaded_route(self):
+        """The fixed inputs of :func:`.compiled.newmark_loaded_run` where implicit steps under
+        loads that vary with the state or the velocity compile, else None: numba present, an
+        implicit scheme without viscous damping, a banded pattern (an open chain), one group
+        with internal force and a compiled force, and every load either constant or offering
+        a compiled record on that group (:meth:`Load.compiled`) and no force elsewhere."""
+        m, asm = self.model, self.asm
+        if not jit.available() or self.scheme.explicit or self.damping or self.stiffness_damping \
+                or asm.storage not in ("dense", "banded"):
+            return None
+        varying = [ld for ld in m.loads if not ld.constant_force]
+        forced = [g for g in m.groups if g.has_internal_force]
+        if not varying or len(forced) != 1 or forced[0].compiled_force() is None:
+            return None
+        group = forced[0]
+        records = []
+        for ld in varying:
+            data = ld.compiled(group)
+            if data is None or ld.nodal_forces(m, m.X, 0.0) is not None or any(
+                    ld.forces(g, m.X, 0.0, np.zeros_like(m.X)) is not None for g in m.groups if g is not group):
+                return None
+            records.append(data)
+        u = asm.bandwidth
+        mass = BandedMatrix.from_matrix(asm.csr(asm.mass()), u).ab
+        none = np.zeros(0, dtype=np.intp)
+        n_fixed = m.fixed.size
+        M_fp = np.zeros((m.n_free, n_fixed))
+        for j in range(n_fixed):  # the free rows of M times each constrained dof's unit acceleration
+            unit = np.zeros(n_fixed)
+            unit[j] = 1.0
+            M_fp[:, j] = m.free_part(asm.mass_times(m.expand(np.zeros(m.n_free), unit)))
+        layout = (1, int(m.n_free), int(u), np.zeros(0, dtype=np.int64))
+        system = (group.compiled_force(), group.conn, m.eq, layout, asm.constant_external_force(),
+                  m.free.astype(np.intp))
+        return dict(system=system, loads=tuple(records), mass=(np.zeros((0, 0)), mass, none, none, np.zeros(0)),
+                    band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
+
+    def _loaded_run(self, n_steps):
+        """Up to ``n_steps`` compiled steps of ``dt`` under varying loads and moving supports
+        (:func:`.compiled.newmark_loaded_run`); returns how many were taken (0: the next step
+        needs the numpy route). The supports' motion is tabulated for the run first."""
+        from .compiled import newmark_loaded_run
+
+        m, s, asm, route = self.model, self.scheme, self.asm, self._loaded
+        dt = self.dt
+        c = 1.0 / (s.beta * dt * dt)
+        first = self.step_index
+        memory = self.memory
+        f_int = (memory.f_int if memory.f_int is not None else m.free_part(asm.internal_force(self.x))).copy()
+        f_ext = m.free_part(asm.external_force(self.x, self.t, self.v)).copy()
+        acc_prev = (memory.acc_prev if memory.acc_prev is not None else m.free_part(self.acc)).copy()
+        tables = [np.ascontiguousarray(a) for a in m.prescribed_many((first + 1 + np.arange(n_steps)) * dt)]
+        opts = self._options_for(dt, c, m.free_part(self.x))
+        self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
+        rec, counts = self._records_for(n_steps)
+        status, done = newmark_loaded_run(
+            (self.x, self.v, self.acc), route["fixed"], (s.beta, s.gamma, s.alpha_hht),
+            (float(dt), int(n_steps), int(self.record_every), int(first)), route["system"], route["loads"],
+            (route["mass"], c * route["band"]), (tables[0], tables[1], tables[2], route["M_fp"]),
+            (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.max_backtracks if opts.line_search else 0,
+             opts.armijo, asm.mass_norm()), (f_int, f_ext, acc_prev), rec, counts)
+        return self._absorb(status, done, rec, counts, f_int, acc_prev)
 
     def _options_for(self, dt, c, q):
         """Newton options with the round-off floor, cached per step size."""

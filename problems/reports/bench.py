@@ -42,6 +42,7 @@ import scipy.sparse.linalg
 
 from ...elements import CosseratString
 from ...framework import Fixed, Model, NodalForce, chain_connectivity, create_integrator
+from ...framework.core.errors import SolverError
 from ...framework.core.linalg import factorize
 from ...framework.meta.semidiscrete import solve_with_scipy
 from ...framework.meta.studies.stability_map import exact_critical_step
@@ -369,32 +370,62 @@ def catenary_case(repeats, log, n_points=1000):
                  newton_iterations=result.counters.newton_iterations, residual_evaluations=result.counters.n_fev)]
 
 
-def mooring_case(repeats, log, n_points=40):
+def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     """The dynamic mooring line (N = 40 segments, 30 s of surge) against MoorDyn on the same
     line, N and motion, at MoorDyn's step 5e-4 s (RK2; its default scheme): time stepping
-    alone on both sides, the static starts left out. Skipped, with a note, without MoorDyn."""
+    alone on both sides, the static starts left out. Skipped, with a note, without MoorDyn.
+
+    Accuracy is matched, then time compared. The error of each code is measured against a
+    converged run of this project (8 N segments, a step of 0.0125 s): the RMS error of the
+    end segments' tension histories over the steady cycles, relative to their amplitude
+    (the larger of the two ends). MoorDyn's is taken at a fine coupling
+    (:data:`~.moordyn_peer.FINE_COUPLING`), where the coupling adds none; ours at the
+    largest of ``steps`` whose error is at most MoorDyn's (the smallest if none is), and that
+    configuration is the one timed. MoorDyn is timed at its cheapest coupling (every 0.1 s)."""
     try:
         import moordyn  # noqa: F401
     except ImportError:
         log("  mooring-dynamic-N40: skipped (moordyn is not installed: pip install '.[peers]')")
         return []
     from ..mooring_line import MooringLine
-    from .moordyn_peer import run_moordyn
+    from .moordyn_peer import FINE_COUPLING, run_moordyn, segment_tensions, tension_error
 
-    p = MooringLine(analysis="dynamic", n_points=n_points, dt=0.1, t_end=30.0, mass_per_length=28.4, EA=5e7,
-                    BA=3e5, surge_amplitude=5.0, surge_period=10.0)
+    line = dict(analysis="dynamic", t_end=30.0, mass_per_length=28.4, EA=5e7, BA=3e5, surge_amplitude=5.0,
+                surge_period=10.0)
+    p = MooringLine(n_points=n_points, dt=0.1, **line)
+    ends = [p.length * (1.0 - 0.5 / n_points), p.length * 0.5 / n_points]  # the end segments' midpoints
+    fine = MooringLine(n_points=8 * n_points, dt=0.0125, record_every=8, **line)
+    reference = create_integrator(fine.static_start(fine.build()), p.integrator, dt=fine.dt, t_end=p.t_end,
+                                  record_every=8).solve()
+    T_ref, after = segment_tensions(reference, ends), p.ramp_time()
+    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4, record_dt=FINE_COUPLING)
+    error_md = float(tension_error(t_md, np.stack([fair_md, anchor_md], 1), reference.t, T_ref, after).max())
     start = p.static_start(p.build())
+    errors = {}
+    for dt in sorted(steps, reverse=True):
+        try:
+            run = create_integrator(start, p.integrator, dt=dt, t_end=p.t_end).solve()
+        except SolverError:
+            continue
+        errors[dt] = float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max())
+        if errors[dt] <= error_md:
+            break
+    dt = max((d for d, e in errors.items() if e <= error_md), default=min(errors))
     ours, theirs = [], []
     for _ in range(max(repeats, 3)):
-        run = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end)
-        ours.append(_timed(run.solve, 1)[0])
+        run = create_integrator(start, p.integrator, dt=dt, t_end=p.t_end)
+        wall, result = _timed(run.solve, 1)
+        ours.append(wall)
         theirs.append(run_moordyn(p, dt=5e-4)[3])
     wall, base = statistics.median(ours), statistics.median(theirs)
-    log(f"  mooring-dynamic-N{n_points}: {wall * 1e3:.1f} ms (average acceleration, dt = {p.dt:g} s), MoorDyn "
-        f"{base * 1e3:.1f} ms (RK2, dt = 5e-4 s); ratio {wall / base:.3f}")
+    log(f"  mooring-dynamic-N{n_points}: {wall * 1e3:.1f} ms (average acceleration, dt = {dt:g} s), MoorDyn "
+        f"{base * 1e3:.1f} ms (RK2, dt = 5e-4 s); ratio {wall / base:.3f}; tension error (RMS over the amplitude, "
+        f"against N = {8 * n_points}, dt = {fine.dt:g}) {errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
     return [dict(name=f"mooring-dynamic-N{n_points}", n_points=n_points, wall_time_s=wall,
                  us_per_point_per_iteration=None, baseline="moordyn-rk2-dt5e-4", baseline_wall_time_s=base,
-                 ratio_to_baseline=wall / base, dt=p.dt, integrator=p.integrator)]
+                 ratio_to_baseline=wall / base, dt=dt, integrator=p.integrator, error=errors[dt],
+                 baseline_error=error_md, errors_by_dt={str(k): v for k, v in errors.items()},
+                 newton_iterations=result.counters.newton_iterations)]
 
 
 def sweep_cases(log, n_cases=64):

@@ -5,6 +5,16 @@ fairlead, N segments, seabed, options), lets MoorDyn find its static start, driv
 fairlead with the problem's own ramped motion, and returns the fairlead and anchor tension
 histories. MoorDyn prints to the process's standard output from C; that is silenced here.
 It is optional (the ``peers`` extra): callers skip where it is absent.
+
+The fairlead is handed to MoorDyn once per coupling interval, as a position and a velocity
+it then moves the fairlead with; a coarse interval delays the motion MoorDyn sees (measured
+on the bench line, N = 40: 5.2 deg of fairlead tension phase at 0.1 s, 2.0 at 0.05, under
+0.7 at 0.02 and 0.01, against a converged reference), so comparisons of accuracy couple
+finely (:data:`FINE_COUPLING`).
+
+:func:`segment_tensions` and :func:`tension_error` measure either code against a reference
+history (a converged run of this project): the root-mean-square difference of a tension
+history over the steady cycles, relative to the reference's amplitude.
 """
 from __future__ import annotations
 
@@ -73,11 +83,15 @@ FAIRTEN1
 """
 
 
+#: A coupling interval (s) below which MoorDyn's tension histories no longer change measurably.
+FINE_COUPLING = 0.01
+
+
 def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
     """MoorDyn on ``problem`` at its step ``dt`` (RK2), coupled every ``record_dt`` (default
-    the problem's ``dt``) over ``problem.t_end``. Returns ``(t, fairlead_tension,
-    anchor_tension, wall_time_s)``, the wall time of the time stepping alone (not the input
-    or the static start)."""
+    the problem's ``dt``; see :data:`FINE_COUPLING`) over ``problem.t_end``. Returns ``(t,
+    fairlead_tension, anchor_tension, wall_time_s)``, the wall time of the time stepping
+    alone (not the input or the static start)."""
     import moordyn
 
     if problem.current:
@@ -115,3 +129,25 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
 def _tension(moordyn, line, node):
     """The magnitude of MoorDyn's tension vector at an end node."""
     return float(np.linalg.norm(moordyn.GetLineNodeTen(line, node)))
+
+
+def segment_tensions(result, arc_lengths):
+    """The tension of a recorded run at the given arc lengths (unstretched, from the anchor),
+    interpolated between element midpoints: shape (n_records, len(arc_lengths)). At the
+    midpoints of the end segments of a line of N segments, it is what MoorDyn reports."""
+    model = result.model
+    group = model.groups[0]
+    mids = 0.5 * (model.xi[1:] + model.xi[:-1])
+    return np.array([np.interp(arc_lengths, mids, group.tension(x)) for x in result.x])
+
+
+def tension_error(t, T, t_ref, T_ref, after: float) -> np.ndarray:
+    """Per column: the root-mean-square of ``T - T_ref`` over ``t_ref >= after`` (``T``
+    interpolated linearly to the reference times), over half the reference's peak-to-peak
+    range there."""
+    keep = t_ref >= after - 1e-9
+    out = []
+    for k in range(T_ref.shape[1]):
+        diff = np.interp(t_ref[keep], t, T[:, k]) - T_ref[keep, k]
+        out.append(float(np.sqrt(np.mean(diff**2)) / (0.5 * np.ptp(T_ref[keep, k]))))
+    return np.array(out)

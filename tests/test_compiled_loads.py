@@ -1,0 +1,132 @@
+"""Compiled loads (seabed, drag, axial damping) and the compiled Newmark route under them,
+against their numpy references; the unpivoted band LU against LAPACK."""
+import numpy as np
+import pytest
+import scipy.linalg
+
+from cosserat_strings.framework import create_integrator
+from cosserat_strings.framework.core import jit
+from cosserat_strings.framework.core.compiled import add_step_system
+from cosserat_strings.framework.core.hydrodynamics import Current, MorisonDrag
+from cosserat_strings.framework.core.internal_damping import AxialDamping
+from cosserat_strings.framework.core.linalg import BandedMatrix, band_lu_factor, band_lu_solve
+from cosserat_strings.framework.core.loads import Seabed
+from cosserat_strings.problems.mooring_line import MooringLine
+
+needs_numba = pytest.mark.skipif(not jit.available(), reason="numba is not installed: the numpy route runs alone")
+
+LINE = dict(analysis="dynamic", mass_per_length=28.4, diameter=0.09, EA=5e7, BA=3e5)
+
+
+def test_band_lu_solves_as_lapack_and_refuses_a_vanishing_pivot():
+    rng = np.random.default_rng(1)
+    n, u = 40, 4
+    A = np.zeros((n, n))
+    for k in range(-u, u + 1):
+        A += np.diag(rng.normal(size=n - abs(k)), k)
+    A += 4.0 * u * np.eye(n)  # no pivoting needed; not symmetric
+    ab = BandedMatrix.from_matrix(A, u).ab
+    lu = np.empty_like(ab)
+    assert band_lu_factor(ab, u, lu, 1e-12) == -1
+    b = rng.normal(size=n)
+    y = b.copy()
+    band_lu_solve(lu, u, y)
+    np.testing.assert_allclose(y, scipy.linalg.solve(A, b), rtol=0, atol=1e-13 * np.abs(y).max())
+    A[0, 0] = 0.0  # LAPACK would pivot; the unpivoted factor names the column instead
+    assert band_lu_factor(BandedMatrix.from_matrix(A, u).ab, u, lu, 1e-12) == 0
+
+
+CURRENTS = {"still": None, "uniform": Current([0.4, -0.3, 0.1]),
+            "sheared": Current(profile=[[-250.0, 0.3, 0.1, 0.0], [-100.0, 0.8, -0.2, 0.05], [0.0, 1.0, 0.0, 0.0]])}
+
+
+def _line_in_water(current):
+    """A short line whose lower nodes sit in the seabed's penalty, moving, in a current."""
+    p = MooringLine(n_points=10, x=400.0, z=200.0, surge_amplitude=2.0, **LINE)
+    base = p.build()
+    loads = [ld for ld in base.loads if not isinstance(ld, (MorisonDrag, Seabed))]
+    seabed = next(ld for ld in base.loads if isinstance(ld, Seabed))
+    loads += [Seabed(z=seabed.z, stiffness=seabed.stiffness, smoothing=0.5, damping=2e4),
+              MorisonDrag(0.09, Cdn=1.2, Cdt=0.3, current=current)]
+    model = base.with_loads(loads)
+    rng = np.random.default_rng(7)
+    x = model.X + rng.normal(scale=0.3, size=model.X.shape)
+    x[:4, -1] = seabed.z + rng.normal(scale=0.4, size=4)  # some ends in contact, some above
+    v = rng.normal(scale=0.5, size=x.shape)
+    return model, x, v
+
+
+@needs_numba
+@pytest.mark.parametrize("current", sorted(CURRENTS))
+def test_compiled_loads_match_their_numpy_forces_tangents_and_damping(current):
+    model, x, v = _line_in_water(CURRENTS[current])
+    asm = model.assembler(storage="banded")
+    group = model.groups[0]
+    varying = [ld for ld in model.loads if not ld.constant_force]
+    assert {type(ld) for ld in varying} == {Seabed, MorisonDrag, AxialDamping}
+    records = tuple(ld.compiled(group) for ld in varying)
+    w, kv = 0.9, 37.0
+    layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
+    f_int, f_ext, K = np.zeros(model.n_dofs), asm.constant_external_force(), np.zeros(asm.size + 1)
+    assert add_step_system(x, v, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv),
+                           f_int, f_ext, K) == -1
+    np.testing.assert_allclose(f_int, asm.internal_force(x), rtol=0, atol=1e-12 * np.abs(f_int).max())
+    reference = asm.external_force(x, 0.0, v)
+    np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
+    share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, 0.0, v)) \
+        + kv * asm.external_damping(x, 0.0, v)
+    np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
+    # the force alone (no matrix asked for) is the same
+    f_int2, f_ext2 = np.zeros(model.n_dofs), asm.constant_external_force()
+    add_step_system(x, v, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv), f_int2, f_ext2,
+                    np.zeros(0))
+    np.testing.assert_array_equal(f_ext2, f_ext)
+    np.testing.assert_allclose(f_int2, f_int, rtol=0, atol=1e-12 * np.abs(f_int).max())
+
+
+@needs_numba
+@pytest.mark.parametrize("integrator", ["average-acceleration", "hht-alpha"])
+def test_compiled_newmark_under_drag_seabed_and_a_moving_fairlead_matches_the_numpy_route(monkeypatch, integrator):
+    """The dynamic mooring line (drag, damped seabed, axial damping, surging fairlead): the
+    compiled full-Newton steps and the numpy steps reach the same states, to Newton's tolerance."""
+    p = MooringLine(n_points=16, dt=0.1, t_end=6.0, surge_amplitude=3.0, surge_period=8.0, ramp=2.0,
+                    integrator=integrator, **LINE)
+    start = p.static_start(p.build())
+    run = create_integrator(start, integrator, dt=p.dt, t_end=p.t_end, record_every=5)
+    compiled = run.solve()
+    assert run._loaded is not None and run.counters.n_jev <= 2  # compiled: a numpy tangent for the last step at most
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = create_integrator(start, integrator, dt=p.dt, t_end=p.t_end, record_every=5).solve()
+    np.testing.assert_array_equal(compiled.t, reference.t)
+    assert np.ptp(reference.x[:, -1, 0]) > 5.0  # the fairlead moved
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-6)
+
+
+def test_a_motion_tabulated_at_many_times_is_the_motion_at_each():
+    """``Prescribed.following`` tabulates a ramped surge and heave in one vectorised call; the
+    generic route calls the same motion's position, velocity and acceleration time by time."""
+    from cosserat_strings.framework import Prescribed
+    from cosserat_strings.framework.core.motion import Motion
+
+    p = MooringLine(n_points=6, surge_amplitude=2.0, surge_period=7.0, heave_amplitude=1.0, heave_period=5.0,
+                    ramp=3.0, **LINE)
+    model = p.build()
+    motion = next(c.motion for c in model.constraints if isinstance(c, Prescribed))
+    assert isinstance(motion, Motion)
+    times = np.linspace(0.0, 9.0, 37)
+    loop = Prescribed([6], motion.position, motion.velocity, motion.acceleration)
+    tabulated = model.prescribed_many(times)
+    generic = [np.concatenate([np.broadcast_to(model.X[0], (times.size, 3)), part], axis=1)
+               for part in loop.values_many(model, times)]
+    generic[1][:, :3] = generic[2][:, :3] = 0.0  # the fixed anchor
+    for a, b in zip(tabulated, generic):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    for k, t in enumerate(times):
+        for a, b in zip(tabulated, model.prescribed(t)):
+            np.testing.assert_allclose(a[k], b, rtol=0, atol=1e-12)
+    # the ramp starts from rest, and the velocity is the position's derivative
+    assert np.all(tabulated[1][0] == 0.0) and np.all(tabulated[2][0] == 0.0)
+    h = 1e-5
+    x_plus, x_minus = model.prescribed_many(times[1:-1] + h)[0], model.prescribed_many(times[1:-1] - h)[0]
+    np.testing.assert_allclose((x_plus - x_minus) / (2 * h), tabulated[1][1:-1], rtol=0, atol=1e-6)
