@@ -29,7 +29,7 @@ from scipy.optimize import brentq
 from ..elements.cosserat_string import CosseratString
 from ..framework import BodyForce, Fixed, Model, Prescribed, StaticSolver, chain_connectivity, create_integrator
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
-from ..framework.core.hydrodynamics import Current, MorisonDrag
+from ..framework.core.hydrodynamics import AddedMass, Current, MorisonDrag
 from ..framework.core.internal_damping import AxialDamping
 from ..framework.core.loads import Seabed
 from ..framework.core.motion import Motion
@@ -79,7 +79,9 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     # -- the line in water (analysis=dynamic) --
     diameter: float = attrs.field(default=0.09, validator=attrs_validator(positive))
     mass_per_length: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(positive)))
-    BA: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
+    BA: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    Can: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
+    Cat: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
     Cdn: float = attrs.field(default=1.2, validator=attrs_validator(real, low=0.0))
     Cdt: float = attrs.field(default=0.008, validator=attrs_validator(real, low=0.0))
     rho_water: float = attrs.field(default=1025.0, validator=attrs_validator(positive))
@@ -117,7 +119,11 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         "diameter": "dynamic: the line's volume-equivalent diameter (buoyancy, drag)",
         "mass_per_length": "dynamic: mass per unit length; None: w / g plus the displaced water. Given, it sets "
                            "the wet weight w = (mass_per_length - rho_water pi diameter^2 / 4) g",
-        "BA": "dynamic: axial internal damping, a tension per unit strain rate (N s), as MoorDyn's BA >= 0",
+        "BA": "dynamic: axial internal damping, a tension per unit strain rate (N s), as MoorDyn's BA; < 0: -BA "
+              "is the damping ratio of a segment's axial mode, BA = -BA (length / n_points) sqrt(EA "
+              "mass_per_length), MoorDyn's -zeta",
+        "Can": "dynamic: normal added-mass coefficient (of the displaced water's mass)",
+        "Cat": "dynamic: tangential added-mass coefficient (MoorDyn's CaAx)",
         "Cdn": "dynamic: normal drag coefficient (on the projected area, diameter x length)",
         "Cdt": "dynamic: tangential drag coefficient (on the surface area, pi diameter x length; MoorDyn's CdAx)",
         "rho_water": "dynamic: water density",
@@ -223,9 +229,17 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return Model(self._ends(), [line], constraints=[Fixed([0, -1])], loads=[BodyForce(b), self._seabed()],
                      x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
 
+    def internal_damping(self) -> float:
+        """``BA`` as a tension per unit strain rate (N s): as given, or from a damping ratio
+        ``-BA`` of the segments' axial mode, ``-BA (length / n_points) sqrt(EA mass)``, as
+        MoorDyn sets it."""
+        if self.BA >= 0.0:
+            return self.BA
+        return -self.BA * (self.length / self.n_points) * math.sqrt(self.EA * self.mass())
+
     def _build_in_water(self, law=None) -> Model:
-        """The line in water: its mass (with no added mass), the wet weight, Morison drag
-        relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
+        """The line in water: its mass and added mass (``Can``, ``Cat``), the wet weight, Morison
+        drag relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
         damping (per unit area, times the diameter; no friction), the anchor fixed and the
         fairlead moving."""
         N, d = self.n_points, self.diameter
@@ -240,8 +254,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
                         smoothing=SMOOTHING_IN_WATER * self.wet_weight() / k, direction=np.eye(self.dim)[0])
         loads = [BodyForce(b), seabed, MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water,
                                                    current=Current(flow) if self.current else None)]
-        if self.BA > 0.0:
-            loads.append(AxialDamping(self.BA))
+        if self.internal_damping() > 0.0:
+            loads.append(AxialDamping(self.internal_damping()))
+        if self.Can > 0.0 or self.Cat > 0.0:
+            loads.append(AddedMass(d, Can=self.Can, Cat=self.Cat, rho=self.rho_water))
         m = self.motion_of_fairlead()
         fairlead = Prescribed.following(N, m)
         return Model(self._ends(), [line], constraints=[Fixed([0]), fairlead], loads=loads,

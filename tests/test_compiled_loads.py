@@ -7,7 +7,7 @@ import scipy.linalg
 from cosserat_strings.framework import create_integrator
 from cosserat_strings.framework.core import jit
 from cosserat_strings.framework.core.compiled import add_step_system
-from cosserat_strings.framework.core.hydrodynamics import Current, MorisonDrag
+from cosserat_strings.framework.core.hydrodynamics import AddedMass, Current, MorisonDrag
 from cosserat_strings.framework.core.internal_damping import AxialDamping
 from cosserat_strings.framework.core.linalg import BandedMatrix, band_lu_factor, band_lu_solve
 from cosserat_strings.framework.core.loads import Seabed
@@ -46,40 +46,42 @@ def _line_in_water(current):
     base = p.build()
     loads = [ld for ld in base.loads if not isinstance(ld, (MorisonDrag, Seabed))]
     seabed = next(ld for ld in base.loads if isinstance(ld, Seabed))
+    loads = [ld for ld in loads if not isinstance(ld, AddedMass)]
     loads += [Seabed(z=seabed.z, stiffness=seabed.stiffness, smoothing=0.5, damping=2e4),
-              MorisonDrag(0.09, Cdn=1.2, Cdt=0.3, current=current)]
+              MorisonDrag(0.09, Cdn=1.2, Cdt=0.3, current=current), AddedMass(0.09, Can=1.1, Cat=0.4)]
     model = base.with_loads(loads)
     rng = np.random.default_rng(7)
     x = model.X + rng.normal(scale=0.3, size=model.X.shape)
     x[:4, -1] = seabed.z + rng.normal(scale=0.4, size=4)  # some ends in contact, some above
     v = rng.normal(scale=0.5, size=x.shape)
-    return model, x, v
+    a = rng.normal(scale=0.2, size=x.shape)
+    return model, x, v, a
 
 
 @needs_numba
 @pytest.mark.parametrize("current", sorted(CURRENTS))
 def test_compiled_loads_match_their_numpy_forces_tangents_and_damping(current):
-    model, x, v = _line_in_water(CURRENTS[current])
+    model, x, v, a = _line_in_water(CURRENTS[current])
     asm = model.assembler(storage="banded")
     group = model.groups[0]
     varying = [ld for ld in model.loads if not ld.constant_force]
-    assert {type(ld) for ld in varying} == {Seabed, MorisonDrag, AxialDamping}
+    assert {type(ld) for ld in varying} == {Seabed, MorisonDrag, AxialDamping, AddedMass}
     records = tuple(ld.compiled(group) for ld in varying)
-    w, kv = 0.9, 37.0
+    w, kv, ka = 0.9, 37.0, 410.0
     layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
     f_int, f_ext, K = np.zeros(model.n_dofs), asm.constant_external_force(), np.zeros(asm.size + 1)
-    assert add_step_system(x, v, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv),
+    assert add_step_system(x, v, a, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv, ka),
                            f_int, f_ext, K) == -1
     np.testing.assert_allclose(f_int, asm.internal_force(x), rtol=0, atol=1e-12 * np.abs(f_int).max())
-    reference = asm.external_force(x, 0.0, v)
+    reference = asm.external_force(x, 0.0, v, a)
     np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
-    share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, 0.0, v)) \
-        + kv * asm.external_damping(x, 0.0, v)
+    share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, 0.0, v, a)) \
+        + kv * asm.external_damping(x, 0.0, v) + ka * asm.external_inertia(x, 0.0)
     np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
     # the force alone (no matrix asked for) is the same
     f_int2, f_ext2 = np.zeros(model.n_dofs), asm.constant_external_force()
-    add_step_system(x, v, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv), f_int2, f_ext2,
-                    np.zeros(0))
+    add_step_system(x, v, a, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv, ka), f_int2,
+                    f_ext2, np.zeros(0))
     np.testing.assert_array_equal(f_ext2, f_ext)
     np.testing.assert_allclose(f_int2, f_int, rtol=0, atol=1e-12 * np.abs(f_int).max())
 
@@ -87,10 +89,11 @@ def test_compiled_loads_match_their_numpy_forces_tangents_and_damping(current):
 @needs_numba
 @pytest.mark.parametrize("integrator", ["average-acceleration", "hht-alpha"])
 def test_compiled_newmark_under_drag_seabed_and_a_moving_fairlead_matches_the_numpy_route(monkeypatch, integrator):
-    """The dynamic mooring line (drag, damped seabed, axial damping, surging fairlead): the
-    compiled full-Newton steps and the numpy steps reach the same states, to Newton's tolerance."""
-    p = MooringLine(n_points=16, dt=0.1, t_end=6.0, surge_amplitude=3.0, surge_period=8.0, ramp=2.0,
-                    integrator=integrator, **LINE)
+    """The dynamic mooring line (drag, damped seabed, axial damping, added mass, surging
+    fairlead): the compiled full-Newton steps and the numpy steps reach the same states, to
+    Newton's tolerance."""
+    p = MooringLine(n_points=16, dt=0.1, t_end=6.0, surge_amplitude=2.0, surge_period=8.0, ramp=2.0, Can=1.0,
+                    Cat=0.5, integrator=integrator, **LINE)
     start = p.static_start(p.build())
     run = create_integrator(start, integrator, dt=p.dt, t_end=p.t_end, record_every=5)
     compiled = run.solve()
@@ -98,7 +101,7 @@ def test_compiled_newmark_under_drag_seabed_and_a_moving_fairlead_matches_the_nu
     monkeypatch.setenv("COSSERAT_NO_JIT", "1")
     reference = create_integrator(start, integrator, dt=p.dt, t_end=p.t_end, record_every=5).solve()
     np.testing.assert_array_equal(compiled.t, reference.t)
-    assert np.ptp(reference.x[:, -1, 0]) > 5.0  # the fairlead moved
+    assert np.ptp(reference.x[:, -1, 0]) > 3.5  # the fairlead moved
     np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-7)
     np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-6)
 

@@ -198,3 +198,43 @@ def test_motion_from_csv_follows_the_table(tmp_path):
     bad.write_text("t,x\n0,1\n1,2\n")
     with pytest.raises(InputError, match="columns"):
         Motion.from_csv(bad, [0.0, 0.0, 0.0])
+
+
+def test_added_mass_derivatives_match_finite_differences(rng):
+    """Added mass (Can, Cat): -d f / d a and d f / d x (through the direction) against central differences."""
+    from cosserat_strings.framework import AddedMass
+
+    ld = AddedMass(DIAM, Can=1.0, Cat=0.3, rho=RHO)
+    model = _line(rng=rng, loads=[ld])
+    group, x = model.groups[0], model.X.copy()
+    a = rng.normal(size=x.shape)
+    Ja = fd_derivative(_assembled(group, lambda aa: ld.element_forces(group, x, 0.0, a=aa), x.shape), a.ravel())
+    Jx = fd_derivative(_assembled(group, lambda xx: ld.element_forces(group, xx, 0.0, a=a), x.shape), x.ravel(),
+                       h=1e-7)
+    np.testing.assert_allclose(-_global(group, ld.element_inertia(group, x, 0.0), len(x)), Ja,
+                               atol=1e-7 * abs(Ja).max())
+    np.testing.assert_allclose(_global(group, ld.element_tangents(group, x, 0.0, a=a), len(x)), Jx,
+                               atol=1e-5 * abs(Jx).max())
+
+
+@pytest.mark.parametrize("no_jit", [False, True])
+@pytest.mark.parametrize("direction, coefficient", [((1.0, 0.0, 0.0), "normal"), ((0.0, 0.0, 1.0), "tangential")])
+def test_a_released_line_sinks_with_its_mass_plus_the_added_mass(monkeypatch, no_jit, direction, coefficient):
+    """A free straight line released at rest in still water, no drag: it sinks at the constant
+    acceleration w / (m + Ca rho pi d^2 / 4), with Can broadside on and Cat end on; average
+    acceleration integrates a constant acceleration exactly (compiled and numpy routes)."""
+    from cosserat_strings.framework import AddedMass, BodyForce
+
+    if no_jit:
+        monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    rho0, w, Can, Cat = 20.0, 60.0, 1.0, 0.3
+    model = _line(n=5, direction=direction, length=4.0, rho0=rho0,
+                  loads=[BodyForce([0.0, 0.0, -w]), AddedMass(DIAM, Can=Can, Cat=Cat, rho=RHO)])
+    run = create_integrator(model, "average-acceleration", dt=0.05, t_end=1.0, record_every=5)
+    traj = run.solve()
+    added = (Can if coefficient == "normal" else Cat) * RHO * np.pi * DIAM**2 / 4
+    a = -w / (rho0 + added)
+    np.testing.assert_allclose(traj.acc[:, :, 2], a, rtol=1e-9)
+    np.testing.assert_allclose(traj.v[-1][:, 2], a * traj.t[-1], rtol=1e-9)
+    assert abs(traj.acc[..., :2]).max() < 1e-9 * abs(a)
+    assert (run._loaded is not None) == (not no_jit)

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from cosserat_strings.framework import InputError, MorisonDrag
+from cosserat_strings.framework import AddedMass, InputError, MorisonDrag
 from cosserat_strings.framework.core.internal_damping import AxialDamping
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.problems.mooring_line import MooringLine, elastic_catenary
@@ -29,28 +29,29 @@ def test_dynamic_line_starts_in_the_elastic_catenary_and_stays_there_without_mot
 
 def test_fairlead_work_equals_dissipation_plus_energy_change():
     """A suspended line (the anchor 20 above the seabed) under surge: over the last cycle the
-    fairlead's work equals the energy dissipated by drag and axial damping plus the change of
-    the mechanical energy, each computed from the recorded states; and the cycle is nearly
-    steady (work ~ dissipation)."""
+    fairlead's work equals the energy dissipated by drag and axial damping, plus the work
+    done on the water's added mass, plus the change of the line's mechanical energy, each
+    computed from the recorded states; and the cycle is nearly steady (work ~ dissipation)."""
     p = MooringLine(x=400.0, z=180.0, CB=-20.0, length=420.0, n_points=20, dt=0.05, t_end=20.0,
                     surge_amplitude=3.0, surge_period=10.0, **LINE)
     traj = p.solve()
     model = traj.model
     asm = model.assembler()
     lossy = [ld for ld in model.loads if isinstance(ld, (MorisonDrag, AxialDamping))]
-    assert len(lossy) == 2 and traj.x[..., -1].min() > -20.0  # never on the seabed
-    power_in, power_lost = [], []
+    water = [ld for ld in model.loads if isinstance(ld, AddedMass)]
+    assert len(lossy) == 2 and len(water) == 1 and traj.x[..., -1].min() > -20.0  # never on the seabed
+    power_in, power_lost, power_water = [], [], []
     for k, t in enumerate(traj.t):
         x, v, a = traj.x[k], traj.v[k], traj.acc[k]
-        reaction = (asm.mass_times(a) + asm.internal_force(x) - asm.external_force(x, t, v)).reshape(x.shape)
+        reaction = (asm.mass_times(a) + asm.internal_force(x) - asm.external_force(x, t, v, a)).reshape(x.shape)
         power_in.append(reaction[-1] @ v[-1])
-        f = asm.vector(asm.element_external_forces(x, t, loads=lossy, v=v)).reshape(x.shape)
-        power_lost.append(-(f * v).sum())
+        for loads, out in ((lossy, power_lost), (water, power_water)):
+            f = asm.vector(asm.element_external_forces(x, t, loads=loads, v=v, a=a)).reshape(x.shape)
+            out.append(-(f * v).sum())
     cycle = traj.t >= 10.0 - 1e-9
-    W = np.trapezoid(np.array(power_in)[cycle], traj.t[cycle])
-    D = np.trapezoid(np.array(power_lost)[cycle], traj.t[cycle])
+    W, D, A = (np.trapezoid(np.array(P)[cycle], traj.t[cycle]) for P in (power_in, power_lost, power_water))
     dE = traj.total_energy[-1] - traj.total_energy[cycle][0]
-    assert D > 0 and abs(W - D - dE) < 2e-4 * W
+    assert D > 0 and abs(W - D - A - dE) < 2e-4 * W
     assert abs(W - D) < 0.01 * W
 
 
@@ -82,7 +83,8 @@ def test_against_moordyn_under_fairlead_surge():
     """The same line, N = 40 segments, in MoorDyn (lumped mass, RK2 at 5e-4 s, coupled every
     0.01 s) and here (consistent mass, average acceleration at 0.1 s): the fairlead and anchor
     tensions after the ramp agree in mean and amplitude (first harmonic) within 0.5 % and in
-    phase within 2 deg (measured: 0.1 %, 0.1 %, 0.3 deg at the fairlead)."""
+    phase within 2 deg (measured: 0.1 %, 0.1 %, 0.3 deg at the fairlead), with the added mass
+    (Can = 1) in both."""
     pytest.importorskip("moordyn", reason="moordyn is not installed (pip install '.[peers]')")
     from cosserat_strings.problems.reports.moordyn_peer import FINE_COUPLING, run_moordyn
 
@@ -102,3 +104,14 @@ def test_against_moordyn_under_fairlead_surge():
         m2, a2, p2 = harmonic(t_md, theirs)
         assert m1 == pytest.approx(m2, rel=0.005) and a1 == pytest.approx(a2, rel=0.005)
         assert abs(np.degrees(p1 - p2)) < 2.0
+
+
+def test_a_negative_BA_is_a_damping_ratio_as_moordyn_reads_it():
+    """BA < 0: -BA is the damping ratio of a segment's axial mode, BA = zeta (L / N) sqrt(EA m)
+    (MoorDyn's rule, which the peer receives as the same negative number)."""
+    p = MooringLine(n_points=40, **{**LINE, "BA": -0.8})
+    expected = 0.8 * 500.0 / 40 * np.sqrt(5e7 * 28.4)  # 376.8 kN s
+    assert p.internal_damping() == pytest.approx(expected, rel=1e-14)
+    damping = [ld for ld in p.build().loads if isinstance(ld, AxialDamping)]
+    assert len(damping) == 1 and damping[0].BA == pytest.approx(expected, rel=1e-14)
+    assert MooringLine(**{**LINE, "BA": 3e5}).internal_damping() == 3e5

@@ -293,16 +293,17 @@ class Assembler:
         """``d f_alg / d x1`` over the free dofs as flat data (not symmetric in general)."""
         return self.matrix([g.algorithmic_tangent(x0, x1) for g in self.model.groups])
 
-    def element_external_forces(self, x, t, fictitious=True, loads=None, v=None):
+    def element_external_forces(self, x, t, fictitious=True, loads=None, v=None, a=None):
         """Per-group element-level external forces (``None`` where a group has none); ``v``
-        (None: at rest) reaches the velocity-dependent loads."""
+        (None: at rest) reaches the velocity-dependent loads, ``a`` (None: none) the
+        acceleration-dependent ones."""
         out = []
         for g in self.model.groups:
             total = None
             for ld in self.model.loads if loads is None else loads:
                 if ld.fictitious and not fictitious:
                     continue
-                f = ld.forces(g, x, t, v)
+                f = ld.forces(g, x, t, v, a)
                 if f is not None:
                     total = f if total is None else total + f
             out.append(total)
@@ -313,23 +314,29 @@ class Assembler:
         """Whether a load depends on the velocity (then pass ``v`` to the external force)."""
         return any(ld.velocity_dependent for ld in self.model.loads)
 
-    def _external(self, loads, x, t, v=None):
-        f = self.vector(self.element_external_forces(x, t, loads=loads, v=v))
+    @property
+    def acceleration_dependent(self) -> bool:
+        """Whether a load depends on the acceleration (added mass: pass ``a`` to the external force)."""
+        return any(ld.acceleration_dependent for ld in self.model.loads)
+
+    def _external(self, loads, x, t, v=None, a=None):
+        f = self.vector(self.element_external_forces(x, t, loads=loads, v=v, a=a))
         for ld in loads:
             fn = ld.nodal_forces(self.model, x, t)
             if fn is not None:
                 f += fn.reshape(-1)
         return f
 
-    def external_force(self, x, t, v=None) -> np.ndarray:
+    def external_force(self, x, t, v=None, a=None) -> np.ndarray:
         """``f_ext`` from every load at state ``x`` and time ``t``, shape (n_dofs,); ``v``, the
-        velocity (None: at rest), reaches the loads that depend on it.
+        velocity (None: at rest), and ``a``, the acceleration (None: none), reach the loads
+        that depend on them.
 
         Loads that declare a ``constant_force`` are assembled once and kept."""
         fixed, varying = self._dead_force(), self._work["fext_varying"]
         if not varying:
             return np.zeros(self.model.n_dofs) if fixed is None else fixed.copy()
-        f = self._external(varying, x, t, v)
+        f = self._external(varying, x, t, v, a)
         return f if fixed is None else f + fixed
 
     def constant_external_force(self) -> np.ndarray:
@@ -346,9 +353,9 @@ class Assembler:
             self._work["fext_varying"] = [ld for ld in self.model.loads if not ld.constant_force]
         return self._work["fext_constant"]
 
-    def external_tangent(self, x, t, v=None):
+    def external_tangent(self, x, t, v=None, a=None):
         """``d f_ext / d x`` over the free dofs as flat data, or ``None`` for dead loads (``v``
-        as in :meth:`external_force`).
+        and ``a`` as in :meth:`external_force`).
 
         Assembled once when every load with a tangent declares it constant."""
         loads = [ld for ld in self.model.loads if type(ld).element_tangents is not Load.element_tangents]
@@ -356,7 +363,14 @@ class Assembler:
             if "Kext" not in self._work:
                 self._work["Kext"] = self._external_tangent(x, t)
             return self._work["Kext"]
-        return self._external_tangent(x, t, v)
+        return self._external_tangent(x, t, v, a)
+
+    def external_inertia(self, x, t):
+        """``-d f_ext / d a`` over the free dofs as flat data (added mass), or ``None`` where no
+        load depends on the acceleration."""
+        if not self.acceleration_dependent:
+            return None
+        return self._per_group(lambda ld, g: ld.element_inertia(g, x, t))
 
     def external_damping(self, x, t, v=None):
         """``-d f_ext / d v`` over the free dofs as flat data, or ``None`` where no load depends
@@ -365,8 +379,8 @@ class Assembler:
             return None
         return self._per_group(lambda ld, g: ld.element_damping(g, x, t, v=v))
 
-    def _external_tangent(self, x, t, v=None):
-        return self._per_group(lambda ld, g: ld.tangents(g, x, t, v))
+    def _external_tangent(self, x, t, v=None, a=None):
+        return self._per_group(lambda ld, g: ld.tangents(g, x, t, v, a))
 
     def _per_group(self, element_matrix):
         """The sum over loads of ``element_matrix(load, group)`` assembled, or None if all are None."""
@@ -476,6 +490,6 @@ class Assembler:
         Fictitious (frame) loads are left out: their effect is in ``acc``, which must
         be the inertial acceleration.
         """
-        ext = self.element_external_forces(x, t, fictitious=False, v=v)
+        ext = self.element_external_forces(x, t, fictitious=False, v=v, a=acc)
         return [g.contact_forces(x, acc, np.zeros((g.n_elems, g.n_nodes_e, g.dim)) if f is None else f)
                 for g, f in zip(self.model.groups, ext)]

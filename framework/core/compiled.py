@@ -124,11 +124,12 @@ def add_element_tangent(x, data, conn, eq, layout, f, K, scale):
     return -1
 
 
-def load_element(x, v, data, e, fe, Ke, kx, kv, work):
+def load_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     """Add the load described by ``data`` on element ``e`` of the group it was compiled for:
-    its nodal forces into ``fe (n_nodes_e, dim)`` and, where ``kx`` or ``kv`` is nonzero,
-    ``-kx d f / d x + kv (-d f / d v)`` into ``Ke (n_nodes_e dim, n_nodes_e dim)`` (the load's
-    share of an implicit step's matrix) at positions ``x`` and velocities ``v`` (n_nodes, dim).
+    its nodal forces into ``fe (n_nodes_e, dim)`` and, where ``kx``, ``kv`` or ``ka`` is
+    nonzero, ``-kx d f / d x + kv (-d f / d v) + ka (-d f / d a)`` into ``Ke (n_nodes_e dim,
+    n_nodes_e dim)`` (the load's share of an implicit step's matrix) at positions ``x``,
+    velocities ``v`` and accelerations ``a`` (n_nodes, dim).
     ``work (8, dim, dim)`` is scratch space the kernel may overwrite (an allocation per
     element would cost more than the arithmetic).
 
@@ -141,6 +142,14 @@ def load_element(x, v, data, e, fe, Ke, kx, kv, work):
     raise NotImplementedError("no compiled load is registered for this load data")
 
 
+def record_class(data):
+    """The namedtuple class of a compiled record's numba type (None for other types): what an
+    overload of :func:`load_element` (or :func:`element_force`) dispatches on."""
+    from numba import types
+
+    return data.instance_class if isinstance(data, types.BaseNamedTuple) else None
+
+
 try:  # pragma: no cover - depends on the platform
     from numba import literal_unroll
 except ImportError:  # pragma: no cover
@@ -149,18 +158,19 @@ except ImportError:  # pragma: no cover
 
 
 @jit.jit
-def add_step_system(x, v, data, loads, conn, eq, layout, coef, f_int, f_ext, K):
-    """One pass over the elements of the group ``data`` and the loads on them: the internal
-    force into ``f_int (n_dofs,)``, the loads' force into ``f_ext (n_dofs,)`` and, where
-    ``K`` is not empty, an implicit step's stiffness share ``w (K_int - d f_ext / d x) +
-    kv (-d f_ext / d v)`` into the flat free-dof matrix data ``K`` (``layout`` as in
-    :func:`add_element_tangent`; ``coef = (w, kv)``).
+def add_step_system(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, K):
+    """One pass over the elements of the group ``data`` and the loads on them, at positions
+    ``x``, velocities ``v`` and accelerations ``a``: the internal force into ``f_int
+    (n_dofs,)``, the loads' force into ``f_ext (n_dofs,)`` and, where ``K`` is not empty, an
+    implicit step's stiffness share ``w (K_int - d f_ext / d x) + kv (-d f_ext / d v) + ka
+    (-d f_ext / d a)`` into the flat free-dof matrix data ``K`` (``layout`` as in
+    :func:`add_element_tangent`; ``coef = (w, kv, ka)``).
 
     ``loads`` is a tuple of compiled load records on the group's elements (see
     :func:`load_element`). Returns the first element outside its domain, or -1.
     """
     kind, n, u, keys = layout
-    w, kv = coef
+    w, kv, ka = coef
     n_e, n_n = conn.shape
     dim = x.shape[1]
     nd = n_n * dim
@@ -182,15 +192,15 @@ def add_step_system(x, v, data, loads, conn, eq, layout, coef, f_int, f_ext, K):
                     Ke[i, j] *= w
         fl[:] = 0.0
         for ld in literal_unroll(loads):  # a tuple of mixed record types, unrolled when compiled
-            load_element(x, v, ld, e, fl, Ke, w if want else 0.0, kv if want else 0.0, work)
-        for a in range(n_n):
+            load_element(x, v, a, ld, e, fl, Ke, w if want else 0.0, kv if want else 0.0, ka if want else 0.0, work)
+        for end in range(n_n):
             for p in range(dim):
-                i = a * dim + p
-                dofs[i] = conn[e, a] * dim + p
+                i = end * dim + p
+                dofs[i] = conn[e, end] * dim + p
                 free[i] = eq[dofs[i]]
                 if want:
-                    f_int[dofs[i]] += fe[a, p]
-                f_ext[dofs[i]] += fl[a, p]
+                    f_int[dofs[i]] += fe[end, p]
+                f_ext[dofs[i]] += fl[end, p]
         if want:
             _scatter(layout, band, free, Ke, K)
     return -1

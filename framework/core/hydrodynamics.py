@@ -73,7 +73,31 @@ class Current:
         return axis >= u.shape[-1] or bool(np.all(u[..., axis] == 0.0))
 
 
-class MorisonDrag(Load):
+class LineLoad(Load):
+    """A load on the two-node groups with natural lengths ``D`` (strings), or on those in
+    ``groups`` (indices into the model's groups) where given."""
+
+    groups = None
+    _ids = None
+
+    def bind(self, model):
+        self._ids = [id(g) for k, g in enumerate(model.groups)
+                     if (self.groups is None or k in self.groups) and self._applies(g)]
+        if self.groups is not None:
+            bad = [k for k in self.groups if not 0 <= k < len(model.groups) or not self._applies(model.groups[k])]
+            if bad:
+                raise InputError("groups", list(self.groups),
+                                 f"indices of two-node string groups (0..{len(model.groups) - 1}); not {bad}")
+
+    @staticmethod
+    def _applies(group):
+        return getattr(group, "D", None) is not None and group.n_nodes_e == 2
+
+    def _on(self, group):
+        return self._applies(group) and (self._ids is None or id(group) in self._ids)
+
+
+class MorisonDrag(LineLoad):
     """Morison drag, normal (``Cdn``) and tangential (``Cdt``), on a line of ``diameter`` in
     water of density ``rho``, relative to a ``current`` (a :class:`Current`, a vector, or
     None for still water). It acts on the two-node groups with natural lengths ``D``
@@ -91,22 +115,6 @@ class MorisonDrag(Load):
         self.current = current if isinstance(current, Current) or current is None else Current(current)
         self.groups = None if groups is None else tuple(int(g) for g in groups)
         self._ids = None
-
-    def bind(self, model):
-        self._ids = [id(g) for k, g in enumerate(model.groups)
-                     if (self.groups is None or k in self.groups) and self._applies(g)]
-        if self.groups is not None:
-            bad = [k for k in self.groups if not 0 <= k < len(model.groups) or not self._applies(model.groups[k])]
-            if bad:
-                raise InputError("groups", list(self.groups),
-                                 f"indices of two-node string groups (0..{len(model.groups) - 1}); not {bad}")
-
-    @staticmethod
-    def _applies(group):
-        return getattr(group, "D", None) is not None and group.n_nodes_e == 2
-
-    def _on(self, group):
-        return self._applies(group) and (self._ids is None or id(group) in self._ids)
 
     def _parts(self, group, x, v):
         """Per element end: the relative velocity ``u``, its tangential part ``s = u . e``, its
@@ -208,6 +216,91 @@ class MorisonDrag(Load):
 
 
 
+
+class AddedMass(LineLoad):
+    """Added mass of a line of ``diameter`` in water of density ``rho``, normal (``Can``) and
+    tangential (``Cat``) to the line, as MoorDyn's: a node's share of an element (half its
+    natural length ``D``) feels ``f = -rho (pi d^2 / 4) (D / 2) [Can a_n + Cat a_t]`` with
+    ``a_t = (a . e) e`` along the element's direction ``e`` and ``a_n = a - a_t`` (the current
+    is steady: no Froude-Krylov force). The mass it adds depends on the state through ``e``;
+    its derivatives in the acceleration (a mass matrix) and in the positions are in closed
+    form. It acts on the two-node groups with natural lengths, or those in ``groups``."""
+
+    acceleration_dependent = True
+    symmetric_tangent = False
+
+    def __init__(self, diameter, Can=1.0, Cat=0.0, rho=1025.0, groups=None):
+        self.diameter = real("diameter", diameter, low=0.0, low_open=True)
+        self.Can = real("Can", Can, low=0.0)
+        self.Cat = real("Cat", Cat, low=0.0)
+        self.rho = real("rho", rho, low=0.0, low_open=True)
+        self.groups = None if groups is None else tuple(int(g) for g in groups)
+        self._ids = None
+
+    def at_rest(self):
+        return None  # no force without acceleration
+
+    def _parts(self, group, x):
+        d = x[group.conn[:, 1]] - x[group.conn[:, 0]]
+        length = np.linalg.norm(d, axis=1)
+        e = d / np.where(length > 0, length, 1.0)[:, None]
+        m = 0.125 * self.rho * np.pi * self.diameter**2 * np.asarray(group.D, dtype=float) * np.ones(group.n_elems)
+        return e, length, m
+
+    def element_forces(self, group, x, t, a=None):
+        if not self._on(group) or a is None:
+            return None
+        e, _, m = self._parts(group, x)
+        acc = a[group.conn]  # (n_elems, 2, dim)
+        s = np.einsum("eaj,ej->ea", acc, e)
+        return -m[:, None, None] * (self.Can * acc + (self.Cat - self.Can) * s[..., None] * e[:, None, :])
+
+    def element_inertia(self, group, x, t):
+        if not self._on(group):
+            return None
+        e, _, m = self._parts(group, x)
+        dim = group.dim
+        block = m[:, None, None] * (self.Can * np.eye(dim) + (self.Cat - self.Can) * np.einsum("ei,ej->eij", e, e))
+        out = np.zeros((group.n_elems, 2 * dim, 2 * dim))
+        for end in range(2):
+            out[:, end * dim:(end + 1) * dim, end * dim:(end + 1) * dim] = block
+        return out
+
+    def element_tangents(self, group, x, t, a=None):
+        """``d f / d x`` through ``e``: ``d f_a / d e = -m (Cat - Can) (e a^T + (a . e) I)``,
+        ``de/dd = (I - e e)/|d|``."""
+        if not self._on(group) or a is None:
+            return None
+        e, length, m = self._parts(group, x)
+        dim = group.dim
+        acc = a[group.conn]
+        s = np.einsum("eaj,ej->ea", acc, e)
+        P = np.eye(dim) - np.einsum("ei,ej->eij", e, e)
+        K = np.zeros((group.n_elems, 2 * dim, 2 * dim))
+        for end in range(2):
+            df_de = -(m * (self.Cat - self.Can))[:, None, None] * (np.einsum("ei,ej->eij", e, acc[:, end])
+                                                                   + s[:, end, None, None] * np.eye(dim))
+            B = np.einsum("eij,ejk->eik", df_de, P / np.where(length > 0, length, 1.0)[:, None, None])
+            rows = slice(end * dim, (end + 1) * dim)
+            K[:, rows, :dim] -= B
+            K[:, rows, dim:] += B
+        return K
+
+    def compiled(self, group):
+        """The added mass, compiled (:func:`_added_mass_element`)."""
+        if not self._on(group):
+            return None
+        m = 0.125 * self.rho * np.pi * self.diameter**2 * np.asarray(group.D, dtype=float) * np.ones(group.n_elems)
+        return AddedMassData(group.conn, self.Can * m, (self.Cat - self.Can) * m)
+
+    def in_plane(self, axis):
+        return True
+
+#: What the compiled added mass needs (:meth:`AddedMass.compiled`): connectivity, and per
+#: element a node's share ``Can m`` and ``(Cat - Can) m`` (``m = rho pi d^2 D / 8``).
+AddedMassData = collections.namedtuple("AddedMassData", ["conn", "mn", "dm"])
+
+
 #: What the compiled drag needs (:meth:`MorisonDrag.compiled`): the group's connectivity, the
 #: normal and tangential coefficients of a node's share per element, the current's table, and
 #: a uniform current as a 3-tuple (padded with 0 in a plane).
@@ -292,7 +385,7 @@ def _direction(x, conn, e, dim):
 
 
 @jit.jit(inline=True)
-def _drag_element(x, v, data, e, fe, Ke, kx, kv, work):
+def _drag_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     """:meth:`MorisonDrag.element_forces`, ``element_tangents`` and ``element_damping`` of
     element ``e`` in still water or a uniform current, compiled (see
     :func:`~cosserat_strings.framework.core.compiled.load_element`). Vectors are 3-tuples of
@@ -300,31 +393,58 @@ def _drag_element(x, v, data, e, fe, Ke, kx, kv, work):
     profile's lookup in the same loop, were each measured several times slower."""
     dim = x.shape[1]
     ed, inv = _direction(x, data.conn, e, dim)
-    for a in range(2):
-        _drag_end(v, data, e, a, ed, inv, data.uniform, (0.0, 0.0, 0.0), fe, Ke, kx, kv, dim)
+    for end in range(2):
+        _drag_end(v, data, e, end, ed, inv, data.uniform, (0.0, 0.0, 0.0), fe, Ke, kx, kv, dim)
 
 
 @jit.jit(inline=True)
-def _sheared_drag_element(x, v, data, e, fe, Ke, kx, kv, work):
+def _sheared_drag_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     """:func:`_drag_element` in a current with a depth profile."""
     dim = x.shape[1]
     ed, inv = _direction(x, data.conn, e, dim)
-    for a in range(2):
-        U, dU = _current_at(data.cz, data.cu, x[data.conn[e, a], dim - 1], dim)
-        _drag_end(v, data, e, a, ed, inv, U, dU, fe, Ke, kx, kv, dim)
+    for end in range(2):
+        U, dU = _current_at(data.cz, data.cu, x[data.conn[e, end], dim - 1], dim)
+        _drag_end(v, data, e, end, ed, inv, U, dU, fe, Ke, kx, kv, dim)
+
+
+@jit.jit(inline=True)
+def _added_mass_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+    """:meth:`AddedMass.element_forces`, ``element_tangents`` and ``element_inertia`` of element
+    ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`):
+    ``f = -(mn a + dm (a . e) e)`` per end."""
+    dim = x.shape[1]
+    ed, inv = _direction(x, data.conn, e, dim)
+    mn, dm = data.mn[e], data.dm[e]
+    for end in range(2):
+        node = data.conn[e, end]
+        acc = (component(a, node, 0, dim), component(a, node, 1, dim), component(a, node, 2, dim))
+        s = acc[0] * ed[0] + acc[1] * ed[1] + acc[2] * ed[2]
+        for p in range(3):  # a constant trip count: unrolled
+            if p < dim:
+                fe[end, p] -= mn * acc[p] + dm * s * ed[p]
+        if kx == 0.0 and ka == 0.0:
+            continue
+        for p in range(3):
+            if p >= dim:
+                continue
+            row = end * dim + p
+            for q in range(3):
+                if q >= dim:
+                    continue
+                # d f / d e = -dm (e a^T + s I); B = (d f / d e)(I - e e) / |d| = -dm (e a^T + s I - 2 s e e^T) / |d|
+                b = -dm * inv * (ed[p] * acc[q] + (s if p == q else 0.0) - 2.0 * s * ed[p] * ed[q])
+                Ke[row, q] += kx * b  # -kx d f / d x_0 = +kx B
+                Ke[row, dim + q] -= kx * b
+                Ke[row, end * dim + q] += ka * (mn * (1.0 if p == q else 0.0) + dm * ed[p] * ed[q])
 
 
 if jit.available():
-    from numba import types
     from numba.extending import overload
 
-    from .compiled import load_element
+    from .compiled import load_element, record_class
 
     @overload(load_element, inline="always")
-    def _load_element_drag(x, v, data, e, fe, Ke, kx, kv, work):
-        if isinstance(data, types.BaseNamedTuple) and data.instance_class is DragData:
-            return lambda x, v, data, e, fe, Ke, kx, kv, work: _drag_element(x, v, data, e, fe, Ke, kx, kv, work)
-        if isinstance(data, types.BaseNamedTuple) and data.instance_class is ShearedDragData:
-            return lambda x, v, data, e, fe, Ke, kx, kv, work: _sheared_drag_element(x, v, data, e, fe, Ke, kx, kv,
-                                                                                     work)
-        return None
+    def _load_element_drag(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+        kernel = {DragData: _drag_element, ShearedDragData: _sheared_drag_element,
+                  AddedMassData: _added_mass_element}.get(record_class(data))
+        return None if kernel is None else kernel.py_func

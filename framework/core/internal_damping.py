@@ -85,7 +85,7 @@ AxialDampingData = collections.namedtuple("AxialDampingData", ["conn", "c"])
 
 
 @jit.jit(inline=True)
-def _axial_damping_element(x, v, data, e, fe, Ke, kx, kv, work):
+def _axial_damping_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     """:meth:`AxialDamping.element_forces`, ``element_tangents`` and ``element_damping`` of
     element ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`)."""
     dim = x.shape[1]
@@ -122,14 +122,11 @@ def _axial_damping_element(x, v, data, e, fe, Ke, kx, kv, work):
 
 
 if jit.available():
-    from numba import types
     from numba.extending import overload
 
-    from .compiled import load_element
+    from .compiled import load_element, record_class
 
     @overload(load_element, inline="always")
-    def _load_element_axial_damping(x, v, data, e, fe, Ke, kx, kv, work):
-        if isinstance(data, types.BaseNamedTuple) and data.instance_class is AxialDampingData:
-            return lambda x, v, data, e, fe, Ke, kx, kv, work: _axial_damping_element(x, v, data, e, fe, Ke, kx, kv,
-                                                                                       work)
-        return None
+    def _load_element_axial_damping(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+        kernel = {AxialDampingData: _axial_damping_element}.get(record_class(data))
+        return None if kernel is None else kernel.py_func

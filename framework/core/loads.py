@@ -34,6 +34,10 @@ class Load:
     #: passes ``v`` (None: at rest) to ``element_forces`` and ``element_tangents`` as a keyword,
     #: and asks ``element_damping`` for ``-d f_ext / d v``; explicit integrators refuse such loads.
     velocity_dependent = False
+    #: Whether the force depends on the acceleration too (added mass). The assembler then passes
+    #: ``a`` (None: none) to ``element_forces`` and ``element_tangents`` as a keyword, and asks
+    #: ``element_inertia`` for ``-d f_ext / d a``; explicit integrators refuse such loads.
+    acceleration_dependent = False
 
     def element_forces(self, group, x, t):
         """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""
@@ -45,6 +49,10 @@ class Load:
 
     def element_damping(self, group, x, t, v=None):
         """``-d f_ext / d v`` per element, shape (n_elems, n_dofs_e, n_dofs_e) (velocity-dependent loads)."""
+        return None
+
+    def element_inertia(self, group, x, t):
+        """``-d f_ext / d a`` per element, shape (n_elems, n_dofs_e, n_dofs_e) (acceleration-dependent loads)."""
         return None
 
     def nodal_forces(self, model, x, t):
@@ -65,20 +73,29 @@ class Load:
     def bind(self, model) -> None:
         """Check this load against the model it is declared on (node numbers, shapes)."""
 
-    def forces(self, group, x, t, v=None):
-        """:meth:`element_forces`, passed ``v`` where the load depends on it (a load that does not
-        may leave ``v`` out of its signature)."""
-        return self.element_forces(group, x, t, v=v) if self.velocity_dependent else self.element_forces(group, x, t)
+    def _state(self, v, a) -> dict:
+        """The keywords of the state this load depends on beyond the positions."""
+        out = {}
+        if self.velocity_dependent:
+            out["v"] = v
+        if self.acceleration_dependent:
+            out["a"] = a
+        return out
 
-    def tangents(self, group, x, t, v=None):
-        """:meth:`element_tangents`, passed ``v`` where the load depends on it."""
-        return self.element_tangents(group, x, t, v=v) if self.velocity_dependent else self.element_tangents(group, x, t)
+    def forces(self, group, x, t, v=None, a=None):
+        """:meth:`element_forces`, passed ``v`` and ``a`` where the load depends on them (a load
+        that does not may leave them out of its signature)."""
+        return self.element_forces(group, x, t, **self._state(v, a))
 
-    def nodal_sum(self, model, x, t, v=None) -> np.ndarray:
+    def tangents(self, group, x, t, v=None, a=None):
+        """:meth:`element_tangents`, passed ``v`` and ``a`` where the load depends on them."""
+        return self.element_tangents(group, x, t, **self._state(v, a))
+
+    def nodal_sum(self, model, x, t, v=None, a=None) -> np.ndarray:
         """This load's element forces summed at the nodes, shape (n_nodes, dim) (for output)."""
         out = np.zeros(x.shape)
         for g in model.groups:
-            f = self.forces(g, x, t, v)
+            f = self.forces(g, x, t, v, a)
             if f is not None:
                 np.add.at(out, g.conn, f)
         return out
@@ -93,7 +110,7 @@ class Load:
     def at_rest(self):
         """The load as it acts on a model at rest, for a static solve: itself, or (a load that
         depends on the velocity) the load frozen at ``v = 0``; None where it vanishes there."""
-        return AtRest(self) if self.velocity_dependent else self
+        return AtRest(self) if self.velocity_dependent or self.acceleration_dependent else self
 
     def point_data(self, model, x, t, v=None) -> dict:
         """Fields of this load per node for output (``{name: (n_nodes, ...)}``), e.g. a contact force;
@@ -426,10 +443,10 @@ class AtRest(Load):
         self.load.bind(model)
 
     def element_forces(self, group, x, t):
-        return self.load.element_forces(group, x, t, v=None)
+        return self.load.forces(group, x, t)
 
     def element_tangents(self, group, x, t):
-        return self.load.element_tangents(group, x, t, v=None)
+        return self.load.tangents(group, x, t)
 
     def nodal_forces(self, model, x, t):
         return self.load.nodal_forces(model, x, t)
@@ -448,7 +465,7 @@ SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z",
 
 
 @jit.jit(inline=True)
-def _seabed_element(x, v, data, e, fe, Ke, kx, kv, work):
+def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     """:meth:`Seabed.element_forces`, ``element_tangents`` and ``element_damping`` of element
     ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`).
     An end more than 36 smoothing lengths above the surface feels nothing: the smooth
@@ -458,8 +475,8 @@ def _seabed_element(x, v, data, e, fe, Ke, kx, kv, work):
     k, eps = data.k, data.smoothing
     half = 0.5 * data.D[e]
     tangent = kx != 0.0 or kv != 0.0
-    for a in range(2):
-        d = data.z - x[data.rests_on[e, a], z]
+    for end in range(2):
+        d = data.z - x[data.rests_on[e, end], z]
         if eps == 0.0:
             if not d > 0.0:
                 continue
@@ -470,13 +487,13 @@ def _seabed_element(x, v, data, e, fe, Ke, kx, kv, work):
                 continue
             p = k * eps * (max(r, 0.0) + np.log1p(np.exp(-abs(r))))
             dp = k * 0.5 * (1.0 + np.tanh(0.5 * r))
-        node = data.conn[e, a]
+        node = data.conn[e, end]
         c = (data.damping / k) * half * dp
         vz = v[node, z]
-        fe[a, z] += half * p - c * vz
+        fe[end, z] += half * p - c * vz
         if not tangent:
             continue
-        i = a * dim + z
+        i = end * dim + z
         Ke[i, i] += kx * half * dp + kv * c  # -kx d f_z / d z + kv (-d f_z / d v_z)
         if data.damping > 0.0 and eps > 0.0:
             th = np.tanh(0.5 * d / eps)
@@ -484,13 +501,11 @@ def _seabed_element(x, v, data, e, fe, Ke, kx, kv, work):
 
 
 if jit.available():
-    from numba import types
     from numba.extending import overload
 
-    from .compiled import load_element
+    from .compiled import load_element, record_class
 
     @overload(load_element, inline="always")
-    def _load_element_seabed(x, v, data, e, fe, Ke, kx, kv, work):
-        if isinstance(data, types.BaseNamedTuple) and data.instance_class is SeabedData:
-            return lambda x, v, data, e, fe, Ke, kx, kv, work: _seabed_element(x, v, data, e, fe, Ke, kx, kv, work)
-        return None
+    def _load_element_seabed(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+        kernel = {SeabedData: _seabed_element}.get(record_class(data))
+        return None if kernel is None else kernel.py_func

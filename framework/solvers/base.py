@@ -331,12 +331,14 @@ class TimeIntegrator(Solver):
             raise InputError("dt", self.dt, f"dt <= dt_crit = {self.dt_crit:.4g} for {self.label()} "
                              f"({self.stability_factor:.3g} x 2/omega_max of the linearised system at t = 0; dt/dt_crit = "
                              f"{self.dt / self.dt_crit:.3g}), or force=True to run anyway")
-        if self.asm.velocity_dependent and (self.is_explicit() or not self.velocity_loads):
-            names = ", ".join(sorted({type(ld).__name__ for ld in model.loads if ld.velocity_dependent}))
+        if (self.asm.velocity_dependent or self.asm.acceleration_dependent) and (self.is_explicit()
+                                                                                 or not self.velocity_loads):
+            names = ", ".join(sorted({type(ld).__name__ for ld in model.loads
+                                      if ld.velocity_dependent or ld.acceleration_dependent}))
             raise InputError("integrator", self.label(),
                              f"an implicit Newmark integrator (average-acceleration, linear-acceleration, hht-alpha): "
-                             f"the model has loads that depend on the velocity ({names}), which {self.label()} "
-                             f"does not evaluate at the step's own velocity")
+                             f"the model has loads that depend on the velocity or the acceleration ({names}), which "
+                             f"{self.label()} does not evaluate at the step's own velocity and acceleration")
         self.record_every = integer("record_every", record_every, low=1)
         per_record = 3 * model.X.size * 8
         self.max_records = (integer("max_records", max_records, low=2) if max_records is not None
@@ -390,9 +392,12 @@ class TimeIntegrator(Solver):
         """Free accelerations from the balance ``M acc = f_ext - f_int`` at ``x`` (full (n_nodes, dim))
         and velocity ``v`` (None: at rest; only loads that depend on it see it)."""
         m, asm = self.model, self.asm
-        rhs = m.free_part(asm.external_force(x, t, v) - asm.internal_force(x)) - self.coupling(acc_fixed)
+        a = m.expand(np.zeros(m.n_free), acc_fixed) if asm.acceleration_dependent else None
+        rhs = m.free_part(asm.external_force(x, t, v, a) - asm.internal_force(x)) - self.coupling(acc_fixed)
         self.counters.n_fev += 1
         self.counters.n_solve += 1
+        if a is not None:  # an added mass: (M + A(x)) acc = f_ext(acc = 0 on the free dofs) - f_int
+            return factorize(asm.as_matrix(asm.mass() + asm.external_inertia(x, t))).solve(rhs)
         return self.mass_factor().solve(rhs)
 
     def _start(self):

@@ -294,23 +294,25 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
 
 
 @jit.jit
-def _loaded_residual(xw, vw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, mass, cM, K, fi, fe, r,
-                     work):
+def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, mass, cM, K, fi, fe,
+                     r, work):
     """The Newmark residual ``w (f_int - f_ext) + M c (q - x_pred) + coupling - old`` at free
-    positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``,
-    set into the work state ``(xw, vw)``; ``K`` receives the step matrix (``c M`` plus the
-    stiffness share). The free internal and external forces go to ``fi``, ``fe``. Returns
-    the element outside its domain (or -1), and the residual's largest entry and squared norm."""
+    positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``
+    and acceleration ``c (q - x_pred)``, set into the work state ``(xw, vw, aw)``; ``K``
+    receives the step matrix (``c M`` plus the stiffness share). The free internal and
+    external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
+    the residual's largest entry and squared norm."""
     kdata, conn, eq, layout, f_const, free = system
     K[:] = cM.reshape(-1)
-    xf, vf = xw.reshape(-1), vw.reshape(-1)
+    xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
     for i in range(free.size):
         k = free[i]
         xf[k] = q[i]
         work[i] = c * (q[i] - x_pred[i])
         vf[k] = v_pred[i] + gdt * work[i]
+        af[k] = work[i]
     f_int, f_ext = np.zeros(xf.size), f_const.copy()
-    bad = add_step_system(xw, vw, kdata, loads, conn, eq, layout, (w, w * gdt * c), f_int, f_ext, K)
+    bad = add_step_system(xw, vw, aw, kdata, loads, conn, eq, layout, (w, w * gdt * c, w * c), f_int, f_ext, K)
     if bad >= 0:
         return bad, np.inf, np.inf
     matvec(mass, work, r)
@@ -330,13 +332,14 @@ DOMAIN, ITERATIONS, PIVOT, NO_DECREASE, REVERSED = 1, 2, 3, 4, 5
 
 @jit.jit
 def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescribed, newton, memory, rec, counts):
-    """Implicit Newmark (and HHT) steps under loads that depend on the state and the velocity
-    (drag, seabed contact, internal damping) and with moving supports, by full Newton, compiled.
+    """Implicit Newmark (and HHT) steps under loads that depend on the state, the velocity and
+    the acceleration (drag, seabed contact, internal damping, added mass) and with moving
+    supports, by full Newton, compiled.
 
     The compiled twin of :meth:`Newmark.advance` where every load is either constant or
     offers a compiled record (:func:`~cosserat_strings.framework.core.compiled.load_element`)
     and the free-dof matrices are banded: each iteration assembles the residual and the step
-    matrix ``c M + w (K - K_ext + gamma dt c D_ext)`` in one pass
+    matrix ``c M + w (K - K_ext + gamma dt c D_ext + c A_ext)`` in one pass
     (:func:`~cosserat_strings.framework.core.compiled.add_step_system`) and factorises it
     without pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`).
 
@@ -368,20 +371,21 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
     c = 1.0 / (beta * dt * dt)
     w = 1.0 + alpha_hht
     gdt = gamma * dt
-    xw, vw = x.copy(), v.copy()
+    xw, vw, aw = x.copy(), v.copy(), acc.copy()
     fi, fe, fi_t, fe_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     q, trial, x_pred, v_pred = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     old, coupling, work, r, r_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     K, lu, dq = np.empty(cM.size), np.empty_like(cM), np.empty(nf)
     Kb = K.reshape(cM.shape)
     xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
-    xwf, vwf = xw.reshape(-1), vw.reshape(-1)
+    xwf, vwf, awf = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
     row = 0
     for s in range(1, n_steps + 1):
         vmax, fmax, x_size = 0.0, 0.0, 0.0
         for j in range(nc):
             xwf[fixed[j]] = xp[s - 1, j]
             vwf[fixed[j]] = vp[s - 1, j]
+            awf[fixed[j]] = ap[s - 1, j]
         for i in range(nf):
             k = free[i]
             x_pred[i], v_pred[i], q[i] = _predict(xf[k], vf[k], af[k], acc_prev[i], dt, beta, gamma)
@@ -394,7 +398,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
             fmax = max(fmax, abs(f_int[i]), abs(f_ext[i]))
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
-        bad, norm, l2 = _loaded_residual(xw, vw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, M, cM,
+        bad, norm, l2 = _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, M, cM,
                                          K, fi, fe, r, work)
         if bad >= 0:
             return DOMAIN, s - 1
@@ -418,8 +422,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
             while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                 for i in range(nf):
                     trial[i] = q[i] - lam * dq[i]
-                bad, new_norm, l2_t = _loaded_residual(xw, vw, trial, x_pred, v_pred, c, gdt, w, system, loads, coupling,
-                                                       old, M, cM, K, fi_t, fe_t, r_t, work)
+                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, trial, x_pred, v_pred, c, gdt, w, system, loads,
+                                                       coupling, old, M, cM, K, fi_t, fe_t, r_t, work)
                 if bad >= 0:
                     return DOMAIN, s - 1
                 counts[1] += 1

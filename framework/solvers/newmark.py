@@ -85,7 +85,7 @@ class Newmark(TimeIntegrator):
     name = "newmark"
     registered = False
     description = "the Newmark beta-gamma family with HHT-alpha (scheme=NewmarkScheme(...))"
-    velocity_loads = True  # implicit steps evaluate drag at the step's end velocity, with its tangent
+    velocity_loads = True  # implicit steps evaluate drag (added mass) at the step's end velocity (acceleration)
 
     def __init__(self, model, *, scheme: NewmarkScheme, damping: float = 0.0, stiffness_damping: float = 0.0,
                  **options):
@@ -146,20 +146,23 @@ class Newmark(TimeIntegrator):
                                  None if "acc_prev" not in state else np.asarray(state["acc_prev"], dtype=float).copy(),
                                  tangent)
 
-    def _step_matrix(self, q, dt, t1, xp, K_n=None, v=None):
-        """The step's tangent ``c (1 + c_M gamma dt) M + w (K - K_ext + gamma dt c D_ext)
-        (+ c_K gamma dt c K_n)`` at free positions ``q`` and velocity ``v`` (full; for loads
-        that depend on it, ``D_ext = -d f_ext / d v``)."""
+    def _step_matrix(self, q, dt, t1, xp, K_n=None, v=None, a=None):
+        """The step's tangent ``c (1 + c_M gamma dt) M + w (K - K_ext + gamma dt c D_ext + c A_ext)
+        (+ c_K gamma dt c K_n)`` at free positions ``q``, velocity ``v`` and acceleration ``a``
+        (full; for loads that depend on them, ``D_ext = -d f_ext / d v`` and ``A_ext = -d f_ext / d a``)."""
         m, asm, s = self.model, self.asm, self.scheme
         c = 1.0 / (s.beta * dt * dt)
         w = 1.0 + s.alpha_hht
         x1 = m.expand(q, xp)
         K = asm.internal_force_and_stiffness(x1).stiffness
-        Kext = asm.external_tangent(x1, t1, v) if m.loads else None
+        Kext = asm.external_tangent(x1, t1, v, a) if m.loads else None
         data = c * (1.0 + self.damping * s.gamma * dt) * asm.mass() + w * (K if Kext is None else K - Kext)
         D = asm.external_damping(x1, t1, v) if m.loads else None
         if D is not None:
             data = data + (w * s.gamma * dt * c) * D
+        A = asm.external_inertia(x1, t1) if m.loads else None
+        if A is not None:
+            data = data + (w * c) * A
         if K_n is not None:
             data = data + (self.stiffness_damping * s.gamma * dt * c) * K_n
         return asm.as_matrix(data)
@@ -208,7 +211,8 @@ class Newmark(TimeIntegrator):
         if memory.f_int is None:
             f_int = m.free_part(asm.internal_force(self.x)).copy()
             memory = attrs.evolve(memory, f_int=f_int, f_scale=float(np.abs(f_int).max(initial=0.0)))
-        f_ext0 = m.free_part(asm.external_force(self.x, self.t, self.v)) if loaded else 0.0
+        accelerated = asm.acceleration_dependent  # loads that see the step's end acceleration a1(q)
+        f_ext0 = m.free_part(asm.external_force(self.x, self.t, self.v, self.acc)) if loaded else 0.0
         moving = asm.velocity_dependent  # loads that see the step's end velocity v1(q)
         vp = m.prescribed(t1)[1] if moving else None
         old = s.alpha_hht * (memory.f_int - f_ext0) if s.alpha_hht else 0.0
@@ -222,12 +226,15 @@ class Newmark(TimeIntegrator):
         def v_end(q):  # the step's end velocity, full, for the loads that depend on it
             return m.expand(v_pred + s.gamma * dt * c * (q - x_pred), vp) if moving else None
 
+        def a_end(q):  # and its end acceleration
+            return m.expand(c * (q - x_pred), ap) if accelerated else None
+
         def fun(q):
             x1 = m.expand(q, xp)
             f_int = m.free_part(asm.internal_force(x1))
             cache["q"], cache["x"], cache["f"] = q, x1, f_int
             acc = c * (q - x_pred)
-            r = f_int - m.free_part(asm.external_force(x1, t1, v_end(q))) if loaded else f_int
+            r = f_int - m.free_part(asm.external_force(x1, t1, v_end(q), a_end(q))) if loaded else f_int
             if w != 1.0:
                 r = w * r
             r = r + M @ (acc if not damp else acc + damp * (v_pred + s.gamma * dt * acc))
@@ -237,7 +244,7 @@ class Newmark(TimeIntegrator):
 
         def jac(q):
             cache["jac_q"] = q.copy()
-            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None, v_end(q))
+            return self._step_matrix(q, dt, t1, xp, K_n if stiff else None, v_end(q), a_end(q))
 
         scale = step_force_scale(memory.f_scale, f_ext0, asm.mass_norm(), m.free_part(self.v), dt)
         # predictor: the acceleration extrapolated linearly from the last two steps (constant
@@ -347,7 +354,8 @@ class Newmark(TimeIntegrator):
         for ld in varying:
             data = ld.compiled(group)
             if data is None or ld.nodal_forces(m, m.X, 0.0) is not None or any(
-                    ld.forces(g, m.X, 0.0, np.zeros_like(m.X)) is not None for g in m.groups if g is not group):
+                    ld.forces(g, m.X, 0.0, np.zeros_like(m.X), np.zeros_like(m.X)) is not None
+                    for g in m.groups if g is not group):
                 return None
             records.append(data)
         u = asm.bandwidth
@@ -377,7 +385,7 @@ class Newmark(TimeIntegrator):
         first = self.step_index
         memory = self.memory
         f_int = (memory.f_int if memory.f_int is not None else m.free_part(asm.internal_force(self.x))).copy()
-        f_ext = m.free_part(asm.external_force(self.x, self.t, self.v)).copy()
+        f_ext = m.free_part(asm.external_force(self.x, self.t, self.v, self.acc)).copy()
         acc_prev = (memory.acc_prev if memory.acc_prev is not None else m.free_part(self.acc)).copy()
         tables = [np.ascontiguousarray(a) for a in m.prescribed_many((first + 1 + np.arange(n_steps)) * dt)]
         opts = self._options_for(dt, c, m.free_part(self.x))

@@ -54,7 +54,7 @@ mooring-line, analysis=dynamic
 ---------------------- LINE TYPES ----------------------------------------------------------
 TypeName   Diam    Mass/m     EA     BA/-zeta    EI    Cd     Ca     CdAx    CaAx
 (name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2) (-)  (-)    (-)     (-)
-line  {problem.diameter!r}  {problem.mass()!r}  {problem.EA!r}  {problem.BA!r}  0  {problem.Cdn!r}  0.0  {problem.Cdt!r}  0.0
+line  {problem.diameter!r}  {problem.mass()!r}  {problem.EA!r}  {problem.BA!r}  0  {problem.Cdn!r}  {problem.Can!r}  {problem.Cdt!r}  {problem.Cat!r}
 ---------------------- POINTS ---------------------------------------
 ID   Attachment  X       Y     Z      Mass   Volume  CdA    Ca
 (#)   (word/ID) (m)     (m)   (m)    (kg)   (m^3)   (m^2)  (-)
