@@ -11,6 +11,7 @@ import collections
 import numpy as np
 
 from ..framework.core import jit, registry
+from ..framework.core.compiled import component
 from ..framework.core.element_group import ElementGroup
 from ..framework.core.errors import DomainError, InputError
 from ..framework.core.linalg import SingularMatrixError
@@ -48,32 +49,33 @@ def _string_force(x, data, out):
 def _string_element(x, data, e, fe, Ke):
     """Element ``e``'s force ``fe (2, dim)`` and tangent ``Ke (2 dim, 2 dim)``, compiled
     (:meth:`CosseratString.force_and_stiffness` is the reference): ``k = P g* d/|d|`` and
-    ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``. False where the director vanished."""
+    ``dk/dd = P g*'/D e(x)e + (T/|d|)(I - e(x)e)``. False where the director vanished. The
+    director is a 3-tuple of scalars (a planar model's third is 0), kept in registers."""
     dim = x.shape[1]
     i, j = data.c0[e], data.c1[e]
-    l2 = 0.0
-    for k in range(dim):
-        d = x[j, k] - x[i, k]
-        fe[1, k] = d  # the director, scaled to the force below
-        l2 += d * d
+    d = (component(x, j, 0, dim) - component(x, i, 0, dim), component(x, j, 1, dim) - component(x, i, 1, dim),
+         component(x, j, 2, dim) - component(x, i, 2, dim))
+    l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
     if not l2 > 0.0:
         return False
     length = np.sqrt(l2)
     g, dg = compiled_laws.law(data.law, data.slack, length * data.inv_D[e])
     geo = data.P[e] * g / length
     axial = (data.P[e] * dg * data.inv_D[e] - geo) / l2
-    for p in range(dim):
-        dp = fe[1, p]
-        for q in range(dim):
-            kd = axial * (dp * fe[1, q])  # bitwise symmetric
+    for p in range(3):  # a constant trip count: unrolled
+        if p >= dim:
+            continue
+        for q in range(3):
+            if q >= dim:
+                continue
+            kd = axial * (d[p] * d[q])  # bitwise symmetric
             if p == q:
                 kd += geo
             Ke[p, q] = kd
             Ke[dim + p, dim + q] = kd
             Ke[p, dim + q] = -kd
             Ke[dim + p, q] = -kd
-    for p in range(dim):
-        fe[1, p] *= geo
+        fe[1, p] = geo * d[p]
         fe[0, p] = -fe[1, p]
     return True
 

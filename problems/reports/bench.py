@@ -379,9 +379,11 @@ def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     converged run of this project (8 N segments, a step of 0.0125 s): the RMS error of the
     end segments' tension histories over the steady cycles, relative to their amplitude
     (the larger of the two ends). MoorDyn's is taken at a fine coupling
-    (:data:`~.moordyn_peer.FINE_COUPLING`), where the coupling adds none; ours at the
-    largest of ``steps`` whose error is at most MoorDyn's (the smallest if none is), and that
-    configuration is the one timed. MoorDyn is timed at its cheapest coupling (every 0.1 s)."""
+    (:data:`~.moordyn_peer.FINE_COUPLING`), where the coupling adds none; ours at each of
+    ``steps``. Of the steps whose error is at most MoorDyn's (the smallest step if none is),
+    the fastest is the one timed against MoorDyn (a larger step needs more Newton iterations
+    a step: the largest is not always the fastest). MoorDyn is timed at its cheapest coupling
+    (every 0.1 s)."""
     try:
         import moordyn  # noqa: F401
     except ImportError:
@@ -401,16 +403,15 @@ def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4, record_dt=FINE_COUPLING)
     error_md = float(tension_error(t_md, np.stack([fair_md, anchor_md], 1), reference.t, T_ref, after).max())
     start = p.static_start(p.build())
-    errors = {}
-    for dt in sorted(steps, reverse=True):
+    errors, walls = {}, {}
+    for dt in steps:
         try:
-            run = create_integrator(start, p.integrator, dt=dt, t_end=p.t_end).solve()
+            walls[dt], run = _timed(create_integrator(start, p.integrator, dt=dt, t_end=p.t_end).solve, 1)
         except SolverError:
             continue
         errors[dt] = float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max())
-        if errors[dt] <= error_md:
-            break
-    dt = max((d for d, e in errors.items() if e <= error_md), default=min(errors))
+    accurate = [d for d, e in errors.items() if e <= error_md] or [min(errors)]
+    dt = min(accurate, key=walls.get)
     ours, theirs = [], []
     for _ in range(max(repeats, 3)):
         run = create_integrator(start, p.integrator, dt=dt, t_end=p.t_end)
