@@ -5,9 +5,10 @@ from .mooring_line import MooringLine
 from .released_cable import ReleasedCable
 from .rotating_circle import RotatingCircle
 from .rotating_straight import RotatingStraight
+from .spread_mooring import SpreadMooring
 from .taut_string import TautString
 from .tethered_mass import TetheredMass
 from .whirling_rope import WhirlingRope
 
 __all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope", "FallingChain",
-           "MooringLine", "ReleasedCable"]
+           "MooringLine", "ReleasedCable", "SpreadMooring"]

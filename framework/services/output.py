@@ -115,14 +115,16 @@ def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
 
     Point data ``displacement``, ``velocity``, ``acceleration`` and the fields the loads
     offer (``seabed_force``, ``drag_force``); cell data from each group's ``cell_data`` (``stretch``,
-    ``tension``, ``director`` for strings) and the contact forces on each cell's ends,
-    ``contact_force_1`` and ``contact_force_2``.
+    ``tension``, ``director`` for strings), the contact forces on each cell's ends,
+    ``contact_force_1`` and ``contact_force_2``, and ``group``, the index of the cell's element
+    group (its line type, where each line type is a group of its own).
     """
     contact = model.assembler().contact_forces(x, acc, t, v)
     blocks, per_block = [], []
-    for group, cf in zip(model.groups, contact):
+    for index, (group, cf) in enumerate(zip(model.groups, contact)):
         blocks.append((CELL_TYPES.get(group.n_nodes_e, "line"), group.conn))
         fields = {k: np.asarray(v) for k, v in group.cell_data(x).items()}
+        fields["group"] = np.full(group.n_elems, index, dtype=np.int32)
         fields["contact_force_1"] = cf[:, 0]
         fields["contact_force_2"] = cf[:, -1]
         per_block.append(fields)

@@ -86,6 +86,10 @@ class Newmark(TimeIntegrator):
     registered = False
     description = "the Newmark beta-gamma family with HHT-alpha (scheme=NewmarkScheme(...))"
     velocity_loads = True  # implicit steps evaluate drag (added mass) at the step's end velocity (acceleration)
+    #: The widest half-bandwidth the compiled route under varying loads takes: its unpivoted
+    #: band LU costs n u^2 a factorisation, which beyond this loses to LAPACK's dense LU on a
+    #: numpy step at the sizes such patterns come in.
+    LOADED_BANDWIDTH = 48
 
     def __init__(self, model, *, scheme: NewmarkScheme, damping: float = 0.0, stiffness_damping: float = 0.0,
                  **options):
@@ -338,12 +342,13 @@ class Newmark(TimeIntegrator):
     def _loaded_route(self):
         """The fixed inputs of :func:`.compiled.newmark_loaded_run` where implicit steps under
         loads that vary with the state or the velocity compile, else None: numba present, an
-        implicit scheme without viscous damping, a banded pattern (an open chain), one group
+        implicit scheme without viscous damping, a banded pattern (an open chain, or a network
+        numbered by levels; a half-bandwidth up to :attr:`LOADED_BANDWIDTH`), one group
         with internal force and a compiled force, and every load either constant or offering
         a compiled record on that group (:meth:`Load.compiled`) and no force elsewhere."""
         m, asm = self.model, self.asm
         if not jit.available() or self.scheme.explicit or self.damping or self.stiffness_damping \
-                or asm.storage not in ("dense", "banded"):
+                or asm.storage not in ("dense", "banded") or asm.bandwidth > self.LOADED_BANDWIDTH:
             return None
         varying = [ld for ld in m.loads if not ld.constant_force]
         forced = [g for g in m.groups if g.has_internal_force]
@@ -370,6 +375,7 @@ class Newmark(TimeIntegrator):
         layout = (1, int(m.n_free), int(u), np.zeros(0, dtype=np.int64))
         system = (group.compiled_force(), group.conn, m.eq, layout, asm.constant_external_force(),
                   m.free.astype(np.intp))
+        records.sort(key=lambda data: type(data).__name__)  # one compiled signature per set of load kinds
         return dict(system=system, loads=tuple(records), mass=(np.zeros((0, 0)), mass, none, none, np.zeros(0)),
                     band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
 
