@@ -47,6 +47,8 @@ SMOOTHING = 0.25
 #: needs the contact rounded over a few steps' travel (measured: 1x fails, 10x converges in
 #: about 5 modified-Newton iterations a step); the line then rests about 2 w / k above the seabed.
 SMOOTHING_IN_WATER = 10.0
+#: The sliding speed (m/s) below which the dynamic line's seabed friction fades linearly to zero.
+SLIDING_SPEED = 0.01
 
 
 def _csv_file(name, value):
@@ -107,8 +109,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         "length": "unstretched length of the line",
         "EA": "axial stiffness (a force): T = EA (a - 1)",
         "w": "wet weight per unit length (weight less buoyancy)",
-        "CB": "seabed friction coefficient (>= 0, anchor on the seabed); < 0: the anchor is |CB| above "
-              "the seabed, friction none",
+        "CB": "seabed friction coefficient (>= 0, anchor on the seabed; static: fully mobilised, dynamic: "
+              "regularised Coulomb); < 0: the anchor is |CB| above the seabed, friction none",
         "n_points": "number of Cosserat points from the anchor to the fairlead",
         "seabed_stiffness": "seabed penalty stiffness relative to w / length: the penetration is about "
                             "length / seabed_stiffness",
@@ -171,9 +173,15 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return max(0.0, -self.CB)
 
     def friction(self) -> float:
-        """The seabed friction coefficient of the static line (a dynamic line has none: the fully
-        mobilised law holds only at rest)."""
+        """The seabed friction coefficient of the static line, fully mobilised (a dynamic line
+        has the regularised Coulomb law instead, :meth:`sliding`)."""
         return max(0.0, self.CB) if self.analysis == "static" else 0.0
+
+    def sliding(self) -> float:
+        """The dynamic line's seabed friction coefficient, ``CB >= 0``: a regularised Coulomb
+        force against the sliding velocity (below ``SLIDING_SPEED`` it fades linearly; at rest,
+        and so in the static start, there is none)."""
+        return max(0.0, self.CB) if self.analysis == "dynamic" else 0.0
 
     def _displaced(self) -> float:
         return self.rho_water * math.pi * self.diameter**2 / 4.0
@@ -250,7 +258,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         flow[0] = self.current
         line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.mass(), alpha=self.alpha,
                               material=self.law() if law is None else law, D=self.length / N)
-        seabed = Seabed(z=-self.seabed_height(), stiffness=k, damping=self.cbot * d,
+        seabed = Seabed(z=-self.seabed_height(), stiffness=k, damping=self.cbot * d, sliding=self.sliding(),
+                        sliding_speed=SLIDING_SPEED,
                         smoothing=SMOOTHING_IN_WATER * self.wet_weight() / k, direction=np.eye(self.dim)[0])
         loads = [BodyForce(b), seabed, MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water,
                                                    current=Current(flow) if self.current else None)]

@@ -47,7 +47,7 @@ def _line_in_water(current):
     loads = [ld for ld in base.loads if not isinstance(ld, (MorisonDrag, Seabed))]
     seabed = next(ld for ld in base.loads if isinstance(ld, Seabed))
     loads = [ld for ld in loads if not isinstance(ld, AddedMass)]
-    loads += [Seabed(z=seabed.z, stiffness=seabed.stiffness, smoothing=0.5, damping=2e4),
+    loads += [Seabed(z=seabed.z, stiffness=seabed.stiffness, smoothing=0.5, damping=2e4, sliding=0.7, sliding_speed=0.2),
               MorisonDrag(0.09, Cdn=1.2, Cdt=0.3, current=current), AddedMass(0.09, Can=1.1, Cat=0.4)]
     model = base.with_loads(loads)
     rng = np.random.default_rng(7)

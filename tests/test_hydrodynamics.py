@@ -135,15 +135,18 @@ def _assembled(group, forces, shape):
     return g
 
 
-@pytest.mark.parametrize("load", ["axial", "seabed"])
+@pytest.mark.parametrize("load", ["axial", "seabed", "sliding"])
 def test_damping_loads_derivatives_match_finite_differences(rng, load):
-    """Axial damping BA and the damped seabed: d f / d v and d f / d x against central differences."""
+    """Axial damping BA, the damped seabed and its sliding friction: d f / d v and d f / d x
+    against central differences."""
     from cosserat_strings.framework import Seabed
     from cosserat_strings.framework.core.internal_damping import AxialDamping
 
-    ld = AxialDamping(2.5e3) if load == "axial" else Seabed(z=0.0, stiffness=1e4, damping=3e3, smoothing=0.05)
+    ld = (AxialDamping(2.5e3) if load == "axial" else
+          Seabed(z=0.0, stiffness=1e4, damping=3e3, smoothing=0.05, sliding=0.6 if load == "sliding" else 0.0,
+                 sliding_speed=0.3))
     model = _line(rng=rng, loads=[ld])
-    if load == "seabed":
+    if load != "axial":
         model.X[:, 2] = 0.04 * rng.normal(size=len(model.X))  # nodes about the seabed's surface
     group, x = model.groups[0], model.X.copy()
     v = rng.normal(size=x.shape)
@@ -237,4 +240,33 @@ def test_a_released_line_sinks_with_its_mass_plus_the_added_mass(monkeypatch, no
     np.testing.assert_allclose(traj.acc[:, :, 2], a, rtol=1e-9)
     np.testing.assert_allclose(traj.v[-1][:, 2], a * traj.t[-1], rtol=1e-9)
     assert abs(traj.acc[..., :2]).max() < 1e-9 * abs(a)
+    assert (run._loaded is not None) == (not no_jit)
+
+
+@pytest.mark.parametrize("no_jit", [False, True])
+def test_a_line_sliding_on_the_seabed_stops_as_coulomb_friction_says(monkeypatch, no_jit):
+    """A straight line lying on the seabed, pushed along its length at v0: the regularised
+    Coulomb friction mu N decelerates it at mu w / m (N = w per length at rest on the
+    penalty), so it stops after v0^2 / (2 mu w / m) (to within the regularisation speed's
+    share, here below 1e-3 of the distance)."""
+    from cosserat_strings.framework import BodyForce, Seabed
+
+    if no_jit:
+        monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    rho0, w, mu, v0 = 20.0, 150.0, 0.5, 1.0
+    k = 1e5
+    seabed = Seabed(z=Seabed.resting_depth(k, 0.0, w), stiffness=k, sliding=mu, sliding_speed=1e-3)
+    model = _line(n=6, direction=(1.0, 0.0, 0.0), length=5.0, rho0=rho0, loads=[BodyForce([0.0, 0.0, -w]), seabed])
+    v = np.zeros_like(model.X)
+    v[:, 0] = v0
+    run = create_integrator(model.with_state(v0=v), "average-acceleration", dt=0.005, t_end=0.6, record_every=10)
+    traj = run.solve()
+    a = mu * w / rho0
+    stop = v0 / a  # 0.544 s
+    travel = traj.x[-1][:, 0] - model.X[:, 0]
+    np.testing.assert_allclose(travel, v0**2 / (2 * a), rtol=1e-3)
+    moving = traj.t < 0.8 * stop
+    expected = np.broadcast_to((v0 - a * traj.t[moving])[:, None], traj.v[moving][:, :, 0].shape)
+    np.testing.assert_allclose(traj.v[moving][:, :, 0], expected, rtol=1e-3)
+    assert abs(traj.v[-1]).max() < 1e-2 * v0
     assert (run._loaded is not None) == (not no_jit)

@@ -115,3 +115,19 @@ def test_a_negative_BA_is_a_damping_ratio_as_moordyn_reads_it():
     damping = [ld for ld in p.build().loads if isinstance(ld, AxialDamping)]
     assert len(damping) == 1 and damping[0].BA == pytest.approx(expected, rel=1e-14)
     assert MooringLine(**{**LINE, "BA": 3e5}).internal_damping() == 3e5
+
+
+def test_seabed_friction_in_dynamics_holds_the_grounded_line_back():
+    """CB > 0 in dynamics is a regularised Coulomb friction on the grounded line: under the
+    same surge the grounded nodes slide less than on a frictionless seabed, and the line at
+    rest (the static start) feels none."""
+    runs = {}
+    for CB in (0.0, 1.0):
+        p = MooringLine(n_points=20, dt=0.1, t_end=20.0, surge_amplitude=5.0, surge_period=10.0, CB=CB, **LINE)
+        runs[CB] = p.solve()
+    x0 = runs[0.0].x[0]
+    np.testing.assert_allclose(runs[1.0].x[0], x0, atol=1e-9 * p.length)  # the same start
+    grounded = np.flatnonzero(x0[:, -1] < 0.5)[1:]  # the anchor left out
+    assert grounded.size >= 3
+    slide = {CB: np.ptp(r.x[:, grounded, 0], axis=0).max() for CB, r in runs.items()}
+    assert slide[1.0] < 0.5 * slide[0.0]

@@ -15,6 +15,7 @@ from typing import Callable
 import numpy as np
 
 from . import jit
+from .compiled import component
 from .errors import InputError
 from .validation import finite_array, real
 
@@ -276,13 +277,21 @@ class Seabed(Load):
     Damping (``damping`` > 0, per unit length, MoorDyn's ``cBot`` times the diameter): a node
     in contact feels ``-damping v_z`` per unit natural length of its elements as well, for
     dynamics.
+
+    Sliding friction (``sliding`` = mu > 0), for dynamics: each element end in contact feels
+    a regularised Coulomb force against its horizontal velocity ``u``,
+    ``-mu N u / sqrt(|u|^2 + c^2)``, with ``N`` its normal force and ``c`` the
+    ``sliding_speed`` below which the force fades linearly to zero (so that it has a tangent,
+    and a line at rest feels none).
     """
 
     def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None,
-                 damping=0.0):
+                 damping=0.0, sliding=0.0, sliding_speed=0.01):
         self.z = real("z", z)
         self.damping = real("damping", damping, low=0.0)
-        self.velocity_dependent = self.damping > 0.0
+        self.sliding = real("sliding", sliding, low=0.0)
+        self.sliding_speed = real("sliding_speed", sliding_speed, low=0.0, low_open=True)
+        self.velocity_dependent = self.damping > 0.0 or self.sliding > 0.0
         #: Where plots draw the seabed (the penalty surface ``z`` may sit a resting depth above it).
         self.seabed_level = self.z if level is None else real("level", level)
         self.stiffness = real("stiffness", stiffness, low=0.0, low_open=True)
@@ -293,7 +302,7 @@ class Seabed(Load):
         if norm == 0:
             raise InputError("direction", d.tolist(), "a non-zero horizontal vector (anchor towards fairlead)")
         self.direction = d / norm
-        self.symmetric_tangent = self.friction == 0.0
+        self.symmetric_tangent = self.friction == 0.0 and self.sliding == 0.0
         self._held = None
 
     def bind(self, model):
@@ -354,11 +363,19 @@ class Seabed(Load):
         f[:, :, -1] = normal
         if self.damping > 0.0 and v is not None:
             f[:, :, -1] -= self._damping_share(dnormal) * v[group.conn, -1]
+        if self.sliding > 0.0 and v is not None:
+            u, root = self._sliding_parts(group, v)
+            f[:, :, :-1] -= (self.sliding * normal / root)[..., None] * u
         if self.friction > 0.0:
             T = np.maximum(group.tension(x), 0.0)
             F = np.minimum(self.friction * normal, T[:, None])  # (n_elems, 2)
             f -= F[:, :, None] * self._horizontal(group.dim)
         return f
+
+    def _sliding_parts(self, group, v):
+        """Each end's horizontal velocity ``u`` (n_elems, 2, dim - 1) and ``sqrt(|u|^2 + c^2)``."""
+        u = v[group.conn, :-1]
+        return u, np.sqrt(np.einsum("eaj,eaj->ea", u, u) + self.sliding_speed**2)
 
     def _damping_share(self, dnormal):
         """Each end's damping coefficient: ``damping`` x half the element's length, in contact,
@@ -368,13 +385,21 @@ class Seabed(Load):
         return (self.damping / self.stiffness) * dnormal
 
     def element_damping(self, group, x, t, v=None):
-        if self._lengths(group) is None or self.damping == 0.0:
+        if self._lengths(group) is None or (self.damping == 0.0 and self.sliding == 0.0):
             return None
-        c = self._damping_share(self._parts(group, x)[3])
+        _, _, normal, dnormal = self._parts(group, x)
+        c = self._damping_share(dnormal)
         dim = group.dim
         out = np.zeros((group.n_elems, 2 * dim, 2 * dim))
         for a in range(2):
             out[:, a * dim + dim - 1, a * dim + dim - 1] = c[:, a]
+        if self.sliding > 0.0 and v is not None:  # -d f / d u = mu N (I / r - u u^T / r^3)
+            u, root = self._sliding_parts(group, v)
+            h = dim - 1
+            block = (np.eye(h) / root[..., None, None] - np.einsum("eai,eaj->eaij", u, u) / root[..., None, None]**3)
+            for a in range(2):
+                out[:, a * dim:a * dim + h, a * dim:a * dim + h] += (self.sliding * normal[:, a])[:, None, None] \
+                    * block[:, a]
         return out
 
     def element_tangents(self, group, x, t, v=None):
@@ -385,6 +410,11 @@ class Seabed(Load):
         K = np.zeros((group.n_elems, 2 * dim, 2 * dim))
         for a in range(2):  # d normal / d z = -d normal / d depth
             K[:, a * dim + dim - 1, a * dim + dim - 1] = -dnormal[:, a]
+        if self.sliding > 0.0 and v is not None:  # through N: d f_u / d z = mu (d N / d depth) u / r
+            u, root = self._sliding_parts(group, v)
+            for a in range(2):
+                K[:, a * dim:a * dim + dim - 1, a * dim + dim - 1] += (self.sliding * dnormal[:, a] / root[:, a])[:, None] \
+                    * u[:, a]
         if self.damping > 0.0 and v is not None and self.smoothing > 0.0:
             # f_z = -c(depth) v_z with c switched on smoothly: d f_z / d z = c'(depth) v_z
             r = 0.5 * depth / self.smoothing
@@ -420,7 +450,8 @@ class Seabed(Load):
         if self._held is not None:
             held = self._held[conn]
             rests_on = np.ascontiguousarray(np.where(held, conn[:, ::-1], conn))  # as in _parts
-        return SeabedData(conn, rests_on, D, self.z, self.stiffness, self.smoothing, self.damping)
+        return SeabedData(conn, rests_on, D, self.z, self.stiffness, self.smoothing, self.damping, self.sliding,
+                          self.sliding_speed)
 
     def point_data(self, model, x, t, v=None) -> dict:
         """``seabed_force``: the seabed's force on each node (normal, damping and friction), for ParaView."""
@@ -460,8 +491,9 @@ class AtRest(Load):
 
 #: What the compiled seabed needs (:meth:`Seabed.compiled`): the group's connectivity, the node
 #: whose depth each element end takes (its own, or a held end's neighbour), the natural
-#: lengths, the surface, the penalty and its smoothing, the damping.
-SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z", "k", "smoothing", "damping"])
+#: lengths, the surface, the penalty and its smoothing, the damping, the sliding friction.
+SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z", "k", "smoothing", "damping",
+                                                 "sliding", "sliding_speed"])
 
 
 @jit.jit(inline=True)
@@ -491,9 +523,26 @@ def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
         c = (data.damping / k) * half * dp
         vz = v[node, z]
         fe[end, z] += half * p - c * vz
+        i = end * dim + z
+        if data.sliding > 0.0:  # -mu N u / r on the horizontal velocity u, r = sqrt(|u|^2 + c^2)
+            u = (v[node, 0], component(v, node, 1, z))  # the horizontal components (one in a plane)
+            r = np.sqrt(u[0] * u[0] + u[1] * u[1] + data.sliding_speed**2)
+            mu_n = data.sliding * half * p
+            for q in range(2):
+                if q < z:
+                    fe[end, q] -= mu_n * u[q] / r
+            if tangent:
+                for q in range(2):
+                    if q >= z:
+                        continue
+                    row = end * dim + q
+                    Ke[row, i] -= kx * data.sliding * half * dp * u[q] / r  # -kx d f_u / d z
+                    for m in range(2):
+                        if m < z:
+                            Ke[row, end * dim + m] += kv * mu_n * ((1.0 if q == m else 0.0) / r
+                                                                   - u[q] * u[m] / (r * r * r))
         if not tangent:
             continue
-        i = end * dim + z
         Ke[i, i] += kx * half * dp + kv * c  # -kx d f_z / d z + kv (-d f_z / d v_z)
         if data.damping > 0.0 and eps > 0.0:
             th = np.tanh(0.5 * d / eps)
