@@ -20,7 +20,9 @@ and no added mass (give its mass with its added mass where it matters).
 ``analysis=static`` solves the equilibrium in the current (drag on the line at rest);
 ``analysis=dynamic`` starts from the equilibrium in still water and lets the buoy go with
 the current switched on: the system swings downstream and, damped by the drag, settles to
-the static equilibrium in the current.
+the static equilibrium in the current. With ``buoy_offset``, the buoy starts held that far
+along ``+x`` (the lines at rest in equilibrium with it there) and is let go: a free
+oscillation, the case MoorDyn is held against (in still water).
 
 :meth:`SpreadMooring.exact` (still water) is independent of the finite elements: by
 symmetry the buoy rises straight up, to the height where the three lines' vertical pulls
@@ -75,6 +77,7 @@ class SpreadMooring(Problem, Dynamic):
     buoy_mass: float = attrs.field(default=1e4, validator=attrs_validator(positive))
     buoy_volume: float = attrs.field(default=25.0, validator=attrs_validator(positive))
     current: float = attrs.field(default=0.5, validator=attrs_validator(real))
+    buoy_offset: float = attrs.field(default=0.0, validator=attrs_validator(real))
     rho_water: float = attrs.field(default=1025.0, validator=attrs_validator(positive))
     g: float = attrs.field(default=9.81, validator=attrs_validator(positive))
     kbot: float = attrs.field(default=3.0e6, validator=attrs_validator(positive))
@@ -103,6 +106,8 @@ class SpreadMooring(Problem, Dynamic):
         "buoy_mass": "the buoy's mass (with its added mass, if any)",
         "buoy_volume": "the buoy's displaced volume",
         "current": "a uniform current along +x (a speed)",
+        "buoy_offset": "dynamic: the buoy starts held this far along +x from its still-water equilibrium "
+                       "(at the closed-form height; the lines at rest there), and is let go",
         "rho_water": "water density",
         "g": "gravitational acceleration",
         "kbot": "seabed stiffness per unit area (Pa/m), as MoorDyn's kBot",
@@ -233,11 +238,19 @@ class SpreadMooring(Problem, Dynamic):
                      loads=loads, x0=start, xi=self.arc_lengths())
 
     # -- solving --------------------------------------------------------------------------------
-    def _equilibrium(self, current: bool):
-        """The static equilibrium (the linear law, each load as it acts at rest), in the current or not."""
+    def _equilibrium(self, current: bool, held=None):
+        """The static equilibrium (the linear law, each load as it acts at rest), in the current or
+        not; with the buoy ``held`` at a position (its net buoyancy then taken by the hold)."""
         static = self.with_settings(analysis="static").build(current=current)
         at_rest = [ld.at_rest() for ld in static.loads]
-        res = StaticSolver(static.with_loads([ld for ld in at_rest if ld is not None])).solve()
+        static = static.with_loads([ld for ld in at_rest if ld is not None])
+        if held is not None:
+            X = static.X.copy()
+            X[self.buoy] = held
+            static = Model(X, static.groups, constraints=[Fixed(self.anchors() + [self.buoy])], loads=static.loads,
+                           x0=self._positions(held[2]) + np.where(np.arange(3) == 0, held[0], 0.0)
+                           * (np.arange(len(X)) == self.buoy)[:, None], xi=static.xi)
+        res = StaticSolver(static).solve()
         if res.flags:
             raise SolverError("the static equilibrium is flagged (" + "; ".join(res.flags) + ")")
         if res.x[self.buoy, 2] >= self.depth:
@@ -248,12 +261,20 @@ class SpreadMooring(Problem, Dynamic):
     def solve(self, model=None, callbacks=()):
         if self.analysis == "static":
             return self._equilibrium(current=True)
-        model = self.build() if model is None else model
-        still = self._equilibrium(current=False)
-        start = model.with_state(x0=still.x, v0=np.zeros_like(still.x))
+        start = self.dynamic_start(self.build() if model is None else model)
         run = create_integrator(start, self.integrator, dt=self.dt, t_end=self.t_end, record_every=self.record_every,
                                 force=self.force)
         return run.solve(callbacks)
+
+    def dynamic_start(self, model):
+        """The model at rest where the dynamic run starts: the still-water equilibrium, or with
+        ``buoy_offset`` the equilibrium with the buoy held at the offset from the closed-form
+        still-water height."""
+        if self.buoy_offset:
+            still = self._equilibrium(current=False, held=(self.buoy_offset, 0.0, self.buoy_height_still()))
+        else:
+            still = self._equilibrium(current=False)
+        return model.with_state(x0=still.x, v0=np.zeros_like(still.x))
 
     # -- results --------------------------------------------------------------------------------
     def _end_tensions(self, model, x, acc, t, v=None):

@@ -75,3 +75,25 @@ def test_spread_mooring_inputs_are_checked():
         SpreadMooring(buoy_volume=1e3)  # more buoyant than the lines can hold
     with pytest.raises(InputError, match="length"):
         SpreadMooring(length=300.0)
+
+
+def test_released_buoy_against_moordyn():
+    """The buoy held 10 m downstream of its still-water equilibrium and let go, in MoorDyn
+    (lumped mass, RK2 at 5e-4 s, its lines started on their catenaries through the held buoy)
+    and here (average acceleration at 0.1 s), both N = 20 segments a line: the buoy's
+    horizontal path agrees within 0.5 % of the offset (RMS; measured 0.03 %) over two minutes
+    of decaying swing, and after the first 20 s its height within 2 cm (measured 0.9 cm). Both
+    start from the buoy held at the closed-form still-water height; the first seconds differ
+    by up to 0.1 m in height, where each line of N = 20 settles to its own discrete equilibrium."""
+    pytest.importorskip("moordyn", reason="moordyn is not installed (pip install '.[peers]')")
+    from cosserat_strings.problems.reports.moordyn_peer import run_moordyn_spread
+
+    p = SpreadMooring(analysis="dynamic", current=0.0, buoy_offset=10.0, t_end=120.0, dt=0.1, record_every=1)
+    s = p.summary(p.solve())
+    t_md, pos_md, _ = run_moordyn_spread(p, dt=5e-4, record_dt=0.1)
+    np.testing.assert_allclose(s["t"], t_md, atol=1e-9)
+    x, z = np.asarray(s["buoy_x"]), np.asarray(s["buoy_z"])
+    assert np.sqrt(np.mean((x - pos_md[:, 0]) ** 2)) < 0.005 * p.buoy_offset
+    assert abs(pos_md[:, 1]).max() < 1e-6 and abs(np.asarray(s["buoy_y"])).max() < 1e-6
+    late = np.asarray(s["t"]) > 20.0
+    assert np.abs(z - pos_md[:, 2])[late].max() < 0.02

@@ -370,6 +370,42 @@ def catenary_case(repeats, log, n_points=1000):
                  newton_iterations=result.counters.newton_iterations, residual_evaluations=result.counters.n_fev)]
 
 
+def _as_accurate_and_fastest(start, problem, steps, error_md, error_of):
+    """Of the steps whose run from ``start`` has an error (``error_of(result)``) at most the
+    peer's ``error_md`` (the smallest step if none has), the fastest (one timed run each):
+    ``(dt, {dt: error})``."""
+    errors, walls = {}, {}
+    for dt in steps:
+        try:
+            walls[dt], run = _timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve, 1)
+        except SolverError:
+            continue
+        errors[dt] = error_of(run)
+    accurate = [d for d, e in errors.items() if e <= error_md] or [min(errors)]
+    return min(accurate, key=walls.get), errors
+
+
+def _against_peer(start, problem, dt, peer_wall, repeats):
+    """Our run from ``start`` at ``dt`` and the peer's (``peer_wall()``, its wall time), timed in
+    turns: ``(median ours, median peer, our last result)``."""
+    ours, theirs = [], []
+    for _ in range(max(repeats, 3)):
+        wall, result = _timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve, 1)
+        ours.append(wall)
+        theirs.append(peer_wall())
+    return statistics.median(ours), statistics.median(theirs), result
+
+
+def _peer_case(name, n_points, problem, dt, errors, error_md, wall, base, result, log, measure):
+    """The line and the record of a case timed against MoorDyn at matched accuracy."""
+    log(f"  {name}: {wall * 1e3:.1f} ms ({problem.integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2, "
+        f"dt = 5e-4 s); ratio {wall / base:.3f}; {measure} {errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
+    return [dict(name=name, n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=None,
+                 baseline="moordyn-rk2-dt5e-4", baseline_wall_time_s=base, ratio_to_baseline=wall / base, dt=dt,
+                 integrator=problem.integrator, error=errors[dt], baseline_error=error_md,
+                 errors_by_dt={str(k): v for k, v in errors.items()}, newton_iterations=result.counters.newton_iterations)]
+
+
 def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     """The dynamic mooring line (N = 40 segments, 30 s of surge) against MoorDyn on the same
     line, N and motion, at MoorDyn's step 5e-4 s (RK2; its default scheme): time stepping
@@ -403,30 +439,43 @@ def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4, record_dt=FINE_COUPLING)
     error_md = float(tension_error(t_md, np.stack([fair_md, anchor_md], 1), reference.t, T_ref, after).max())
     start = p.static_start(p.build())
-    errors, walls = {}, {}
-    for dt in steps:
-        try:
-            walls[dt], run = _timed(create_integrator(start, p.integrator, dt=dt, t_end=p.t_end).solve, 1)
-        except SolverError:
-            continue
-        errors[dt] = float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max())
-    accurate = [d for d, e in errors.items() if e <= error_md] or [min(errors)]
-    dt = min(accurate, key=walls.get)
-    ours, theirs = [], []
-    for _ in range(max(repeats, 3)):
-        run = create_integrator(start, p.integrator, dt=dt, t_end=p.t_end)
-        wall, result = _timed(run.solve, 1)
-        ours.append(wall)
-        theirs.append(run_moordyn(p, dt=5e-4)[3])
-    wall, base = statistics.median(ours), statistics.median(theirs)
-    log(f"  mooring-dynamic-N{n_points}: {wall * 1e3:.1f} ms (average acceleration, dt = {dt:g} s), MoorDyn "
-        f"{base * 1e3:.1f} ms (RK2, dt = 5e-4 s); ratio {wall / base:.3f}; tension error (RMS over the amplitude, "
-        f"against N = {8 * n_points}, dt = {fine.dt:g}) {errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
-    return [dict(name=f"mooring-dynamic-N{n_points}", n_points=n_points, wall_time_s=wall,
-                 us_per_point_per_iteration=None, baseline="moordyn-rk2-dt5e-4", baseline_wall_time_s=base,
-                 ratio_to_baseline=wall / base, dt=dt, integrator=p.integrator, error=errors[dt],
-                 baseline_error=error_md, errors_by_dt={str(k): v for k, v in errors.items()},
-                 newton_iterations=result.counters.newton_iterations)]
+    dt, errors = _as_accurate_and_fastest(
+        start, p, steps, error_md,
+        lambda run: float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max()))
+    wall, base, result = _against_peer(start, p, dt, lambda: run_moordyn(p, dt=5e-4)[3], repeats)
+    return _peer_case(f"mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result, log,
+                      f"tension error (RMS over the amplitude, against N = {8 * n_points}, dt = {fine.dt:g})")
+
+
+def spread_case(repeats, log, n_points=20, steps=(0.25, 0.2, 0.1)):
+    """``spread-mooring-dynamic-N20``: three lines (N = 20 segments each) and a free buoy let go
+    10 m from its still-water equilibrium, two minutes of decaying swing, against MoorDyn on
+    the same system (RK2 at 5e-4 s), time stepping alone on both sides. Accuracy is matched
+    as in :func:`mooring_case`: the RMS error of the buoy's horizontal path, relative to half
+    its range, against a converged run of this project (4 N segments, a step of 0.025 s);
+    ours at the fastest of ``steps`` as accurate as MoorDyn. Skipped without MoorDyn."""
+    try:
+        import moordyn  # noqa: F401
+    except ImportError:
+        log(f"  spread-mooring-dynamic-N{n_points}: skipped (moordyn is not installed: pip install '.[peers]')")
+        return []
+    from ..spread_mooring import SpreadMooring
+    from .moordyn_peer import run_moordyn_spread, tension_error
+
+    scene = dict(analysis="dynamic", current=0.0, buoy_offset=10.0, t_end=120.0)
+    fine = SpreadMooring(n_points=4 * n_points, dt=0.025, record_every=4, **scene)
+    reference = fine.solve()
+    x_ref = np.asarray(reference.x)[:, fine.buoy, :1]
+    p = SpreadMooring(n_points=n_points, dt=0.1, **scene)
+    t_md, pos_md, _ = run_moordyn_spread(p, dt=5e-4)
+    error_md = float(tension_error(t_md, pos_md[:, :1], reference.t, x_ref, 0.0)[0])
+    start = p.dynamic_start(p.build())
+    dt, errors = _as_accurate_and_fastest(
+        start, p, steps, error_md,
+        lambda run: float(tension_error(run.t, np.asarray(run.x)[:, p.buoy, :1], reference.t, x_ref, 0.0)[0]))
+    wall, base, result = _against_peer(start, p, dt, lambda: run_moordyn_spread(p, dt=5e-4)[2], repeats)
+    return _peer_case(f"spread-mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result,
+                      log, f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})")
 
 
 def sweep_cases(log, n_cases=64):
@@ -484,7 +533,7 @@ def sweep_cases(log, n_cases=64):
 
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
          "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
-         "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40")
+         "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40", "spread-mooring-dynamic-N20")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -531,6 +580,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += sweep_cases(log)
     if wanted("mooring-dynamic-N40"):
         out["cases"] += mooring_case(min(repeats, 3), log)
+    if wanted("spread-mooring-dynamic-N20"):
+        out["cases"] += spread_case(min(repeats, 3), log)
     out["wall_time_s"] = time.perf_counter() - start
     log(f"  bench finished in {out['wall_time_s']:.0f} s")
     return out

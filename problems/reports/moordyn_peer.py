@@ -19,6 +19,7 @@ history over the steady cycles, relative to the reference's amplitude.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 import time
@@ -151,3 +152,77 @@ def tension_error(t, T, t_ref, T_ref, after: float) -> np.ndarray:
         diff = np.interp(t_ref[keep], t, T[:, k]) - T_ref[keep, k]
         out.append(float(np.sqrt(np.mean(diff**2)) / (0.5 * np.ptp(T_ref[keep, k]))))
     return np.array(out)
+
+
+def spread_input(problem, dt: float, height: float | None = None) -> str:
+    """MoorDyn's v2 input file for a :class:`~cosserat_strings.problems.spread_mooring.SpreadMooring`
+    released from ``buoy_offset``: three fixed anchors, the buoy a free point (its mass and
+    volume) at its start (at ``height`` above the seabed; default the closed-form still-water
+    height), z measured from the surface."""
+    from ..spread_mooring import HEADINGS
+
+    p = problem
+    z_buoy = (p.buoy_height_still() if height is None else height) - p.depth
+    anchors = "\n".join(f"{k + 1}  Fixed  {p.radius * math.cos(math.radians(h))!r}  {p.radius * math.sin(math.radians(h))!r}"
+                        f"  {-p.depth!r}  0  0  0  0" for k, h in enumerate(HEADINGS))
+    lines = "\n".join(f"{k + 1}  line  {k + 1}  4  {p.length!r}  {p.n_points}  -" for k in range(3))
+    return f"""--------------------- MoorDyn Input File ------------------------------------
+spread-mooring
+---------------------- LINE TYPES ----------------------------------------------------------
+TypeName   Diam    Mass/m     EA     BA/-zeta    EI    Cd     Ca     CdAx    CaAx
+(name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2) (-)  (-)    (-)     (-)
+line  {p.diameter!r}  {p.mass_per_length!r}  {p.EA!r}  {p.BA!r}  0  {p.Cdn!r}  {p.Can!r}  {p.Cdt!r}  {p.Cat!r}
+---------------------- POINTS ---------------------------------------
+ID   Attachment  X       Y     Z      Mass   Volume  CdA    Ca
+(#)   (word/ID) (m)     (m)   (m)    (kg)   (m^3)   (m^2)  (-)
+{anchors}
+4  Free  {p.buoy_offset!r}  0  {z_buoy!r}  {p.buoy_mass!r}  {p.buoy_volume!r}  0  0
+---------------------- LINES ----------------------------------------
+ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
+(#)   (name)     (ID)     (ID)      (m)       (-)      (-)
+{lines}
+---------------------- OPTIONS -----------------------------------------
+0             writeLog
+{dt!r}        dtM
+{p.kbot!r}  kbot
+{p.cbot!r}  cbot
+{p.depth!r}     WtrDpth
+{p.rho_water!r}  rho
+{p.g!r}  g
+1             disableOutput
+1             disableOutTime
+---------------------- OUTPUTS -----------------------------------------
+FAIRTEN1
+------------------------- need this line -------------------------------------
+"""
+
+
+def run_moordyn_spread(problem, dt: float = 5e-4, record_dt: float = 0.1, height: float | None = None):
+    """MoorDyn on a released spread mooring (still water), from the lines' catenaries through
+    the held buoy at ``height`` (see :func:`spread_input`; no static relaxation:
+    ``Init_NoIC``). Returns ``(t, buoy_position (n, 3) in the problem's coordinates,
+    wall_time_s)``, the wall time of the time stepping alone."""
+    import moordyn
+
+    if problem.current:
+        raise ValueError("the MoorDyn peer here covers still water (current = 0)")
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp, _silenced():
+        os.chdir(tmp)
+        path = Path(tmp) / "spread.dat"
+        path.write_text(spread_input(problem, dt, height))
+        system = moordyn.Create(str(path))
+        moordyn.Init_NoIC(system, [], [])
+        buoy = moordyn.GetPoint(system, 4)
+        times = np.arange(0.0, problem.t_end + 0.5 * record_dt, record_dt)
+        pos = np.empty((times.size, 3))
+        pos[0] = moordyn.GetPointPos(buoy)
+        start = time.perf_counter()
+        for k in range(1, times.size):
+            moordyn.Step(system, [], [], float(times[k - 1]), float(record_dt))
+            pos[k] = moordyn.GetPointPos(buoy)
+        wall = time.perf_counter() - start
+        moordyn.Close(system)
+        os.chdir(here)
+    pos[:, 2] += problem.depth
+    return times, pos, wall
