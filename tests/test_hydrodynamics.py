@@ -270,3 +270,27 @@ def test_a_line_sliding_on_the_seabed_stops_as_coulomb_friction_says(monkeypatch
     np.testing.assert_allclose(traj.v[moving][:, :, 0], expected, rtol=1e-3)
     assert abs(traj.v[-1]).max() < 1e-2 * v0
     assert (run._loaded is not None) == (not no_jit)
+
+
+def test_loads_restricted_to_groups_act_on_those_alone(rng):
+    """BodyForce, the seabed and axial damping with ``groups``: a line of two groups (two line
+    types joined at a node) feels each only on the groups named."""
+    from cosserat_strings.framework import BodyForce, Seabed
+    from cosserat_strings.framework.core.internal_damping import AxialDamping
+
+    X = np.linspace(0.0, 4.0, 5)[:, None] * np.array([1.0, 0.0, 0.0])
+    X[:, 2] = -0.01  # every node a little in the seabed
+    a = CosseratString(np.array([[0, 1], [1, 2]]), P=1e4, rho0=2.0, alpha=2.0, material=Linear())
+    b = CosseratString(np.array([[2, 3], [3, 4]]), P=1e4, rho0=5.0, alpha=2.0, material=Linear())
+    loads = [BodyForce([0.0, 0.0, -3.0], groups=[1]), Seabed(z=0.0, stiffness=1e3, groups=[0]),
+             AxialDamping(10.0, groups=[1])]
+    model = Model(X, [a, b], loads=loads)
+    weight, seabed, damping = loads
+    assert weight.element_forces(a, X, 0.0) is None and weight.element_forces(b, X, 0.0) is not None
+    assert seabed.element_forces(b, X, 0.0) is None and seabed.element_forces(a, X, 0.0)[..., -1].min() > 0
+    v = rng.normal(size=X.shape)
+    assert damping.element_forces(a, X, 0.0, v=v) is None and damping.element_forces(b, X, 0.0, v=v) is not None
+    f = model.assembler().external_force(X, 0.0).reshape(X.shape)
+    np.testing.assert_allclose(f[3, 2], -3.0 * 1.0, rtol=1e-12)  # node 3: in group 1 only, no seabed
+    with pytest.raises(InputError, match="groups"):
+        Model(X, [a, b], loads=[BodyForce([0.0, 0.0, -3.0], groups=[2])])

@@ -21,7 +21,7 @@ import numpy as np
 from . import jit
 from .compiled import component
 from .errors import InputError
-from .loads import Load
+from .loads import LineLoad
 from .validation import finite_array, real
 
 
@@ -71,30 +71,6 @@ class Current:
     def in_plane(self, axis: int) -> bool:
         u = self.velocity if self.velocity is not None else self.u
         return axis >= u.shape[-1] or bool(np.all(u[..., axis] == 0.0))
-
-
-class LineLoad(Load):
-    """A load on the two-node groups with natural lengths ``D`` (strings), or on those in
-    ``groups`` (indices into the model's groups) where given."""
-
-    groups = None
-    _ids = None
-
-    def bind(self, model):
-        self._ids = [id(g) for k, g in enumerate(model.groups)
-                     if (self.groups is None or k in self.groups) and self._applies(g)]
-        if self.groups is not None:
-            bad = [k for k in self.groups if not 0 <= k < len(model.groups) or not self._applies(model.groups[k])]
-            if bad:
-                raise InputError("groups", list(self.groups),
-                                 f"indices of two-node string groups (0..{len(model.groups) - 1}); not {bad}")
-
-    @staticmethod
-    def _applies(group):
-        return getattr(group, "D", None) is not None and group.n_nodes_e == 2
-
-    def _on(self, group):
-        return self._applies(group) and (self._ids is None or id(group) in self._ids)
 
 
 class MorisonDrag(LineLoad):

@@ -15,22 +15,20 @@ import numpy as np
 
 from . import jit
 from .compiled import component
-from .loads import Load
+from .loads import LineLoad
 from .validation import real
 
 
-class AxialDamping(Load):
-    """Axial damping ``BA`` (a force x time, N s) on every two-node group with natural lengths."""
+class AxialDamping(LineLoad):
+    """Axial damping ``BA`` (a force x time, N s) on every two-node group with natural lengths
+    (or on those in ``groups``)."""
 
     velocity_dependent = True
     symmetric_tangent = False
 
-    def __init__(self, BA):
+    def __init__(self, BA, groups=None):
         self.BA = real("BA", BA, low=0.0)
-
-    @staticmethod
-    def _applies(group):
-        return getattr(group, "D", None) is not None and group.n_nodes_e == 2
+        self.select(groups)
 
     def _parts(self, group, x, v):
         d = x[group.conn[:, 1]] - x[group.conn[:, 0]]
@@ -41,14 +39,14 @@ class AxialDamping(Load):
         return e, length, dv, c
 
     def element_forces(self, group, x, t, v=None):
-        if not self._applies(group) or self.BA == 0.0:
+        if not self._on(group) or self.BA == 0.0:
             return None
         e, _, dv, c = self._parts(group, x, v)
         pull = (c * np.einsum("ej,ej->e", e, dv))[:, None] * e  # the damping tension along e
         return np.stack([pull, -pull], axis=1)
 
     def element_damping(self, group, x, t, v=None):
-        if not self._applies(group) or self.BA == 0.0:
+        if not self._on(group) or self.BA == 0.0:
             return None
         e, _, _, c = self._parts(group, x, v)
         ee = c[:, None, None] * np.einsum("ei,ej->eij", e, e)
@@ -56,7 +54,7 @@ class AxialDamping(Load):
 
     def element_tangents(self, group, x, t, v=None):
         """``d f / d x`` through ``e``: ``d(c (e . dv) e)/d e = c (e dv^T + (e . dv) I)``, ``de/dd = (I - e e)/|d|``."""
-        if not self._applies(group) or self.BA == 0.0:
+        if not self._on(group) or self.BA == 0.0:
             return None
         e, length, dv, c = self._parts(group, x, v)
         dim = group.dim
@@ -69,7 +67,7 @@ class AxialDamping(Load):
 
     def compiled(self, group):
         """The damping, compiled (:func:`_axial_damping_element`)."""
-        if not self._applies(group) or self.BA == 0.0:
+        if not self._on(group) or self.BA == 0.0:
             return None
         return AxialDampingData(group.conn, self.BA / (np.asarray(group.D, dtype=float) * np.ones(group.n_elems)))
 

@@ -119,6 +119,45 @@ class Load:
         return {}
 
 
+class GroupSelection:
+    """A load restricted to some of the model's element groups: ``groups`` (indices into the
+    model's groups; None: every group the load applies to). Indices are resolved when the
+    model binds the load: a model rebuilt with new groups (``with_stiffness``) binds it anew."""
+
+    groups = None
+    _ids = None
+
+    def select(self, groups):
+        self.groups = None if groups is None else tuple(int(g) for g in groups)
+        self._ids = None
+
+    def _applies(self, group) -> bool:
+        return True
+
+    def bind(self, model):
+        self._ids = [id(g) for k, g in enumerate(model.groups)
+                     if (self.groups is None or k in self.groups) and self._applies(g)]
+        if self.groups is not None:
+            bad = [k for k in self.groups if not 0 <= k < len(model.groups) or not self._applies(model.groups[k])]
+            if bad:
+                raise InputError("groups", list(self.groups),
+                                 f"indices of the groups it applies to (0..{len(model.groups) - 1}); not {bad}")
+
+    def _on(self, group) -> bool:
+        if not self._applies(group):
+            return False
+        return self.groups is None or self._ids is None or id(group) in self._ids
+
+
+class LineLoad(GroupSelection, Load):
+    """A load on the two-node groups with natural lengths ``D`` (strings), or on those in
+    ``groups`` (indices into the model's groups) where given."""
+
+    @staticmethod
+    def _applies(group):
+        return getattr(group, "D", None) is not None and group.n_nodes_e == 2
+
+
 class NodalForce(Load):
     """Dead forces at nodes, e.g. an end force, optionally scaled by ``scale(t)``.
 
@@ -172,17 +211,22 @@ class _VectorLoad(Load):
         return self.vector[axis] == 0.0
 
 
-class BodyForce(_VectorLoad):
-    """A uniform force per unit reference length ``b (dim,)`` on every group that has extent."""
+class BodyForce(GroupSelection, _VectorLoad):
+    """A uniform force per unit reference length ``b (dim,)`` on every group that has extent
+    (or on those in ``groups``: indices into the model's groups)."""
 
     param = "b"
+
+    def __init__(self, vector, groups=None):
+        super().__init__(vector)
+        self.select(groups)
 
     @property
     def b(self):
         return self.vector
 
     def element_forces(self, group, x, t):
-        return group.distributed_load(self._checked(group), t)
+        return group.distributed_load(self._checked(group), t) if self._on(group) else None
 
 
 class Gravity(_VectorLoad):
@@ -257,7 +301,7 @@ class RotatingFrame(Load):
                 and (self.origin is None or self.origin[axis] == 0.0))
 
 
-class Seabed(Load):
+class Seabed(LineLoad):
     """A flat seabed at height ``z`` (the last coordinate is up): one-sided contact by a penalty,
     and, for statics, Coulomb friction fully mobilised, as MoorPy and FAST model it.
 
@@ -278,6 +322,8 @@ class Seabed(Load):
     in contact feels ``-damping v_z`` per unit natural length of its elements as well, for
     dynamics.
 
+    It acts on the two-node groups with natural lengths, or on those in ``groups``.
+
     Sliding friction (``sliding`` = mu > 0), for dynamics: each element end in contact feels
     a regularised Coulomb force against its horizontal velocity ``u``,
     ``-mu N u / sqrt(|u|^2 + c^2)``, with ``N`` its normal force and ``c`` the
@@ -286,7 +332,8 @@ class Seabed(Load):
     """
 
     def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None,
-                 damping=0.0, sliding=0.0, sliding_speed=0.01):
+                 damping=0.0, sliding=0.0, sliding_speed=0.01, groups=None):
+        self.select(groups)
         self.z = real("z", z)
         self.damping = real("damping", damping, low=0.0)
         self.sliding = real("sliding", sliding, low=0.0)
@@ -310,11 +357,13 @@ class Seabed(Load):
         as far as its free neighbour does. An anchor on the seabed is held whether or not the
         line lies on the seabed next to it; its share of the seabed's support is real where
         the line is grounded there, and none where the line leaves the anchor upwards."""
+        super().bind(model)
         self._held = model.eq.reshape(model.n_nodes, model.dim)[:, -1] < 0
 
     def _lengths(self, group):
-        D = getattr(group, "D", None)
-        return None if D is None or group.n_nodes_e != 2 else np.asarray(D, dtype=float) * np.ones(group.n_elems)
+        if not self._on(group):
+            return None
+        return np.asarray(group.D, dtype=float) * np.ones(group.n_elems)
 
     def _horizontal(self, dim):
         d = self.direction[:dim].copy()
