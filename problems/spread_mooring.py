@@ -14,8 +14,9 @@ distance from the buoy (the buoy first, then the three nodes one element away, a
 to the anchors), so that every element joins nodes at most three apart and the free-dof
 matrices stay banded (half-bandwidth 11) instead of coupling the buoy to every line. The loads are the framework's: the
 wet weight, the seabed (MoorDyn's ``kBot``, ``cBot``), Morison drag relative to the
-current, the added mass and the axial damping of the lines. The buoy itself feels no drag
-and no added mass (give its mass with its added mass where it matters).
+current, the added mass and the axial damping of the lines; the buoy's own drag
+(``buoy_cda``, a :class:`~cosserat_strings.framework.core.hydrodynamics.PointDrag`) and added
+mass (``buoy_ca`` of its displaced water, added to its mass), as MoorDyn's points take them.
 
 ``analysis=static`` solves the equilibrium in the current (drag on the line at rest);
 ``analysis=dynamic`` starts from the equilibrium in still water and lets the buoy go with
@@ -41,7 +42,7 @@ from ..elements.cosserat_string import CosseratString
 from ..elements.point_mass import PointMass
 from ..framework import BodyForce, Fixed, Model, NodalForce, StaticSolver, create_integrator
 from ..framework.core.errors import InputError, SolverError
-from ..framework.core.hydrodynamics import AddedMass, Current, MorisonDrag
+from ..framework.core.hydrodynamics import AddedMass, Current, MorisonDrag, PointDrag
 from ..framework.core.internal_damping import AxialDamping
 from ..framework.core.loads import Seabed
 from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
@@ -76,6 +77,8 @@ class SpreadMooring(Problem, Dynamic):
     Cat: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
     buoy_mass: float = attrs.field(default=1e4, validator=attrs_validator(positive))
     buoy_volume: float = attrs.field(default=25.0, validator=attrs_validator(positive))
+    buoy_cda: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
+    buoy_ca: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
     current: float = attrs.field(default=0.5, validator=attrs_validator(real))
     buoy_offset: float = attrs.field(default=0.0, validator=attrs_validator(real))
     rho_water: float = attrs.field(default=1025.0, validator=attrs_validator(positive))
@@ -103,8 +106,10 @@ class SpreadMooring(Problem, Dynamic):
         "Cdt": "tangential drag coefficient of the lines (on pi diameter x length)",
         "Can": "normal added-mass coefficient of the lines",
         "Cat": "tangential added-mass coefficient of the lines",
-        "buoy_mass": "the buoy's mass (with its added mass, if any)",
+        "buoy_mass": "the buoy's mass",
         "buoy_volume": "the buoy's displaced volume",
+        "buoy_cda": "the buoy's drag coefficient times its area (m^2), on its velocity relative to the current",
+        "buoy_ca": "the buoy's added-mass coefficient (of its displaced water's mass)",
         "current": "a uniform current along +x (a speed)",
         "buoy_offset": "dynamic: the buoy starts held this far along +x from its still-water equilibrium "
                        "(at the closed-form height; the lines at rest there), and is let go",
@@ -234,7 +239,10 @@ class SpreadMooring(Problem, Dynamic):
                  AddedMass(d, Can=self.Can, Cat=self.Cat, rho=self.rho_water)]
         if self.BA > 0.0:
             loads.append(AxialDamping(self.BA))
-        return Model(start, [line, PointMass([self.buoy], m=self.buoy_mass)], constraints=[Fixed(self.anchors())],
+        if self.buoy_cda > 0.0:
+            loads.append(PointDrag(self.buoy_cda, rho=self.rho_water, current=flow))
+        buoy = PointMass([self.buoy], m=self.buoy_mass + self.buoy_ca * self.rho_water * self.buoy_volume)
+        return Model(start, [line, buoy], constraints=[Fixed(self.anchors())],
                      loads=loads, x0=start, xi=self.arc_lengths())
 
     # -- solving --------------------------------------------------------------------------------

@@ -294,3 +294,45 @@ def test_loads_restricted_to_groups_act_on_those_alone(rng):
     np.testing.assert_allclose(f[3, 2], -3.0 * 1.0, rtol=1e-12)  # node 3: in group 1 only, no seabed
     with pytest.raises(InputError, match="groups"):
         Model(X, [a, b], loads=[BodyForce([0.0, 0.0, -3.0], groups=[2])])
+
+
+def test_a_buoy_rises_at_its_point_drag_terminal_velocity():
+    """A free buoy (a point mass with a net buoyancy B) rises until its drag carries it:
+    sqrt(2 B / (rho CdA)); with a current it also drifts with the water."""
+    from cosserat_strings.elements import PointMass
+    from cosserat_strings.framework import NodalForce, PointDrag
+
+    m, B, CdA = 50.0, 400.0, 0.8
+    for current in (None, Current([0.3, 0.0, 0.0])):
+        model = Model(np.zeros((1, 3)), [PointMass([0], m=m)],
+                      loads=[NodalForce([0], [0.0, 0.0, B]), PointDrag(CdA, rho=RHO, current=current)])
+        traj = create_integrator(model, "average-acceleration", dt=0.05, t_end=20.0, record_every=100).solve()
+        np.testing.assert_allclose(traj.v[-1][0, 2], np.sqrt(2.0 * B / (RHO * CdA)), rtol=1e-6)
+        np.testing.assert_allclose(traj.v[-1][0, 0], 0.0 if current is None else 0.3, atol=1e-6)
+
+
+def test_point_drag_derivatives_match_finite_differences(rng):
+    from cosserat_strings.elements import PointMass
+    from cosserat_strings.framework import PointDrag
+
+    drag = PointDrag(1.3, rho=RHO, current=Current(profile=[[-10.0, 0.1, 0.0, 0.0], [0.0, 0.6, 0.2, 0.0]]))
+    group = PointMass([0, 1, 2], m=1.0)
+    Model(np.zeros((3, 3)), [group], loads=[drag])
+    x = rng.normal(size=(3, 3)) - np.array([0.0, 0.0, 5.0])
+    v = rng.normal(size=x.shape)
+
+    def assembled(f):
+        return lambda z: f(z.reshape(x.shape))[:, 0].ravel()
+
+    Jv = fd_derivative(assembled(lambda vv: drag.element_forces(group, x, 0.0, v=vv)), v.ravel())
+    Jx = fd_derivative(assembled(lambda xx: drag.element_forces(group, xx, 0.0, v=v)), x.ravel(), h=1e-7)
+    np.testing.assert_allclose(-_global_points(drag.element_damping(group, x, 0.0, v=v)), Jv, atol=1e-7 * abs(Jv).max())
+    np.testing.assert_allclose(_global_points(drag.element_tangents(group, x, 0.0, v=v)), Jx, atol=1e-6 * abs(Jx).max())
+
+
+def _global_points(blocks):
+    n, dim = blocks.shape[0], blocks.shape[1]
+    K = np.zeros((n * dim, n * dim))
+    for e in range(n):
+        K[e * dim:(e + 1) * dim, e * dim:(e + 1) * dim] = blocks[e]
+    return K

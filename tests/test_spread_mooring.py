@@ -77,18 +77,22 @@ def test_spread_mooring_inputs_are_checked():
         SpreadMooring(length=300.0)
 
 
-def test_released_buoy_against_moordyn():
+@pytest.mark.parametrize("buoy_cda, buoy_ca", [(0.0, 0.0), (4.0, 0.8)])
+def test_released_buoy_against_moordyn(buoy_cda, buoy_ca):
     """The buoy held 10 m downstream of its still-water equilibrium and let go, in MoorDyn
     (lumped mass, RK2 at 5e-4 s, its lines started on their catenaries through the held buoy)
     and here (average acceleration at 0.1 s), both N = 20 segments a line: the buoy's
     horizontal path agrees within 0.5 % of the offset (RMS; measured 0.03 %) over two minutes
     of decaying swing, and after the first 20 s its height within 2 cm (measured 0.9 cm). Both
     start from the buoy held at the closed-form still-water height; the first seconds differ
-    by up to 0.1 m in height, where each line of N = 20 settles to its own discrete equilibrium."""
+    by up to 0.1 m in height, where each line of N = 20 settles to its own discrete equilibrium.
+    With the buoy's own drag (CdA) and added mass (Ca), which slow the swing, the same holds
+    (measured 0.08 %): MoorDyn's conventions for points."""
     pytest.importorskip("moordyn", reason="moordyn is not installed (pip install '.[peers]')")
     from cosserat_strings.problems.reports.moordyn_peer import run_moordyn_spread
 
-    p = SpreadMooring(analysis="dynamic", current=0.0, buoy_offset=10.0, t_end=120.0, dt=0.1, record_every=1)
+    p = SpreadMooring(analysis="dynamic", current=0.0, buoy_offset=10.0, t_end=120.0, dt=0.1, record_every=1,
+                      buoy_cda=buoy_cda, buoy_ca=buoy_ca)
     s = p.summary(p.solve())
     t_md, pos_md, _ = run_moordyn_spread(p, dt=5e-4, record_dt=0.1)
     np.testing.assert_allclose(s["t"], t_md, atol=1e-9)

@@ -21,7 +21,7 @@ import numpy as np
 from . import jit
 from .compiled import component
 from .errors import InputError
-from .loads import LineLoad
+from .loads import GroupSelection, LineLoad, Load
 from .validation import finite_array, real
 
 
@@ -271,6 +271,71 @@ class AddedMass(LineLoad):
 
     def in_plane(self, axis):
         return True
+
+class PointDrag(GroupSelection, Load):
+    """Drag on point masses (a buoy, a clump weight): ``f = -1/2 rho CdA |u| u`` on the velocity
+    ``u`` relative to the ``current``, with ``CdA`` the drag coefficient times the area (m^2),
+    as MoorDyn's points take it. It acts on the one-node groups (point masses), or on those in
+    ``groups``; its derivatives in the velocity (and, in a sheared current, the height) are
+    given, for implicit steps."""
+
+    velocity_dependent = True
+    symmetric_tangent = False
+
+    def __init__(self, CdA, rho=1025.0, current=None, groups=None):
+        self.CdA = real("CdA", CdA, low=0.0)
+        self.rho = real("rho", rho, low=0.0, low_open=True)
+        self.current = current if isinstance(current, Current) or current is None else Current(current)
+        self.select(groups)
+
+    @staticmethod
+    def _applies(group):
+        return group.n_nodes_e == 1
+
+    def _relative(self, group, x, v):
+        dim = group.dim
+        vel = np.zeros((group.n_elems, 1, dim)) if v is None else v[group.conn]
+        if self.current is None:
+            return vel, None
+        U, dU = self.current.at(x[group.conn, -1], dim)
+        return vel - U, dU
+
+    def at_rest(self):
+        return None if self.current is None else super().at_rest()
+
+    def element_forces(self, group, x, t, v=None):
+        if not self._on(group):
+            return None
+        u, _ = self._relative(group, x, v)
+        return -0.5 * self.rho * self.CdA * np.linalg.norm(u, axis=-1, keepdims=True) * u
+
+    def _jacobian(self, u):
+        """``-d f / d u``: ``1/2 rho CdA (|u| I + u u^T / |u|)``, shape (n_elems, dim, dim)."""
+        speed = np.linalg.norm(u[:, 0], axis=-1)
+        nn = np.einsum("ei,ej->eij", u[:, 0], u[:, 0]) / np.where(speed > 0, speed, 1.0)[:, None, None]
+        return 0.5 * self.rho * self.CdA * (speed[:, None, None] * np.eye(u.shape[-1]) + nn)
+
+    def element_damping(self, group, x, t, v=None):
+        if not self._on(group):
+            return None
+        return self._jacobian(self._relative(group, x, v)[0])
+
+    def element_tangents(self, group, x, t, v=None):
+        """Only a sheared current depends on the position: ``d f / d z = C dU/dz``."""
+        if not self._on(group):
+            return None
+        u, dU = self._relative(group, x, v)
+        K = np.zeros((group.n_elems, group.dim, group.dim))
+        if dU is not None:
+            K[:, :, -1] = np.einsum("eij,ej->ei", self._jacobian(u), dU[:, 0])
+        return K
+
+    def point_data(self, model, x, t, v=None) -> dict:
+        return {"point_drag_force": self.nodal_sum(model, x, t, v)}
+
+    def in_plane(self, axis):
+        return self.current is None or self.current.in_plane(axis)
+
 
 #: What the compiled added mass needs (:meth:`AddedMass.compiled`): connectivity, and per
 #: element a node's share ``Can m`` and ``(Cat - Can) m`` (``m = rho pi d^2 D / 8``).

@@ -176,7 +176,7 @@ line  {p.diameter!r}  {p.mass_per_length!r}  {p.EA!r}  {p.BA!r}  0  {p.Cdn!r}  {
 ID   Attachment  X       Y     Z      Mass   Volume  CdA    Ca
 (#)   (word/ID) (m)     (m)   (m)    (kg)   (m^3)   (m^2)  (-)
 {anchors}
-4  Free  {p.buoy_offset!r}  0  {z_buoy!r}  {p.buoy_mass!r}  {p.buoy_volume!r}  0  0
+4  Free  {p.buoy_offset!r}  0  {z_buoy!r}  {p.buoy_mass!r}  {p.buoy_volume!r}  {p.buoy_cda!r}  {p.buoy_ca!r}
 ---------------------- LINES ----------------------------------------
 ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
 (#)   (name)     (ID)     (ID)      (m)       (-)      (-)
