@@ -51,6 +51,38 @@ SMOOTHING_IN_WATER = 10.0
 SLIDING_SPEED = 0.01
 
 
+SEGMENT_KEYS = ("length", "EA", "w", "mass_per_length", "diameter", "n_points", "BA", "Cdn", "Cdt", "Can", "Cat")
+
+
+def _segments(name, value):
+    """line segments, anchor first: mappings with a length and any of the line's properties"""
+    if value is None:
+        return None
+    if isinstance(value, dict) or not hasattr(value, "__iter__") or isinstance(value, str):
+        raise InputError(name, value, "a sequence of mappings, anchor first, e.g. [{'length': 100, 'w': 1000}, ...]")
+    out = []
+    for k, seg in enumerate(value):
+        if isinstance(seg, tuple) and all(isinstance(item, tuple) and len(item) == 2 for item in seg):
+            seg = dict(seg)  # as stored: sorted (key, value) pairs
+        if not isinstance(seg, dict) or "length" not in seg:
+            raise InputError(f"{name}[{k}]", seg, "a mapping with a 'length' (and any of " + ", ".join(SEGMENT_KEYS[1:])
+                             + ")")
+        bad = sorted(set(seg) - set(SEGMENT_KEYS))
+        if bad:
+            raise InputError(f"{name}[{k}]", bad[0], "one of " + ", ".join(SEGMENT_KEYS))
+        for key, v in seg.items():
+            if key == "n_points":
+                integer(f"{name}[{k}].n_points", v, low=1)
+            elif key in ("length", "EA", "w", "mass_per_length", "diameter"):
+                positive(f"{name}[{k}].{key}", v)
+            else:
+                real(f"{name}[{k}].{key}", v, low=None if key == "BA" else 0.0)
+        out.append(tuple(sorted(seg.items())))
+    if len(out) < 1:
+        raise InputError(name, value, "at least one segment")
+    return tuple(out)
+
+
 def _csv_file(name, value):
     """a CSV file of fairlead offsets (rows t, x, y, z)"""
     if not isinstance(value, str) or not value.lower().endswith(".csv"):
@@ -102,6 +134,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     t_end: float = attrs.field(default=36.0, validator=attrs_validator(positive))
     record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
     force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    segments: tuple | None = attrs.field(default=None, converter=lambda v: _segments("segments", v),
+                                         validator=attrs_validator(_segments))
 
     meanings = {
         "x": "horizontal distance from the anchor to the fairlead (a length)",
@@ -144,6 +178,9 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         "t_end": "dynamic: end time of the run",
         "record_every": "dynamic: keep every k-th step in the result",
         "force": "dynamic: run even where the integrator's stability check refuses the step",
+        "segments": "line segments of their own line types, anchor first: mappings with a length and any of EA, w, "
+                    "mass_per_length, diameter, n_points, BA, Cdn, Cdt, Can, Cat (the rest from the line's own); "
+                    "length is then their total",
     }
 
     quantities = ("fBH", "fBV")
@@ -158,6 +195,12 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return self.analysis == "dynamic"
 
     def __attrs_post_init__(self):
+        if self.segments is not None:
+            object.__setattr__(self, "length", float(sum(seg["length"] for seg in self.segment_list())))
+            for k, seg in enumerate(self.segment_list()):
+                if self.analysis == "dynamic" and seg["wet_weight"] <= 0.0:
+                    raise InputError(f"segments[{k}].mass_per_length", seg["mass_per_length"],
+                                     "a segment heavier than the water it displaces")
         if self.analysis == "dynamic" and self.wet_weight() <= 0.0:
             raise InputError("mass_per_length", self.mass_per_length,
                              f"a line heavier than the water it displaces (> {self._displaced():.6g} per length)")
@@ -168,6 +211,30 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
                              f"(the ends are {math.hypot(self.x, self.z):.6g} apart)")
 
     # -- the scene ----------------------------------------------------------------------------
+    def segment_list(self) -> list[dict]:
+        """Every segment's properties, anchor first, the line's own where a segment gives none;
+        one segment (the line) without ``segments``. Each has ``n_elems`` (its ``n_points``, or
+        its share of the line's by length, at least 1), ``mass`` and ``wet_weight`` per length
+        (in water: from ``mass_per_length`` where given, else from ``w``), and ``BA`` as a
+        tension per strain rate (a negative one a damping ratio, as MoorDyn's)."""
+        given = [dict(seg) for seg in self.segments] if self.segments is not None else [{"length": self.length}]
+        total = sum(seg["length"] for seg in given)
+        out = []
+        for seg in given:
+            full = {k: seg.get(k, getattr(self, k)) for k in SEGMENT_KEYS if k != "n_points"}
+            full["n_elems"] = self.n_points if self.segments is None else \
+                int(seg.get("n_points", max(1, round(self.n_points * seg["length"] / total))))
+            displaced = self.rho_water * math.pi * full["diameter"] ** 2 / 4.0
+            mass = seg.get("mass_per_length", None if "w" in seg else self.mass_per_length)
+            if self.analysis == "dynamic" and mass is not None:
+                full["mass"], full["wet_weight"] = mass, (mass - displaced) * self.g
+            else:
+                full["mass"], full["wet_weight"] = full["w"] / self.g + displaced, full["w"]
+            BA = full["BA"]
+            full["BA"] = BA if BA >= 0.0 else -BA * full["length"] / full["n_elems"] * math.sqrt(full["EA"] * full["mass"])
+            out.append(full)
+        return out
+
     def seabed_height(self) -> float:
         """The anchor's height above the seabed."""
         return max(0.0, -self.CB)
@@ -214,22 +281,62 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         penalty's error is then confined to the touchdown."""
         d = np.zeros(self.dim)
         d[0] = 1.0
-        k = self.seabed_stiffness * self.w / self.length
-        e = SMOOTHING * self.w / k
+        w = max(seg["w"] for seg in self.segment_list())  # segments of other weights rest within w / k of it
+        k = self.seabed_stiffness * w / self.length
+        e = SMOOTHING * w / k
         floor = -self.seabed_height()
-        return Seabed(z=floor + Seabed.resting_depth(k, e, self.w), stiffness=k, friction=self.friction(),
+        return Seabed(z=floor + Seabed.resting_depth(k, e, w), stiffness=k, friction=self.friction(),
                       direction=d, smoothing=e, level=floor)
 
+    def n_elems(self) -> int:
+        """Elements from the anchor to the fairlead (``n_points``, or the segments' together)."""
+        return sum(seg["n_elems"] for seg in self.segment_list())
+
     def _ends(self):
-        X = np.zeros((self.n_points + 1, self.dim))
-        X[:, 0] = np.linspace(0.0, self.x, self.n_points + 1)
-        X[:, -1] = np.linspace(0.0, self.z, self.n_points + 1)
+        n = self.n_elems()
+        X = np.zeros((n + 1, self.dim))
+        X[:, 0] = np.linspace(0.0, self.x, n + 1)
+        X[:, -1] = np.linspace(0.0, self.z, n + 1)
         return X
+
+    def _arc_lengths(self) -> np.ndarray:
+        """Every node's unstretched arc length from the anchor."""
+        xi = [0.0]
+        for seg in self.segment_list():
+            xi += list(xi[-1] + seg["length"] * np.arange(1, seg["n_elems"] + 1) / seg["n_elems"])
+        return np.array(xi)
+
+    def _segment_groups(self, law, dynamic: bool):
+        """One string group per segment, consecutive, sharing the joints' nodes, and every
+        node's arc length from the anchor."""
+        groups, xi, start = [], [0.0], 0
+        for seg in self.segment_list():
+            n = seg["n_elems"]
+            conn = np.stack([np.arange(start, start + n), np.arange(start + 1, start + n + 1)], axis=1)
+            rho0 = seg["mass"] if dynamic else seg["w"] / 9.81
+            groups.append(CosseratString(conn, P=seg["EA"], rho0=rho0, alpha=self.alpha, material=law,
+                                         D=seg["length"] / n))
+            xi += list(xi[-1] + seg["length"] * np.arange(1, n + 1) / n)
+            start += n
+        return groups, np.array(xi)
+
+    def _weights(self, dynamic: bool):
+        """The wet weight of each segment, as body forces restricted to its group."""
+        out = []
+        for k, seg in enumerate(self.segment_list()):
+            b = np.zeros(self.dim)
+            b[-1] = -(seg["wet_weight"] if dynamic else seg["w"])
+            out.append(BodyForce(b, groups=[k]))
+        return out
 
     def build(self) -> Model:
         N = self.n_points
         if self.analysis == "dynamic":
             return self._build_in_water()
+        if self.segments is not None:
+            groups, xi = self._segment_groups(self.law(), dynamic=False)
+            return Model(self._ends(), groups, constraints=[Fixed([0, -1])],
+                         loads=self._weights(dynamic=False) + [self._seabed()], x0=self.guess(), xi=xi)
         b = np.zeros(self.dim)
         b[-1] = -self.w
         line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.w / 9.81, alpha=self.alpha,
@@ -250,6 +357,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         drag relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
         damping (per unit area, times the diameter; no friction), the anchor fixed and the
         fairlead moving."""
+        if self.segments is not None:
+            return self._build_segments_in_water(law)
         N, d = self.n_points, self.diameter
         b = np.zeros(self.dim)
         b[-1] = -self.wet_weight()
@@ -272,6 +381,27 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return Model(self._ends(), [line], constraints=[Fixed([0]), fairlead], loads=loads,
                      x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
 
+    def _build_segments_in_water(self, law=None) -> Model:
+        """:meth:`_build_in_water` with one group per segment and each segment's loads on it."""
+        groups, xi = self._segment_groups(self.law() if law is None else law, dynamic=True)
+        flow = np.zeros(self.dim)
+        flow[0] = self.current
+        current = Current(flow) if self.current else None
+        loads = self._weights(dynamic=True)
+        for k, seg in enumerate(self.segment_list()):
+            d = seg["diameter"]
+            stiffness = self.kbot * d
+            loads += [Seabed(z=-self.seabed_height(), stiffness=stiffness, damping=self.cbot * d, sliding=self.sliding(),
+                             sliding_speed=SLIDING_SPEED, smoothing=SMOOTHING_IN_WATER * seg["wet_weight"] / stiffness,
+                             direction=np.eye(self.dim)[0], groups=[k]),
+                      MorisonDrag(d, Cdn=seg["Cdn"], Cdt=seg["Cdt"], rho=self.rho_water, current=current, groups=[k])]
+            if seg["BA"] > 0.0:
+                loads.append(AxialDamping(seg["BA"], groups=[k]))
+            if seg["Can"] > 0.0 or seg["Cat"] > 0.0:
+                loads.append(AddedMass(d, Can=seg["Can"], Cat=seg["Cat"], rho=self.rho_water, groups=[k]))
+        fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
+        return Model(self._ends(), groups, constraints=[Fixed([0]), fairlead], loads=loads, x0=self.guess(), xi=xi)
+
     def guess(self) -> np.ndarray:
         """The start, as mooring codes start a line: the inextensible catenary through the ends
         (resting on the seabed from the anchor where it is long enough; :func:`inextensible_profile`),
@@ -280,9 +410,21 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         far more than a stiff line stretches). Newton then finds the elastic equilibrium with the
         seabed's penalty and friction."""
         floor = -self.seabed_height()
+        if self.segments is not None:  # the segmented catenary, each segment at least 1e-4 stretched
+            segs = self.segment_list()
+            weight = sum(seg["w"] * seg["length"] for seg in segs)
+            soft = [(seg["length"], min(seg["EA"], weight * 1e4), seg["w"]) for seg in segs]
+            try:
+                H, _, VA, LB = segmented_catenary(self.x, self.z, soft, min(self.CB, 0.0))
+                px, pz = segmented_profile(soft, H, VA, LB, self._arc_lengths())
+                guess = self._ends()
+                guess[:, 0], guess[:, -1] = px, np.maximum(pz + 0.0, floor)
+                return guess
+            except ConvergenceError:
+                pass  # the line's own inextensible catenary
         stretch = 1.0 + min(1e-4, 0.5 * self.w * self.length / self.EA)
         xs, zs = inextensible_profile(self.x, self.z, self.length * stretch, floor)
-        px, pz, _ = _equal_chords(xs, zs, self.n_points)
+        px, pz, _ = _equal_chords(xs, zs, self.n_elems())
         guess = self._ends()
         guess[:, 0], guess[:, -1] = px, pz
         return guess
@@ -299,10 +441,13 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return self._solve_static(model, callbacks)
 
     def _solve_static(self, model, callbacks=()):
-        soft = StaticSolver.STIFF * self.wet_weight() * self.length
-        if self.EA > soft:
+        segs = self.segment_list()
+        weight = sum(seg["wet_weight"] * seg["length"] for seg in segs)
+        stiffest = max(seg["EA"] for seg in segs)
+        soft = StaticSolver.STIFF * weight
+        if stiffest > soft:
             try:
-                res, stages = stiffness_continuation(model, self.with_settings(EA=soft).guess(), soft / self.EA,
+                res, stages = stiffness_continuation(model, self.with_settings(EA=soft).guess(), soft / stiffest,
                                                      callbacks=callbacks)
                 if not res.flags:
                     return attrs.evolve(res, strategy=f"stiffness continuation ({stages} stiffnesses)")
@@ -335,8 +480,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         asm = model.assembler()
         fair, anchor = np.empty(len(result.t)), np.empty(len(result.t))
         for k, t in enumerate(result.t):  # a loop over records, each a vectorised assembly
-            cf = asm.contact_forces(result.x[k], result.acc[k], t, result.v[k])[0]
-            fair[k], anchor[k] = np.linalg.norm(cf[-1, 1]), np.linalg.norm(cf[0, 0])
+            cf = asm.contact_forces(result.x[k], result.acc[k], t, result.v[k])
+            fair[k], anchor[k] = np.linalg.norm(cf[-1][-1, 1]), np.linalg.norm(cf[0][0, 0])
         return fair, anchor
 
     # -- results --------------------------------------------------------------------------------
@@ -344,18 +489,28 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         if self.analysis == "dynamic":
             return self._summary_in_time(result)
         model, x = result.model, result.x
-        g = model.groups[0]
-        cf = result.contact_forces[0]
-        seabed = next(ld for ld in model.loads if isinstance(ld, Seabed))
-        reaction = seabed.element_forces(g, x, 0.0)[:, :, -1].sum()
+        cf = result.contact_forces
+        seabeds = [ld for ld in model.loads if isinstance(ld, Seabed)]
+        # the grounded length: each node's seabed force over the weight per length of the line
+        # about it (its elements' halves: at a joint of two line types, their mean by length)
+        push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
+        span, weight = np.zeros(len(x)), np.zeros(len(x))
+        for g, seg in zip(model.groups, self.segment_list()):
+            half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)
+            for end in range(2):
+                np.add.at(span, g.conn[:, end], half)
+                np.add.at(weight, g.conn[:, end], seg["w"] * half)
+        reaction = float(push.sum())
+        grounded = float(np.sum(push * span / np.where(weight > 0, weight, 1.0)))
         asm = model.assembler()
         pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the line on its supports
         fA, fB = -pull[0], -pull[-1]
-        tension = np.concatenate([[np.linalg.norm(cf[0, 0])], g.tension(x)[:-1] * 0.5 + g.tension(x)[1:] * 0.5,
-                                  [np.linalg.norm(cf[-1, 1])]])
+        T = np.concatenate([g.tension(x) for g in model.groups])
+        tension = np.concatenate([[np.linalg.norm(cf[0][0, 0])], T[:-1] * 0.5 + T[1:] * 0.5,
+                                  [np.linalg.norm(cf[-1][-1, 1])]])
         return {
             "fAH": float(-fA[0]), "fAV": float(-fA[-1]), "fBH": float(-fB[0]), "fBV": float(-fB[-1]),
-            "LBot": float(reaction / self.w),
+            "LBot": float(grounded),
             "seabed_reaction": float(reaction),
             "seabed_penetration": float(max(0.0, -self.seabed_height() - x[:, -1].min())),
             "xi": model.xi.tolist(), "x": x[:, 0].tolist(), "z": x[:, -1].tolist(), "tension": tension.tolist(),
@@ -379,8 +534,16 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
             return None, None
         return super().references(result)
 
-    def exact(self) -> dict:
-        """The elastic catenary with seabed contact and friction (see the module docstring)."""
+    def exact(self) -> dict | None:
+        """The elastic catenary with seabed contact and friction (see the module docstring); with
+        ``segments``, the segmented elastic catenary (:func:`segmented_catenary`; no friction:
+        None for ``CB > 0``)."""
+        if self.segments is not None:
+            if self.CB > 0.0:
+                return None
+            segs = [(seg["length"], seg["EA"], seg["w"]) for seg in self.segment_list()]
+            H, VF, VA, LB = segmented_catenary(self.x, self.z, segs, self.CB)
+            return {"fAH": H, "fAV": VA, "fBH": -H, "fBV": -VF, "LBot": LB}
         sol = elastic_catenary(self.x, self.z, self.length, self.EA, self.w, self.CB)
         s = np.linspace(0.0, self.length, 201)
         px, pz, T = sol.profile(s)
@@ -395,6 +558,108 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         out = {k: abs(summary[k] - exact[k]) / scale for k in ("fAH", "fAV", "fBH", "fBV")}
         out["LBot"] = abs(summary["LBot"] - exact["LBot"]) / self.length
         return out
+
+
+def segmented_profile(segments, H, VA, LB, s):
+    """``x(s)``, ``z(s)`` at unstretched arc lengths ``s`` from the anchor of the segmented
+    catenary with horizontal force ``H``, anchor vertical force ``VA`` and grounded length
+    ``LB`` (:func:`segmented_catenary`)."""
+    s = np.asarray(s, dtype=float)
+    x, z = np.zeros_like(s), np.zeros_like(s)
+    for i, si in enumerate(s):
+        xs = zs = s0 = 0.0
+        V = VA
+        for length, EA, w in segments:
+            a, b = s0, min(s0 + length, si)
+            s0 += length
+            if b <= a:
+                break
+            g = min(max(LB - a, 0.0), b - a)  # the grounded part of this piece
+            xs += g * (1.0 + H / EA)
+            a += g
+            piece = b - a
+            if piece > 0.0:
+                V1 = V + w * piece
+                xs += H / w * (math.asinh(V1 / H) - math.asinh(V / H)) + H * piece / EA
+                zs += H / w * (math.sqrt(1 + (V1 / H) ** 2) - math.sqrt(1 + (V / H) ** 2)) \
+                    + (V * piece + 0.5 * w * piece**2) / EA
+                V = V1
+        x[i], z[i] = xs, zs
+    return x, z
+
+
+def segmented_catenary(XF, ZF, segments, CB=0.0):
+    """The elastic catenary of a line of segments ``(length, EA, w)``, anchor first, from the
+    anchor (origin) to the fairlead ``(XF, ZF)``, without friction: ``(H, V_F, V_A, L_B)``, the
+    horizontal force, the vertical forces at the fairlead and (up, on the line) at the anchor,
+    and the grounded length. Each suspended piece is the closed-form elastic catenary of its
+    segment (the vertical force grows by ``w`` per length along it); a line on the seabed
+    (``CB = 0``) rests there from the anchor to the touchdown, stretched by ``H``, and leaves it
+    with no vertical force. ``CB < 0``: the anchor is ``|CB|`` above the seabed, fully
+    suspended (the line must not reach the seabed). Solved for two unknowns by Newton
+    (:func:`scipy.optimize.root`), independently of the finite elements."""
+    L = sum(seg[0] for seg in segments)
+    W = sum(seg[0] * seg[2] for seg in segments)
+
+    def pieces(H, V0, start):
+        """x and z over the line from arc ``start`` on, the vertical force being ``V0`` there."""
+        x = z = 0.0
+        s0, V = 0.0, V0
+        for length, EA, w in segments:
+            a, b = max(s0, start), s0 + length
+            s0 = b
+            if b <= a:
+                continue
+            piece = b - a
+            V1 = V + w * piece
+            x += H / w * (math.asinh(V1 / H) - math.asinh(V / H)) + H * piece / EA
+            z += H / w * (math.sqrt(1 + (V1 / H) ** 2) - math.sqrt(1 + (V / H) ** 2)) + (V * piece + 0.5 * w * piece**2) / EA
+            V = V1
+        return x, z, V
+
+    def grounded(H, LB):
+        x, s0 = 0.0, 0.0
+        for length, EA, _ in segments:
+            piece = min(max(LB - s0, 0.0), length)
+            x += piece * (1.0 + H / EA)
+            s0 += length
+        return x
+
+    def solve(residual, p0):
+        sol = scipy.optimize.root(lambda p: np.array(residual(math.exp(p[0]), p[1])) / L, [math.log(p0[0]), p0[1]],
+                                  method="hybr", tol=1e-14)
+        H, q = math.exp(sol.x[0]), float(sol.x[1])
+        ok = bool(np.all(np.isfinite(sol.x))) and max(abs(v) for v in residual(H, q)) < 1e-9 * L
+        return ok, H, q
+
+    try:  # a start: the uniform line of the same weight
+        one = elastic_catenary(XF, ZF, L, min(seg[1] for seg in segments), W / L, 0.0)
+        start = (one.H, one.VA, one.LB)
+    except ConvergenceError:
+        start = (0.1 * W, 0.0, 0.0)
+
+    def suspended(H, VA):
+        x, z, _ = pieces(H, VA, 0.0)
+        return x - XF, z - ZF
+
+    ok, H, VA = solve(suspended, (start[0], start[1] if start[2] == 0.0 else 0.0))
+    if ok and (CB < 0 or VA >= 0.0):
+        return H, VA + W, VA, 0.0
+    if CB < 0:
+        raise ConvergenceError("no suspended segmented catenary for these ends")
+
+    def touching(H, LB):
+        x, z, _ = pieces(H, 0.0, LB)
+        return grounded(H, LB) + x - XF, z - ZF
+
+    ok, H, LB = solve(touching, (start[0], start[2]))
+    if not ok or not 0.0 <= LB <= L:
+        raise ConvergenceError("the segmented catenary with seabed contact did not solve")
+    V, s0 = 0.0, 0.0
+    for length, _, w in segments:  # the weight of the suspended part
+        V += w * max(0.0, s0 + length - max(s0, LB))
+        s0 += length
+    return H, V, 0.0, LB
 
 
 def inextensible_profile(XF, ZF, L, floor, samples=16001):

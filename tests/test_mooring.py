@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from cosserat_strings.elements.cosserat_string import CosseratString
-from cosserat_strings.framework import chain_connectivity
+from cosserat_strings.framework import InputError, chain_connectivity
 from cosserat_strings.framework.core.loads import Seabed
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.materials.laws import Linear
@@ -150,3 +150,63 @@ def test_paraview_shows_the_seabed_force(tmp_path, capsys):
     # solved in the x-z plane as 2-D and written padded: the vertical is the second coordinate
     assert f[:, 1].sum() == pytest.approx(s["seabed_reaction"], rel=1e-9)  # the vertical part is the reaction
     assert np.all(f[:, 0] <= 1e-12)  # friction pulls towards the anchor, never away
+
+
+CHAIN_WIRE_CHAIN = [{"length": 100.0, "EA": 5e8, "w": 1000.0}, {"length": 300.0, "EA": 4e7, "w": 50.0},
+                    {"length": 100.0, "EA": 5e8, "w": 1000.0}]
+
+
+@pytest.mark.parametrize("case", ["touchdown", "suspended"])
+def test_a_line_of_segments_converges_to_the_segmented_elastic_catenary(case):
+    """Chain, wire, chain, each its own group and line type: the end forces converge at second
+    order to the segmented elastic catenary (closed form per segment, computed independently),
+    touching down on the bottom chain's seabed or hanging from a raised anchor."""
+    if case == "touchdown":
+        kw = dict(x=400.0, z=200.0, CB=0.0, segments=CHAIN_WIRE_CHAIN)
+        sizes = (50, 100, 200)
+    else:
+        segs = [{"length": 50.0, "EA": 5e8, "w": 500.0}, {"length": 380.0, "EA": 4e7, "w": 50.0},
+                {"length": 50.0, "EA": 5e8, "w": 500.0}]
+        kw = dict(x=400.0, z=200.0, CB=-30.0, segments=segs)
+        sizes = (48, 96, 192)
+    errors = []
+    for n in sizes:
+        p = MooringLine(n_points=n, **kw)
+        result = p.solve()
+        assert len(result.model.groups) == 3 and p.length == pytest.approx(500.0 if case == "touchdown" else 480.0)
+        e = p.errors(p.summary(result), p.exact(), None)
+        errors.append(max(e["fAH"], e["fAV"], e["fBH"], e["fBV"]))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert errors[-1] < 2e-5 and orders.min() > 1.8  # measured: 1.2e-5, 2.05, 1.99 / 8.4e-6, 2.0, 2.0
+    if case == "touchdown":
+        assert p.exact()["LBot"] == pytest.approx(p.summary(result)["LBot"], abs=0.05)  # on the wire: 129.6 m
+
+
+def test_one_segment_is_the_line_itself():
+    plain = MooringLine(x=400.0, z=200.0, n_points=30)
+    one = plain.with_settings(segments=[{"length": 500.0}])
+    a, b = plain.summary(plain.solve()), one.summary(one.solve())
+    for key in ("fAH", "fAV", "fBH", "fBV", "LBot"):
+        assert b[key] == pytest.approx(a[key], rel=1e-9, abs=1e-9 * abs(a["fBH"]))
+
+
+def test_a_line_of_segments_in_water_starts_at_rest_in_its_equilibrium():
+    """analysis=dynamic with segments: each segment's mass, diameter and loads on its own group;
+    without motion the line stays at rest in its static start."""
+    segs = [{"length": 100.0, "EA": 5e8, "mass_per_length": 110.0, "diameter": 0.15},
+            {"length": 300.0, "EA": 4e7, "mass_per_length": 8.0, "diameter": 0.05},
+            {"length": 100.0, "EA": 5e8, "mass_per_length": 110.0, "diameter": 0.15}]
+    p = MooringLine(analysis="dynamic", segments=segs, n_points=25, surge_amplitude=0.0, dt=0.2, t_end=2.0)
+    traj = p.solve()
+    assert len(traj.model.groups) == 3
+    assert np.abs(traj.v).max() < 1e-6 and np.ptp(p.summary(traj)["fairlead_tension"]) < 1e-6 * p.summary(traj)[
+        "fairlead_tension"][0]
+
+
+def test_segments_are_checked():
+    with pytest.raises(InputError, match="segments"):
+        MooringLine(segments=[{"EA": 1e8}])  # no length
+    with pytest.raises(InputError, match="segments"):
+        MooringLine(segments=[{"length": 100.0, "colour": "red"}])
+    with pytest.raises(InputError, match="segments"):
+        MooringLine(segments=[{"length": -1.0}])

@@ -89,8 +89,7 @@ class MorisonDrag(LineLoad):
         self.Cdt = real("Cdt", Cdt, low=0.0)
         self.rho = real("rho", rho, low=0.0, low_open=True)
         self.current = current if isinstance(current, Current) or current is None else Current(current)
-        self.groups = None if groups is None else tuple(int(g) for g in groups)
-        self._ids = None
+        self.select(groups)
 
     def _parts(self, group, x, v):
         """Per element end: the relative velocity ``u``, its tangential part ``s = u . e``, its
@@ -210,8 +209,7 @@ class AddedMass(LineLoad):
         self.Can = real("Can", Can, low=0.0)
         self.Cat = real("Cat", Cat, low=0.0)
         self.rho = real("rho", rho, low=0.0, low_open=True)
-        self.groups = None if groups is None else tuple(int(g) for g in groups)
-        self._ids = None
+        self.select(groups)
 
     def at_rest(self):
         return None  # no force without acceleration

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import collections
 import math
+import weakref
 from typing import Callable
 
 import numpy as np
@@ -121,32 +122,36 @@ class Load:
 
 class GroupSelection:
     """A load restricted to some of the model's element groups: ``groups`` (indices into the
-    model's groups; None: every group the load applies to). Indices are resolved when the
-    model binds the load: a model rebuilt with new groups (``with_stiffness``) binds it anew."""
+    model's groups; None: every group the load applies to). Each model the load is declared
+    on resolves the indices to its own groups when it binds the load; the groups of every such
+    model stay selected (weakly held), so one load may serve a model and the models derived
+    from it (``with_stiffness``, ``with_loads``)."""
 
     groups = None
-    _ids = None
+    _selected = None
 
     def select(self, groups):
         self.groups = None if groups is None else tuple(int(g) for g in groups)
-        self._ids = None
+        self._selected = None
 
     def _applies(self, group) -> bool:
         return True
 
     def bind(self, model):
-        self._ids = [id(g) for k, g in enumerate(model.groups)
-                     if (self.groups is None or k in self.groups) and self._applies(g)]
-        if self.groups is not None:
-            bad = [k for k in self.groups if not 0 <= k < len(model.groups) or not self._applies(model.groups[k])]
-            if bad:
-                raise InputError("groups", list(self.groups),
-                                 f"indices of the groups it applies to (0..{len(model.groups) - 1}); not {bad}")
+        if self.groups is None:
+            return
+        bad = [k for k in self.groups if not 0 <= k < len(model.groups) or not self._applies(model.groups[k])]
+        if bad:
+            raise InputError("groups", list(self.groups),
+                             f"indices of the groups it applies to (0..{len(model.groups) - 1}); not {bad}")
+        if self._selected is None:
+            self._selected = weakref.WeakSet()
+        self._selected.update(model.groups[k] for k in self.groups)
 
     def _on(self, group) -> bool:
         if not self._applies(group):
             return False
-        return self.groups is None or self._ids is None or id(group) in self._ids
+        return self.groups is None or self._selected is None or group in self._selected
 
 
 class LineLoad(GroupSelection, Load):

@@ -97,6 +97,8 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
 
     if problem.current:
         raise ValueError("the MoorDyn peer here covers still water (current = 0)")
+    if problem.segments is not None:
+        raise ValueError("the MoorDyn peer here covers a line of one line type (segments = None)")
     record_dt = problem.dt if record_dt is None else record_dt
     motion = problem.motion_of_fairlead()
     fair0 = problem._ends()[-1]
