@@ -133,3 +133,23 @@ def test_a_motion_tabulated_at_many_times_is_the_motion_at_each():
     h = 1e-5
     x_plus, x_minus = model.prescribed_many(times[1:-1] + h)[0], model.prescribed_many(times[1:-1] - h)[0]
     np.testing.assert_allclose((x_plus - x_minus) / (2 * h), tabulated[1][1:-1], rtol=0, atol=1e-6)
+
+
+@needs_numba
+def test_compiled_steps_of_a_line_of_segments_match_the_numpy_route(monkeypatch):
+    """Chain, wire, chain in water, each segment a group with its own loads: the compiled
+    route takes every group (one signature: the same kinds of loads on each) and reaches the
+    numpy route's states."""
+    segs = [{"length": 100.0, "EA": 5e8, "mass_per_length": 110.0, "diameter": 0.15},
+            {"length": 300.0, "EA": 4e7, "mass_per_length": 8.0, "diameter": 0.05},
+            {"length": 100.0, "EA": 5e8, "mass_per_length": 110.0, "diameter": 0.15}]
+    p = MooringLine(analysis="dynamic", segments=segs, n_points=25, surge_amplitude=3.0, surge_period=10.0,
+                    ramp=3.0, dt=0.1, t_end=6.0)
+    start = p.static_start(p.build())
+    run = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end, record_every=5)
+    compiled = run.solve()
+    assert len(start.groups) == 3 and len(run._loaded["system"][0]) == 3 and run.counters.n_jev <= 2
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end, record_every=5).solve()
+    assert np.ptp(reference.x[:, -1, 0]) > 2.0
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-7)

@@ -294,15 +294,14 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
 
 
 @jit.jit
-def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, mass, cM, K, fi, fe,
-                     r, work):
+def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, coupling, old, mass, cM, K, fi, fe, r, work):
     """The Newmark residual ``w (f_int - f_ext) + M c (q - x_pred) + coupling - old`` at free
     positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``
     and acceleration ``c (q - x_pred)``, set into the work state ``(xw, vw, aw)``; ``K``
     receives the step matrix (``c M`` plus the stiffness share). The free internal and
     external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
     the residual's largest entry and squared norm."""
-    kdata, conn, eq, layout, f_const, free = system
+    parts, eq, layout, f_const, free = system
     K[:] = cM.reshape(-1)
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
     for i in range(free.size):
@@ -312,9 +311,11 @@ def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, loads, co
         vf[k] = v_pred[i] + gdt * work[i]
         af[k] = work[i]
     f_int, f_ext = np.zeros(xf.size), f_const.copy()
-    bad = add_step_system(xw, vw, aw, kdata, loads, conn, eq, layout, (w, w * gdt * c, w * c), f_int, f_ext, K)
-    if bad >= 0:
-        return bad, np.inf, np.inf
+    for part in parts:  # each string group with the loads on it
+        bad = add_step_system(xw, vw, aw, part[0], part[2], part[1], eq, layout, (w, w * gdt * c, w * c), f_int,
+                              f_ext, K)
+        if bad >= 0:
+            return bad, np.inf, np.inf
     matvec(mass, work, r)
     norm, l2 = 0.0, 0.0
     for i in range(free.size):
@@ -331,7 +332,7 @@ DOMAIN, ITERATIONS, PIVOT, NO_DECREASE, REVERSED = 1, 2, 3, 4, 5
 
 
 @jit.jit
-def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescribed, newton, memory, rec, counts):
+def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, newton, memory, rec, counts):
     """Implicit Newmark (and HHT) steps under loads that depend on the state, the velocity and
     the acceleration (drag, seabed contact, internal damping, added mass) and with moving
     supports, by full Newton, compiled.
@@ -343,9 +344,9 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
     (:func:`~cosserat_strings.framework.core.compiled.add_step_system`) and factorises it
     without pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`).
 
-    ``system = (kdata, conn, eq, layout, f_const, free)``: the string group's record and
-    connectivity, the dof numbering, the band layout, the constant loads' force (n_dofs,)
-    and the free dofs. ``fixed`` lists the constrained dofs; ``prescribed = (xp, vp, ap,
+    ``system = (parts, eq, layout, f_const, free)``: per string group ``(record,
+    connectivity, loads)`` (a tuple of one type: the groups carry the same kinds of loads),
+    the dof numbering, the band layout, the constant loads' force (n_dofs,) and the free dofs. ``fixed`` lists the constrained dofs; ``prescribed = (xp, vp, ap,
     M_fp)`` their values at the end of each step, (n_steps, n_fixed), and the mass coupling
     ``M_fp`` (n_free, n_fixed) of their accelerations to the free dofs. ``mass = (M, cM)``:
     the free-dof mass in :func:`matvec`'s form and ``c M`` in general band storage.
@@ -365,8 +366,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
     f_int, f_ext, acc_prev = memory
     xp, vp, ap, M_fp = prescribed
     M, cM = mass
-    free = system[5]
-    u = system[3][2]
+    free = system[4]
+    u = system[2][2]
     nf, nc = free.size, fixed.size
     c = 1.0 / (beta * dt * dt)
     w = 1.0 + alpha_hht
@@ -398,8 +399,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
             fmax = max(fmax, abs(f_int[i]), abs(f_ext[i]))
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
-        bad, norm, l2 = _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, loads, coupling, old, M, cM,
-                                         K, fi, fe, r, work)
+        bad, norm, l2 = _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM, K,
+                                         fi, fe, r, work)
         if bad >= 0:
             return DOMAIN, s - 1
         counts[1] += 1
@@ -422,8 +423,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
             while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                 for i in range(nf):
                     trial[i] = q[i] - lam * dq[i]
-                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, trial, x_pred, v_pred, c, gdt, w, system, loads,
-                                                       coupling, old, M, cM, K, fi_t, fe_t, r_t, work)
+                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, trial, x_pred, v_pred, c, gdt, w, system, coupling,
+                                                       old, M, cM, K, fi_t, fe_t, r_t, work)
                 if bad >= 0:
                     return DOMAIN, s - 1
                 counts[1] += 1
@@ -446,8 +447,9 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, loads, mass, prescri
         counts[0] += it
         for i in range(nf):
             xwf[free[i]] = q[i]
-        if element_reversed(x, xw, system[0]) >= 0:
-            return REVERSED, s - 1  # the numpy route takes the step, and reports the element
+        for part in system[0]:
+            if element_reversed(x, xw, part[0]) >= 0:
+                return REVERSED, s - 1  # the numpy route takes the step, and reports the element
         for i in range(nf):  # the step converged at q
             k = free[i]
             a1 = c * (q[i] - x_pred[i])

@@ -343,26 +343,38 @@ class Newmark(TimeIntegrator):
         """The fixed inputs of :func:`.compiled.newmark_loaded_run` where implicit steps under
         loads that vary with the state or the velocity compile, else None: numba present, an
         implicit scheme without viscous damping, a banded pattern (an open chain, or a network
-        numbered by levels; a half-bandwidth up to :attr:`LOADED_BANDWIDTH`), one group
-        with internal force and a compiled force, and every load either constant or offering
-        a compiled record on that group (:meth:`Load.compiled`) and no force elsewhere."""
+        numbered by levels; a half-bandwidth up to :attr:`LOADED_BANDWIDTH`), every group with
+        internal force with a compiled force, and every load either constant or offering a
+        compiled record on each such group it acts on (:meth:`Load.compiled`; the same kinds
+        on every group: one compiled signature), and no force elsewhere."""
         m, asm = self.model, self.asm
         if not jit.available() or self.scheme.explicit or self.damping or self.stiffness_damping \
                 or asm.storage not in ("dense", "banded") or asm.bandwidth > self.LOADED_BANDWIDTH:
             return None
         varying = [ld for ld in m.loads if not ld.constant_force]
         forced = [g for g in m.groups if g.has_internal_force]
-        if not varying or len(forced) != 1 or forced[0].compiled_force() is None:
+        if not varying or not forced or any(g.compiled_force() is None for g in forced):
             return None
-        group = forced[0]
-        records = []
+        zero = np.zeros_like(m.X)
+        parts, kinds = [], None
         for ld in varying:
-            data = ld.compiled(group)
-            if data is None or ld.nodal_forces(m, m.X, 0.0) is not None or any(
-                    ld.forces(g, m.X, 0.0, np.zeros_like(m.X), np.zeros_like(m.X)) is not None
-                    for g in m.groups if g is not group):
+            if ld.nodal_forces(m, m.X, 0.0) is not None or any(ld.forces(g, m.X, 0.0, zero, zero) is not None
+                                                              for g in m.groups if g not in forced):
                 return None
-            records.append(data)
+        for group in forced:
+            records = []
+            for ld in varying:
+                data = ld.compiled(group)
+                if data is None:
+                    if ld.forces(group, m.X, 0.0, zero, zero) is not None:
+                        return None  # a load on this group without a compiled record
+                    continue
+                records.append(data)
+            records.sort(key=lambda data: type(data).__name__)  # one compiled signature per set of load kinds
+            if kinds is not None and [type(r) for r in records] != kinds:
+                return None  # groups with other kinds of loads: the numpy route
+            kinds = [type(r) for r in records]
+            parts.append((group.compiled_force(), group.conn, tuple(records)))
         u = asm.bandwidth
         mass = BandedMatrix.from_matrix(asm.csr(asm.mass()), u).ab
         none = np.zeros(0, dtype=np.intp)
@@ -373,10 +385,8 @@ class Newmark(TimeIntegrator):
             unit[j] = 1.0
             M_fp[:, j] = m.free_part(asm.mass_times(m.expand(np.zeros(m.n_free), unit)))
         layout = (1, int(m.n_free), int(u), np.zeros(0, dtype=np.int64))
-        system = (group.compiled_force(), group.conn, m.eq, layout, asm.constant_external_force(),
-                  m.free.astype(np.intp))
-        records.sort(key=lambda data: type(data).__name__)  # one compiled signature per set of load kinds
-        return dict(system=system, loads=tuple(records), mass=(np.zeros((0, 0)), mass, none, none, np.zeros(0)),
+        system = (tuple(parts), m.eq, layout, asm.constant_external_force(), m.free.astype(np.intp))
+        return dict(system=system, mass=(np.zeros((0, 0)), mass, none, none, np.zeros(0)),
                     band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
 
     def _loaded_run(self, n_steps):
@@ -399,7 +409,7 @@ class Newmark(TimeIntegrator):
         rec, counts = self._records_for(n_steps)
         status, done = newmark_loaded_run(
             (self.x, self.v, self.acc), route["fixed"], (s.beta, s.gamma, s.alpha_hht),
-            (float(dt), int(n_steps), int(self.record_every), int(first)), route["system"], route["loads"],
+            (float(dt), int(n_steps), int(self.record_every), int(first)), route["system"],
             (route["mass"], c * route["band"]), (tables[0], tables[1], tables[2], route["M_fp"]),
             (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.max_backtracks if opts.line_search else 0,
              opts.armijo, asm.mass_norm()), (f_int, f_ext, acc_prev), rec, counts)
