@@ -27,7 +27,7 @@ import scipy.optimize
 from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
-from ..framework import BodyForce, Fixed, Model, Prescribed, StaticSolver, chain_connectivity, create_integrator
+from ..framework import BodyForce, Fixed, Model, Prescribed, StaticSolver, create_integrator
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
 from ..framework.core.hydrodynamics import AddedMass, Current, MorisonDrag
 from ..framework.core.internal_damping import AxialDamping
@@ -81,6 +81,12 @@ def _segments(name, value):
     if len(out) < 1:
         raise InputError(name, value, "at least one segment")
     return tuple(out)
+
+
+def damping_from_ratio(BA, segment_length, EA, mass) -> float:
+    """``BA`` as a tension per unit strain rate: ``BA >= 0`` as given; ``BA < 0`` a damping ratio
+    ``-BA`` of a segment's axial mode, ``-BA segment_length sqrt(EA mass)``, as MoorDyn sets it."""
+    return BA if BA >= 0.0 else -BA * segment_length * math.sqrt(EA * mass)
 
 
 def _csv_file(name, value):
@@ -230,8 +236,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
                 full["mass"], full["wet_weight"] = mass, (mass - displaced) * self.g
             else:
                 full["mass"], full["wet_weight"] = full["w"] / self.g + displaced, full["w"]
-            BA = full["BA"]
-            full["BA"] = BA if BA >= 0.0 else -BA * full["length"] / full["n_elems"] * math.sqrt(full["EA"] * full["mass"])
+            full["BA"] = damping_from_ratio(full["BA"], full["length"] / full["n_elems"], full["EA"], full["mass"])
             out.append(full)
         return out
 
@@ -330,59 +335,25 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return out
 
     def build(self) -> Model:
-        N = self.n_points
+        """The line (one group per segment; the line itself is one segment), the anchor and the
+        fairlead fixed, its wet weight and the seabed; in water, :meth:`_build_in_water`."""
         if self.analysis == "dynamic":
             return self._build_in_water()
-        if self.segments is not None:
-            groups, xi = self._segment_groups(self.law(), dynamic=False)
-            return Model(self._ends(), groups, constraints=[Fixed([0, -1])],
-                         loads=self._weights(dynamic=False) + [self._seabed()], x0=self.guess(), xi=xi)
-        b = np.zeros(self.dim)
-        b[-1] = -self.w
-        line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.w / 9.81, alpha=self.alpha,
-                              material=self.law(), D=self.length / N)
-        return Model(self._ends(), [line], constraints=[Fixed([0, -1])], loads=[BodyForce(b), self._seabed()],
-                     x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
+        groups, xi = self._segment_groups(self.law(), dynamic=False)
+        return Model(self._ends(), groups, constraints=[Fixed([0, -1])],
+                     loads=self._weights(dynamic=False) + [self._seabed()], x0=self.guess(), xi=xi)
 
     def internal_damping(self) -> float:
-        """``BA`` as a tension per unit strain rate (N s): as given, or from a damping ratio
-        ``-BA`` of the segments' axial mode, ``-BA (length / n_points) sqrt(EA mass)``, as
-        MoorDyn sets it."""
-        if self.BA >= 0.0:
-            return self.BA
-        return -self.BA * (self.length / self.n_points) * math.sqrt(self.EA * self.mass())
+        """The line's own ``BA`` as a tension per unit strain rate (N s): as given, or from a
+        damping ratio ``-BA`` of the segments' axial mode (:func:`damping_from_ratio`)."""
+        return damping_from_ratio(self.BA, self.length / self.n_points, self.EA, self.mass())
 
     def _build_in_water(self, law=None) -> Model:
-        """The line in water: its mass and added mass (``Can``, ``Cat``), the wet weight, Morison
-        drag relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
-        damping (per unit area, times the diameter; no friction), the anchor fixed and the
-        fairlead moving."""
-        if self.segments is not None:
-            return self._build_segments_in_water(law)
-        N, d = self.n_points, self.diameter
-        b = np.zeros(self.dim)
-        b[-1] = -self.wet_weight()
-        k = self.kbot * d
-        flow = np.zeros(self.dim)
-        flow[0] = self.current
-        line = CosseratString(chain_connectivity(N + 1), P=self.EA, rho0=self.mass(), alpha=self.alpha,
-                              material=self.law() if law is None else law, D=self.length / N)
-        seabed = Seabed(z=-self.seabed_height(), stiffness=k, damping=self.cbot * d, sliding=self.sliding(),
-                        sliding_speed=SLIDING_SPEED,
-                        smoothing=SMOOTHING_IN_WATER * self.wet_weight() / k, direction=np.eye(self.dim)[0])
-        loads = [BodyForce(b), seabed, MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water,
-                                                   current=Current(flow) if self.current else None)]
-        if self.internal_damping() > 0.0:
-            loads.append(AxialDamping(self.internal_damping()))
-        if self.Can > 0.0 or self.Cat > 0.0:
-            loads.append(AddedMass(d, Can=self.Can, Cat=self.Cat, rho=self.rho_water))
-        m = self.motion_of_fairlead()
-        fairlead = Prescribed.following(N, m)
-        return Model(self._ends(), [line], constraints=[Fixed([0]), fairlead], loads=loads,
-                     x0=self.guess(), xi=np.linspace(0.0, self.length, N + 1))
-
-    def _build_segments_in_water(self, law=None) -> Model:
-        """:meth:`_build_in_water` with one group per segment and each segment's loads on it."""
+        """The line in water, one group per segment (the line itself is one) with each segment's
+        loads on it: its mass and added mass (``Can``, ``Cat``), the wet weight, Morison drag
+        relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
+        damping (per unit area, times the diameter) with the sliding friction; the anchor fixed
+        and the fairlead moving."""
         groups, xi = self._segment_groups(self.law() if law is None else law, dynamic=True)
         flow = np.zeros(self.dim)
         flow[0] = self.current
