@@ -8,7 +8,20 @@ from ..framework.core.errors import InputError
 
 
 class PointMass(ElementGroup):
-    """Point masses ``m`` at nodes ``conn (n_elems,)`` or ``(n_elems, 1)``."""
+    """Point masses ``m`` at nodes ``conn (n_elems,)`` or ``(n_elems, 1)``: bodies such as a buoy
+    or a clump weight.
+
+    Parameters
+    ----------
+    m : float or ndarray, shape (n_elems,)
+        The mass of each point (> 0): what gravity weighs.
+    volume : float or ndarray, optional
+        The volume each displaces (>= 0; default 0), which the water's
+        :class:`~cosserat_strings.framework.core.hydrodynamics.Buoyancy` pushes up.
+    added_mass : float or ndarray, optional
+        Inertia of the water moved with each point (>= 0; default 0; MoorDyn's ``Ca`` times
+        ``rho volume``): in the mass matrix, but not weighed.
+    """
 
     name = "point-mass"
     description = "a concentrated mass at a node (inertia, no stiffness)"
@@ -17,16 +30,24 @@ class PointMass(ElementGroup):
     has_internal_force = False
     isotropic_mass = True
 
-    def __init__(self, conn, *, m):
+    def __init__(self, conn, *, m, volume=0.0, added_mass=0.0):
         super().__init__(conn)
-        m = np.asarray(m, dtype=float)
-        m = np.full(self.n_elems, float(m)) if m.ndim == 0 else m
-        if m.shape != (self.n_elems,):
-            raise InputError("m", f"array of shape {m.shape}", f"a scalar or shape ({self.n_elems},)")
-        bad = np.flatnonzero(~(np.isfinite(m) & (m > 0)))
+        self.m = self._per_point("m", m, lambda v: v > 0, "a finite mass > 0")
+        self.volume = self._per_point("volume", volume, lambda v: v >= 0, "a finite volume >= 0")
+        self.added_mass = self._per_point("added_mass", added_mass, lambda v: v >= 0, "a finite mass >= 0")
+
+    def _per_point(self, name, value, ok, expected):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(name, value, expected) from None
+        arr = np.full(self.n_elems, float(arr)) if arr.ndim == 0 else arr
+        if arr.shape != (self.n_elems,):
+            raise InputError(name, f"array of shape {arr.shape}", f"a scalar or shape ({self.n_elems},)")
+        bad = np.flatnonzero(~(np.isfinite(arr) & ok(arr)))
         if bad.size:
-            raise InputError("m", float(m[bad[0]]), "a finite mass > 0")
-        self.m = m
+            raise InputError(name, float(arr[bad[0]]), expected)
+        return arr
 
     def internal_force(self, x):
         return np.zeros((self.n_elems, 1, self.dim))
@@ -41,7 +62,11 @@ class PointMass(ElementGroup):
         return np.zeros((self.n_elems, self.dim, self.dim))
 
     def mass(self):
-        return self.m[:, None, None] * np.eye(self.dim)
+        return (self.m + self.added_mass)[:, None, None] * np.eye(self.dim)
+
+    def weight(self, g, shape):
+        """``m g`` at each point: its added mass is inertia only."""
+        return np.broadcast_to(self.m[:, None, None] * np.asarray(g, dtype=float), (self.n_elems, 1, self.dim)).copy()
 
     def energy(self, x):
         return np.zeros(x.shape[:-2] + (self.n_elems,))

@@ -9,14 +9,14 @@ along ``+x``.
 
 The scene is one string group whose connectivity is a tree: the buoy's node is shared by
 the last element of every line (three elements meet there), and the buoy is a point mass
-at that node with its net buoyancy as a nodal force. The nodes are numbered by their
+at that node with its volume, weighed by gravity and pushed up by the water's buoyancy. The nodes are numbered by their
 distance from the buoy (the buoy first, then the three nodes one element away, and so on
 to the anchors), so that every element joins nodes at most three apart and the free-dof
 matrices stay banded (half-bandwidth 11) instead of coupling the buoy to every line. The loads are the framework's: the
 wet weight, the seabed (MoorDyn's ``kBot``, ``cBot``), Morison drag relative to the
 current, the added mass and the axial damping of the lines; the buoy's own drag
 (``buoy_cda``, a :class:`~cosserat_strings.framework.core.hydrodynamics.PointDrag`) and added
-mass (``buoy_ca`` of its displaced water, added to its mass), as MoorDyn's points take them.
+mass (``buoy_ca`` of its displaced water: inertia, not weighed), as MoorDyn's points take them.
 
 ``analysis=static`` solves the equilibrium in the current (drag on the line at rest);
 ``analysis=dynamic`` starts from the equilibrium in still water and lets the buoy go with
@@ -40,9 +40,9 @@ from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
 from ..elements.point_mass import PointMass
-from ..framework import BodyForce, Fixed, Model, NodalForce, StaticSolver, create_integrator
+from ..framework import BodyForce, Fixed, Gravity, Model, StaticSolver, create_integrator
 from ..framework.core.errors import InputError, SolverError
-from ..framework.core.hydrodynamics import AddedMass, Current, MorisonDrag, PointDrag
+from ..framework.core.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
 from ..framework.core.internal_damping import AxialDamping
 from ..framework.core.loads import Seabed
 from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
@@ -234,14 +234,17 @@ class SpreadMooring(Problem, Dynamic):
                         damping=self.cbot * d if self.analysis == "dynamic" else 0.0,
                         smoothing=SMOOTHING_IN_WATER * w / k, level=0.0)
         flow = Current([self.current, 0.0, 0.0]) if current and self.current else None
-        loads = [BodyForce([0.0, 0.0, -w]), NodalForce([self.buoy], [0.0, 0.0, self.net_buoyancy()]), seabed,
+        down = [0.0, 0.0, -self.g]
+        loads = [BodyForce([0.0, 0.0, -w], groups=[0]), Gravity(down, groups=[1]),
+                 Buoyancy(self.rho_water, down, groups=[1]), seabed,
                  MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water, current=flow),
                  AddedMass(d, Can=self.Can, Cat=self.Cat, rho=self.rho_water)]
         if self.BA > 0.0:
             loads.append(AxialDamping(self.BA))
         if self.buoy_cda > 0.0:
             loads.append(PointDrag(self.buoy_cda, rho=self.rho_water, current=flow))
-        buoy = PointMass([self.buoy], m=self.buoy_mass + self.buoy_ca * self.rho_water * self.buoy_volume)
+        buoy = PointMass([self.buoy], m=self.buoy_mass, volume=self.buoy_volume,
+                         added_mass=self.buoy_ca * self.rho_water * self.buoy_volume)
         return Model(start, [line, buoy], constraints=[Fixed(self.anchors())],
                      loads=loads, x0=start, xi=self.arc_lengths())
 

@@ -336,3 +336,41 @@ def _global_points(blocks):
     for e in range(n):
         K[e * dim:(e + 1) * dim, e * dim:(e + 1) * dim] = blocks[e]
     return K
+
+
+def test_a_released_point_body_rises_at_its_net_buoyancy_over_its_whole_inertia():
+    """A buoy (a point mass with a volume and added mass) let go in still water: gravity weighs
+    its mass alone, buoyancy pushes up rho V g, and it accelerates at (rho V - m) g / (m + m_a),
+    by hand; a clump (no volume) falls at g. Newmark is exact for constant acceleration."""
+    from cosserat_strings.elements.point_mass import PointMass
+    from cosserat_strings.framework import Buoyancy, create_integrator
+
+    rho, g, m, V, ma = 1025.0, 9.81, 800.0, 2.0, 300.0
+    X = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]])
+    bodies = PointMass([0, 1], m=m, volume=[V, 0.0], added_mass=[ma, 0.0])
+    down = [0.0, 0.0, -g]
+    model = Model(X, [bodies], loads=[Gravity(down), Buoyancy(rho, down)])
+    traj = create_integrator(model, "average-acceleration", dt=0.1, t_end=1.0).solve()
+    rise = (rho * V - m) * g / (m + ma)
+    assert traj.x[-1, 0, 2] == pytest.approx(0.5 * rise * 1.0**2, rel=1e-10)
+    assert traj.x[-1, 1, 2] == pytest.approx(-0.5 * g, rel=1e-10)
+
+
+def test_gravity_and_buoyancy_take_groups_and_check_their_inputs():
+    from cosserat_strings.elements.point_mass import PointMass
+    from cosserat_strings.framework import Buoyancy
+
+    X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    line = CosseratString([[0, 1]], P=1.0, rho0=2.0, material=Linear())
+    buoy = PointMass([1], m=1.0, volume=3.0)
+    model = Model(X, [line, buoy], loads=[Gravity([0.0, 0.0, -1.0], groups=[1]), Buoyancy(1.0, [0.0, 0.0, -1.0])])
+    f = model.assembler().external_force(X, 0.0).reshape(X.shape)
+    assert f[:, 2] == pytest.approx([0.0, -1.0 + 3.0])  # the line is not weighed; only the buoy displaces water
+    with pytest.raises(InputError, match="volume"):
+        PointMass([0], m=1.0, volume=-1.0)
+    with pytest.raises(InputError, match="added_mass"):
+        PointMass([0], m=1.0, added_mass=float("nan"))
+    with pytest.raises(InputError, match="rho"):
+        Buoyancy(0.0)
+    with pytest.raises(InputError, match="groups"):
+        Model(X, [line, buoy], loads=[Buoyancy(1.0, [0.0, 0.0, -1.0], groups=[0])])  # the line has no volume

@@ -124,6 +124,12 @@ class ElementGroup:
         """
         return np.zeros((self.n_elems, self.n_nodes_e, self.dim))
 
+    def weight(self, g: np.ndarray, shape) -> np.ndarray:
+        """Nodal forces of uniform gravity ``g (dim,)``: ``M_e g`` for every element, shape
+        (n_elems, n_nodes_e, dim), with ``shape`` the nodal arrays' (n_nodes, dim). A group whose
+        mass includes inertia that is not weighed (a body's added mass) overrides it."""
+        return self.mass_times(np.broadcast_to(g, shape))
+
     def mass_times(self, acc: np.ndarray) -> np.ndarray:
         """``M_e acc_e`` for every element, shape (..., n_elems, n_nodes_e, dim).
 

@@ -348,6 +348,36 @@ DragData = collections.namedtuple("DragData", ["conn", "kn", "kt", "cz", "cu", "
 ShearedDragData = collections.namedtuple("ShearedDragData", DragData._fields)
 
 
+class Buoyancy(GroupSelection, Load):
+    """The water's push on the displaced volumes of point bodies (buoys, clump weights):
+    ``-rho V g`` at each point of every group with a ``volume`` (point masses), or of those
+    in ``groups``. A dead load: with :class:`~cosserat_strings.framework.core.loads.Gravity`
+    on the same groups, a point's net weight is ``(m - rho V) g``. (A line's buoyancy is in
+    its wet weight per length.)"""
+
+    constant_force = True
+
+    def __init__(self, rho=1025.0, g=(0.0, 0.0, -9.81), groups=None):
+        self.rho = real("rho", rho, low=0.0, low_open=True)
+        self.g = finite_array("g", g, ndim=1)
+        self.select(groups)
+
+    @staticmethod
+    def _applies(group):
+        return getattr(group, "volume", None) is not None
+
+    def in_plane(self, axis):
+        return self.g[axis] == 0.0
+
+    def element_forces(self, group, x, t):
+        if not self._on(group):
+            return None
+        if self.g.shape != (group.dim,):
+            raise InputError("g", self.g.tolist(), f"a vector of length dim = {group.dim}")
+        f = -self.rho * group.volume[:, None, None] * self.g
+        return np.broadcast_to(f, (group.n_elems, group.n_nodes_e, group.dim)).copy()
+
+
 @jit.jit(inline=True)
 def _current_at(cz, cu, z, dim):
     """The current at height ``z`` and its slope in ``z`` (:meth:`Current.at`), as 3-tuples:

@@ -234,21 +234,27 @@ class BodyForce(GroupSelection, _VectorLoad):
         return group.distributed_load(self._checked(group), t) if self._on(group) else None
 
 
-class Gravity(_VectorLoad):
-    """Weight: the mass-proportional load ``M g`` on every group.
+class Gravity(GroupSelection, _VectorLoad):
+    """Weight: the mass-proportional load ``M g`` on every group (or on those in ``groups``:
+    indices into the model's groups).
 
     Each group's own mass matrix carries it, so any mass distribution (consistent,
-    lumped or in between) gets its weight right.
+    lumped or in between) gets its weight right; a point body's added mass is not weighed
+    (:meth:`ElementGroup.weight`).
     """
 
     param = "g"
+
+    def __init__(self, vector, groups=None):
+        super().__init__(vector)
+        self.select(groups)
 
     @property
     def g(self):
         return self.vector
 
     def element_forces(self, group, x, t):
-        return group.mass_times(np.broadcast_to(self._checked(group), x.shape))
+        return group.weight(self._checked(group), x.shape) if self._on(group) else None
 
 
 class RotatingFrame(Load):
