@@ -27,9 +27,10 @@ import scipy.optimize
 from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
-from ..framework import BodyForce, Fixed, Model, Prescribed, StaticSolver, create_integrator
+from ..elements.point_mass import PointMass
+from ..framework import BodyForce, Fixed, Gravity, Model, Prescribed, StaticSolver, create_integrator
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
-from ..framework.core.hydrodynamics import AddedMass, Current, MorisonDrag
+from ..framework.core.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
 from ..framework.core.internal_damping import AxialDamping
 from ..framework.core.loads import Seabed
 from ..framework.core.motion import Motion
@@ -80,6 +81,34 @@ def _segments(name, value):
         out.append(tuple(sorted(seg.items())))
     if len(out) < 1:
         raise InputError(name, value, "at least one segment")
+    return tuple(out)
+
+
+JUNCTION_KEYS = ("mass", "volume", "CdA", "Ca")
+
+
+def _junctions(name, value):
+    """points at the joints of the segments, anchor first: each None or a mapping with a mass
+    and any of volume, CdA, Ca"""
+    if value is None:
+        return None
+    if isinstance(value, dict) or not hasattr(value, "__iter__") or isinstance(value, str):
+        raise InputError(name, value, "a sequence, one entry per joint (None, or e.g. {'mass': 5000, 'volume': 0.6})")
+    out = []
+    for k, point in enumerate(value):
+        if point is None:
+            out.append(None)
+            continue
+        if isinstance(point, tuple) and all(isinstance(item, tuple) and len(item) == 2 for item in point):
+            point = dict(point)  # as stored: sorted (key, value) pairs
+        if not isinstance(point, dict) or "mass" not in point:
+            raise InputError(f"{name}[{k}]", point, "None, or a mapping with a 'mass' (and any of volume, CdA, Ca)")
+        bad = sorted(set(point) - set(JUNCTION_KEYS))
+        if bad:
+            raise InputError(f"{name}[{k}]", bad[0], "one of " + ", ".join(JUNCTION_KEYS))
+        for key, v in point.items():
+            (positive if key == "mass" else lambda n, x: real(n, x, low=0.0))(f"{name}[{k}].{key}", v)
+        out.append(tuple(sorted(point.items())))
     return tuple(out)
 
 
@@ -142,6 +171,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     segments: tuple | None = attrs.field(default=None, converter=lambda v: _segments("segments", v),
                                          validator=attrs_validator(_segments))
+    junctions: tuple | None = attrs.field(default=None, converter=lambda v: _junctions("junctions", v),
+                                          validator=attrs_validator(_junctions))
 
     meanings = {
         "x": "horizontal distance from the anchor to the fairlead (a length)",
@@ -187,6 +218,9 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         "segments": "line segments of their own line types, anchor first: mappings with a length and any of EA, w, "
                     "mass_per_length, diameter, n_points, BA, Cdn, Cdt, Can, Cat (the rest from the line's own); "
                     "length is then their total",
+        "junctions": "point bodies where the segments join, anchor first, one entry per joint: None, or a mapping "
+                     "with a mass (kg) and any of volume (m^3, displaced), CdA (m^2, dynamic drag) and Ca (dynamic "
+                     "added mass of the displaced water), as MoorDyn's points: a clump weight, a buoy",
     }
 
     quantities = ("fBH", "fBV")
@@ -201,6 +235,16 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return self.analysis == "dynamic"
 
     def __attrs_post_init__(self):
+        if self.junctions is not None:
+            joints = 0 if self.segments is None else len(self.segments) - 1
+            if len(self.junctions) != joints:
+                raise InputError("junctions", [None if p is None else dict(p) for p in self.junctions],
+                                 f"one entry per joint of the segments ({joints}: segments has "
+                                 f"{0 if self.segments is None else len(self.segments)})")
+            for k, point in enumerate(self.junction_list()):
+                if point is not None and self.junction_weight(point) == 0.0:
+                    raise InputError(f"junctions[{k}].volume", point["volume"],
+                                     "a point that is not neutrally buoyant (mass != rho_water volume)")
         if self.segments is not None:
             object.__setattr__(self, "length", float(sum(seg["length"] for seg in self.segment_list())))
             for k, seg in enumerate(self.segment_list()):
@@ -239,6 +283,37 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
             full["BA"] = damping_from_ratio(full["BA"], full["length"] / full["n_elems"], full["EA"], full["mass"])
             out.append(full)
         return out
+
+    def junction_list(self) -> list:
+        """The points at the joints, anchor first (None where there is none): each with its
+        ``mass``, ``volume``, ``CdA``, ``Ca`` (0 where not given) and ``node``."""
+        if self.junctions is None:
+            return []
+        tops = np.cumsum([seg["n_elems"] for seg in self.segment_list()])
+        return [None if p is None else {"volume": 0.0, "CdA": 0.0, "Ca": 0.0, **dict(p), "node": int(top)}
+                for p, top in zip(self.junctions, tops)]
+
+    def junction_weight(self, point) -> float:
+        """A point's weight less its buoyancy (negative for a buoy)."""
+        return (point["mass"] - self.rho_water * point["volume"]) * self.g
+
+    def _point_groups(self, first: int, dynamic: bool, current=None):
+        """One point mass per junction point (groups ``first``, ``first + 1``, ...) and its loads:
+        gravity and buoyancy on it; in water also its drag ``CdA`` relative to the ``current``
+        and its added mass ``Ca rho volume`` in its inertia."""
+        groups, loads = [], []
+        down = np.zeros(self.dim)
+        down[-1] = -self.g
+        for point in self.junction_list():
+            if point is None:
+                continue
+            k = first + len(groups)
+            added = point["Ca"] * self.rho_water * point["volume"] if dynamic else 0.0
+            groups.append(PointMass([point["node"]], m=point["mass"], volume=point["volume"], added_mass=added))
+            loads += [Gravity(down, groups=[k]), Buoyancy(self.rho_water, down, groups=[k])]
+            if dynamic and point["CdA"] > 0.0:
+                loads.append(PointDrag(point["CdA"], rho=self.rho_water, current=current, groups=[k]))
+        return groups, loads
 
     def seabed_height(self) -> float:
         """The anchor's height above the seabed."""
@@ -340,8 +415,9 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         if self.analysis == "dynamic":
             return self._build_in_water()
         groups, xi = self._segment_groups(self.law(), dynamic=False)
-        return Model(self._ends(), groups, constraints=[Fixed([0, -1])],
-                     loads=self._weights(dynamic=False) + [self._seabed()], x0=self.guess(), xi=xi)
+        points, point_loads = self._point_groups(len(groups), dynamic=False)
+        return Model(self._ends(), groups + points, constraints=[Fixed([0, -1])],
+                     loads=self._weights(dynamic=False) + [self._seabed()] + point_loads, x0=self.guess(), xi=xi)
 
     def internal_damping(self) -> float:
         """The line's own ``BA`` as a tension per unit strain rate (N s): as given, or from a
@@ -370,8 +446,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
                 loads.append(AxialDamping(seg["BA"], groups=[k]))
             if seg["Can"] > 0.0 or seg["Cat"] > 0.0:
                 loads.append(AddedMass(d, Can=seg["Can"], Cat=seg["Cat"], rho=self.rho_water, groups=[k]))
+        points, point_loads = self._point_groups(len(groups), dynamic=True, current=current)
         fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
-        return Model(self._ends(), groups, constraints=[Fixed([0]), fairlead], loads=loads, x0=self.guess(), xi=xi)
+        return Model(self._ends(), groups + points, constraints=[Fixed([0]), fairlead], loads=loads + point_loads,
+                     x0=self.guess(), xi=xi)
 
     def guess(self) -> np.ndarray:
         """The start, as mooring codes start a line: the inextensible catenary through the ends
@@ -383,11 +461,12 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         floor = -self.seabed_height()
         if self.segments is not None:  # the segmented catenary, each segment at least 1e-4 stretched
             segs = self.segment_list()
-            weight = sum(seg["w"] * seg["length"] for seg in segs)
-            soft = [(seg["length"], min(seg["EA"], weight * 1e4), seg["w"]) for seg in segs]
+            weight = sum(seg["wet_weight"] * seg["length"] for seg in segs)
+            soft = [(seg["length"], min(seg["EA"], weight * 1e4), seg["wet_weight"]) for seg in segs]
+            joints = self._joint_weights()
             try:
-                H, _, VA, LB = segmented_catenary(self.x, self.z, soft, min(self.CB, 0.0))
-                px, pz = segmented_profile(soft, H, VA, LB, self._arc_lengths())
+                H, _, VA, LB = segmented_catenary(self.x, self.z, soft, min(self.CB, 0.0), joints)
+                px, pz = segmented_profile(soft, H, VA, LB, self._arc_lengths(), joints)
                 guess = self._ends()
                 guess[:, 0], guess[:, -1] = px, np.maximum(pz + 0.0, floor)
                 return guess
@@ -399,6 +478,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         guess = self._ends()
         guess[:, 0], guess[:, -1] = px, pz
         return guess
+
+    def _joint_weights(self) -> list:
+        """The net weight of the point at each joint (0 where none)."""
+        return [0.0 if p is None else self.junction_weight(p) for p in self.junction_list()]
 
     def solve(self, model=None, callbacks=()):
         """Newton from :meth:`guess`; a line stiffer than ``StaticSolver.STIFF`` times its weight is
@@ -452,7 +535,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         fair, anchor = np.empty(len(result.t)), np.empty(len(result.t))
         for k, t in enumerate(result.t):  # a loop over records, each a vectorised assembly
             cf = asm.contact_forces(result.x[k], result.acc[k], t, result.v[k])
-            fair[k], anchor[k] = np.linalg.norm(cf[-1][-1, 1]), np.linalg.norm(cf[0][0, 0])
+            fair[k], anchor[k] = np.linalg.norm(cf[len(self.segment_list()) - 1][-1, 1]), np.linalg.norm(cf[0][0, 0])
         return fair, anchor
 
     # -- results --------------------------------------------------------------------------------
@@ -471,14 +554,17 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
             for end in range(2):
                 np.add.at(span, g.conn[:, end], half)
                 np.add.at(weight, g.conn[:, end], seg["w"] * half)
+        for point in self.junction_list():  # a point's net weight rests with its node's share of the line
+            if point is not None:
+                weight[point["node"]] += self.junction_weight(point)
         reaction = float(push.sum())
         grounded = float(np.sum(push * span / np.where(weight > 0, weight, 1.0)))
         asm = model.assembler()
         pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the line on its supports
         fA, fB = -pull[0], -pull[-1]
-        T = np.concatenate([g.tension(x) for g in model.groups])
+        T = np.concatenate([g.tension(x) for g in model.groups[:len(self.segment_list())]])  # the strings
         tension = np.concatenate([[np.linalg.norm(cf[0][0, 0])], T[:-1] * 0.5 + T[1:] * 0.5,
-                                  [np.linalg.norm(cf[-1][-1, 1])]])
+                                  [np.linalg.norm(cf[len(self.segment_list()) - 1][-1, 1])]])
         return {
             "fAH": float(-fA[0]), "fAV": float(-fA[-1]), "fBH": float(-fB[0]), "fBV": float(-fB[-1]),
             "LBot": float(grounded),
@@ -513,7 +599,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
             if self.CB > 0.0:
                 return None
             segs = [(seg["length"], seg["EA"], seg["w"]) for seg in self.segment_list()]
-            H, VF, VA, LB = segmented_catenary(self.x, self.z, segs, self.CB)
+            H, VF, VA, LB = segmented_catenary(self.x, self.z, segs, self.CB, self._joint_weights())
             return {"fAH": H, "fAV": VA, "fBH": -H, "fBV": -VF, "LBot": LB}
         sol = elastic_catenary(self.x, self.z, self.length, self.EA, self.w, self.CB)
         s = np.linspace(0.0, self.length, 201)
@@ -531,16 +617,16 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return out
 
 
-def segmented_profile(segments, H, VA, LB, s):
+def segmented_profile(segments, H, VA, LB, s, joints=()):
     """``x(s)``, ``z(s)`` at unstretched arc lengths ``s`` from the anchor of the segmented
     catenary with horizontal force ``H``, anchor vertical force ``VA`` and grounded length
-    ``LB`` (:func:`segmented_catenary`)."""
+    ``LB`` (:func:`segmented_catenary`; ``joints`` the net weights of points at the joints)."""
     s = np.asarray(s, dtype=float)
     x, z = np.zeros_like(s), np.zeros_like(s)
     for i, si in enumerate(s):
         xs = zs = s0 = 0.0
         V = VA
-        for length, EA, w in segments:
+        for k, (length, EA, w) in enumerate(segments):
             a, b = s0, min(s0 + length, si)
             s0 += length
             if b <= a:
@@ -555,11 +641,13 @@ def segmented_profile(segments, H, VA, LB, s):
                 zs += H / w * (math.sqrt(1 + (V1 / H) ** 2) - math.sqrt(1 + (V / H) ** 2)) \
                     + (V * piece + 0.5 * w * piece**2) / EA
                 V = V1
+            if b >= s0 and k < len(joints) and s0 > LB:  # past a suspended joint: its point's weight
+                V += joints[k]
         x[i], z[i] = xs, zs
     return x, z
 
 
-def segmented_catenary(XF, ZF, segments, CB=0.0):
+def segmented_catenary(XF, ZF, segments, CB=0.0, joints=()):
     """The elastic catenary of a line of segments ``(length, EA, w)``, anchor first, from the
     anchor (origin) to the fairlead ``(XF, ZF)``, without friction: ``(H, V_F, V_A, L_B)``, the
     horizontal force, the vertical forces at the fairlead and (up, on the line) at the anchor,
@@ -567,16 +655,24 @@ def segmented_catenary(XF, ZF, segments, CB=0.0):
     segment (the vertical force grows by ``w`` per length along it); a line on the seabed
     (``CB = 0``) rests there from the anchor to the touchdown, stretched by ``H``, and leaves it
     with no vertical force. ``CB < 0``: the anchor is ``|CB|`` above the seabed, fully
-    suspended (the line must not reach the seabed). Solved for two unknowns by Newton
-    (:func:`scipy.optimize.root`), independently of the finite elements."""
+    suspended (the line must not reach the seabed). ``joints[k]``: the net weight (weight less
+    buoyancy; negative for a buoy) of a point body where segment ``k`` meets ``k + 1``; the
+    vertical force jumps by it there (a grounded clump rests on the seabed; a grounded buoy, or
+    a line a buoy lifts into a dip below the seabed, has no such equilibrium: an error). Solved
+    for two unknowns by Newton (:func:`scipy.optimize.root`), independently of the finite
+    elements."""
     L = sum(seg[0] for seg in segments)
-    W = sum(seg[0] * seg[2] for seg in segments)
+    joints = tuple(float(P) for P in joints)
+    if len(joints) > len(segments) - 1:
+        raise ValueError(f"{len(joints)} joint loads for {len(segments) - 1} joints")
+    W = sum(seg[0] * seg[2] for seg in segments) + sum(joints)
+    tops = np.cumsum([seg[0] for seg in segments])  # each segment's top end (a joint, or the fairlead)
 
     def pieces(H, V0, start):
         """x and z over the line from arc ``start`` on, the vertical force being ``V0`` there."""
         x = z = 0.0
         s0, V = 0.0, V0
-        for length, EA, w in segments:
+        for k, (length, EA, w) in enumerate(segments):
             a, b = max(s0, start), s0 + length
             s0 = b
             if b <= a:
@@ -585,8 +681,16 @@ def segmented_catenary(XF, ZF, segments, CB=0.0):
             V1 = V + w * piece
             x += H / w * (math.asinh(V1 / H) - math.asinh(V / H)) + H * piece / EA
             z += H / w * (math.sqrt(1 + (V1 / H) ** 2) - math.sqrt(1 + (V / H) ** 2)) + (V * piece + 0.5 * w * piece**2) / EA
-            V = V1
+            V = V1 + (joints[k] if k < len(joints) else 0.0)
         return x, z, V
+
+    def above_seabed(H, VA, LB):
+        """Whether the line stays on or above the seabed (a buoy can lift it into a dip below)."""
+        if min(joints, default=0.0) >= 0.0:
+            return True  # the vertical force only grows along the line: no dip
+        floor = min(CB, 0.0)
+        _, pz = segmented_profile(segments, H, VA, LB, np.linspace(LB, L, 801), joints)
+        return float(pz.min()) >= floor - 1e-9 * L
 
     def grounded(H, LB):
         x, s0 = 0.0, 0.0
@@ -603,18 +707,20 @@ def segmented_catenary(XF, ZF, segments, CB=0.0):
         ok = bool(np.all(np.isfinite(sol.x))) and max(abs(v) for v in residual(H, q)) < 1e-9 * L
         return ok, H, q
 
-    try:  # a start: the uniform line of the same weight
-        one = elastic_catenary(XF, ZF, L, min(seg[1] for seg in segments), W / L, 0.0)
-        start = (one.H, one.VA, one.LB)
-    except ConvergenceError:
-        start = (0.1 * W, 0.0, 0.0)
+    start = (0.1 * abs(W) + 1e-12, 0.0, 0.0)
+    if W > 0.0:
+        try:  # a start: the uniform line of the same weight
+            one = elastic_catenary(XF, ZF, L, min(seg[1] for seg in segments), W / L, 0.0)
+            start = (one.H, one.VA, one.LB)
+        except ConvergenceError:
+            pass
 
     def suspended(H, VA):
         x, z, _ = pieces(H, VA, 0.0)
         return x - XF, z - ZF
 
     ok, H, VA = solve(suspended, (start[0], start[1] if start[2] == 0.0 else 0.0))
-    if ok and (CB < 0 or VA >= 0.0):
+    if ok and (CB < 0 or VA >= 0.0) and above_seabed(H, VA, 0.0):
         return H, VA + W, VA, 0.0
     if CB < 0:
         raise ConvergenceError("no suspended segmented catenary for these ends")
@@ -623,14 +729,37 @@ def segmented_catenary(XF, ZF, segments, CB=0.0):
         x, z, _ = pieces(H, 0.0, LB)
         return grounded(H, LB) + x - XF, z - ZF
 
-    ok, H, LB = solve(touching, (start[0], start[2]))
-    if not ok or not 0.0 <= LB <= L:
-        raise ConvergenceError("the segmented catenary with seabed contact did not solve")
-    V, s0 = 0.0, 0.0
-    for length, _, w in segments:  # the weight of the suspended part
-        V += w * max(0.0, s0 + length - max(s0, LB))
-        s0 += length
-    return H, V, 0.0, LB
+    def valid(H, V0, LB):
+        return not any(P < 0.0 and top <= LB for P, top in zip(joints, tops)) and above_seabed(H, V0, LB)
+
+    # The vertical force jumps at a loaded joint, where the residual in LB jumps too: Newton
+    # starts once between every two such joints and, for a clump, the touchdown is also sought
+    # at the joint itself (the line leaving the seabed at the clump, with a vertical force V0
+    # in [0, P] just past it).
+    marks = sorted({0.0, L, *(top for P, top in zip(joints, tops) if P != 0.0)})
+    starts = [start[:3:2]] + [(start[0], 0.5 * (lo + hi)) for lo, hi in zip(marks[:-1], marks[1:])][:len(marks) - 1 if len(marks) > 2 else 0]
+    if any(joints):
+        try:  # the same line without its points: right where they all lie on the seabed
+            H0, _, _, LB0 = segmented_catenary(XF, ZF, segments, CB)
+            starts.insert(0, (H0, LB0))
+        except ConvergenceError:
+            pass
+    for p0 in starts:
+        ok, H, LB = solve(touching, p0)
+        if ok and 0.0 <= LB <= L and valid(H, 0.0, LB):
+            return H, pieces(H, 0.0, LB)[2], 0.0, LB
+    for P, top in zip(joints, tops):
+        if P <= 0.0:
+            continue
+
+        def pinned(H, V0, top=top):
+            x, z, _ = pieces(H, V0, top)
+            return grounded(H, top) + x - XF, z - ZF
+
+        ok, H, V0 = solve(pinned, (start[0], 0.5 * P))
+        if ok and 0.0 <= V0 <= P and valid(H, V0, top):
+            return H, pieces(H, V0, top)[2], 0.0, top
+    raise ConvergenceError("the segmented catenary with seabed contact did not solve")
 
 
 def inextensible_profile(XF, ZF, L, floor, samples=16001):

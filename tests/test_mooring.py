@@ -210,3 +210,66 @@ def test_segments_are_checked():
         MooringLine(segments=[{"length": 100.0, "colour": "red"}])
     with pytest.raises(InputError, match="segments"):
         MooringLine(segments=[{"length": -1.0}])
+
+
+@pytest.mark.parametrize("junctions", [[None, {"mass": 2000.0, "volume": 0.2}], [None, {"mass": 1000.0, "volume": 3.0}],
+                                       [{"mass": 3000.0}, None]], ids=["clump", "buoy", "clump-on-the-seabed"])
+def test_points_at_the_joints_converge_to_the_segmented_catenary_with_point_loads(junctions):
+    """A clump weight or a buoy where two segments join (a point mass with a volume, weighed by
+    gravity and pushed up by buoyancy): the end forces converge at second order to the segmented
+    catenary whose vertical force jumps by the point's net weight there (the clump on the seabed
+    is carried by it). Measured: 7.8e-6 (orders 2.5, 2.0), 5.4e-5 (2.0, 2.1), 1.2e-5 (2.1, 2.0)."""
+    errors = []
+    for n in (50, 100, 200):
+        p = MooringLine(x=400.0, z=200.0, segments=CHAIN_WIRE_CHAIN, junctions=junctions, n_points=n)
+        result = p.solve()
+        assert len(result.model.groups) == 4
+        e = p.errors(p.summary(result), p.exact(), None)
+        errors.append(max(e["fAH"], e["fAV"], e["fBH"], e["fBV"]))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert errors[-1] < 1e-4 and orders.min() > 1.8
+    assert e["LBot"] < 5e-4
+
+
+def test_a_point_load_at_a_joint_is_a_short_heavy_segment():
+    """The closed form's jump at a joint, against a second route: the same load spread over a
+    segment 1e-7 long (its weight per length 1e11 times larger)."""
+    from cosserat_strings.problems.mooring_line import segmented_catenary
+
+    segs = [(100.0, 5e8, 1000.0), (300.0, 4e7, 50.0), (100.0, 5e8, 1000.0)]
+    for P in (1e4, -4e4):
+        a = segmented_catenary(400.0, 200.0, segs, joints=(0.0, P))
+        b = segmented_catenary(400.0, 200.0, segs[:2] + [(1e-7, 5e8, P / 1e-7)] + segs[2:])
+        assert a[0] == pytest.approx(b[0], rel=1e-6) and a[1] == pytest.approx(b[1], rel=1e-6)
+        assert a[3] == pytest.approx(b[3], rel=1e-6)
+    lifted = segmented_catenary(400.0, 200.0, segs, joints=(-2e5, 0.0))  # a buoy on the bottom chain's top
+    assert lifted[3] < 100.0  # lifts it off the seabed: it is never left on the grounded part
+
+
+def test_junctions_are_checked():
+    with pytest.raises(InputError, match="junctions"):
+        MooringLine(segments=CHAIN_WIRE_CHAIN, junctions=[{"mass": 1.0}])  # two joints
+    with pytest.raises(InputError, match=r"junctions\[1\]"):
+        MooringLine(segments=CHAIN_WIRE_CHAIN, junctions=[None, {"volume": 1.0}])  # no mass
+    with pytest.raises(InputError, match=r"junctions\[0\].mass"):
+        MooringLine(segments=CHAIN_WIRE_CHAIN, junctions=[{"mass": -5.0}, None])
+    with pytest.raises(InputError, match=r"junctions\[0\]"):
+        MooringLine(segments=CHAIN_WIRE_CHAIN, junctions=[{"mass": 5.0, "colour": 1}, None])
+    with pytest.raises(InputError, match="junctions"):
+        MooringLine(junctions=[None])  # no segments
+
+
+def test_a_buoy_at_a_joint_in_water_starts_at_rest_in_its_equilibrium():
+    """analysis=dynamic with a buoy (mass, volume, drag area, added mass) where the wire meets the
+    top chain: the static start balances its net buoyancy, so without motion the line stays at
+    rest; its node carries the point mass and the added mass in its inertia."""
+    segs = [{"length": 100.0, "EA": 5e8, "mass_per_length": 110.0, "diameter": 0.15, "n_points": 10},
+            {"length": 300.0, "EA": 4e7, "mass_per_length": 8.0, "diameter": 0.05, "n_points": 30},
+            {"length": 100.0, "EA": 5e8, "mass_per_length": 110.0, "diameter": 0.15, "n_points": 10}]
+    junctions = [None, {"mass": 1000.0, "volume": 3.0, "CdA": 2.0, "Ca": 1.0}]
+    p = MooringLine(analysis="dynamic", segments=segs, junctions=junctions, surge_amplitude=0.0, dt=0.2, t_end=2.0)
+    traj = p.solve()
+    buoy = traj.model.groups[3]
+    assert buoy.conn.ravel().tolist() == [40] and buoy.mass()[0, 0, 0] == pytest.approx(1000.0 + 1025.0 * 3.0)
+    T = np.asarray(p.summary(traj)["fairlead_tension"])
+    assert np.abs(traj.v).max() < 1e-6 and np.ptp(T) < 1e-6 * T[0]

@@ -44,27 +44,45 @@ def _silenced():
             os.close(fd)
 
 
-def moordyn_input(problem, dt: float) -> str:
+def moordyn_input(problem, dt: float, joints=None) -> str:
     """MoorDyn's v2 input file for ``problem`` (a dynamic :class:`MooringLine`): the anchor at
     the seabed, the fairlead coupled; MoorDyn's z is measured from the water surface, which is
-    put at the fairlead's height."""
+    put at the fairlead's height. A line of segments is one MoorDyn line per segment, each of
+    its own line type, joined at free points that carry the junctions' mass, volume, CdA and Ca
+    (none: a massless connection), started at ``joints`` (their positions ``(x, z)`` from the
+    anchor; default on the chord), from where MoorDyn's own static relaxation settles them."""
     depth = problem.z + problem.seabed_height()
     anchor = (-problem.x, 0.0, -problem.z)
+    segs = problem.segment_list()
+    types = "\n".join(f"type{k + 1}  {seg['diameter']!r}  {seg['mass']!r}  {seg['EA']!r}  {seg['BA']!r}  0  "
+                      f"{seg['Cdn']!r}  {seg['Can']!r}  {seg['Cdt']!r}  {seg['Cat']!r}" for k, seg in enumerate(segs))
+    if joints is None:
+        fractions = np.cumsum([seg["length"] for seg in segs])[:-1] / problem.length
+        joints = [(problem.x * f, problem.z * f) for f in fractions]
+    points = [f"1     Fixed   {anchor[0]!r}  0  {anchor[2]!r}  0  0  0  0"]
+    for k, (point, (px, pz)) in enumerate(zip(problem.junction_list() or [None] * (len(segs) - 1), joints)):
+        p = point or {"mass": 0.0, "volume": 0.0, "CdA": 0.0, "Ca": 0.0}
+        points.append(f"{k + 2}  Free  {float(px - problem.x)!r}  0  {float(pz - problem.z)!r}  "
+                      f"{float(p['mass'])!r}  {float(p['volume'])!r}  {float(p['CdA'])!r}  {float(p['Ca'])!r}")
+    points.append(f"{len(segs) + 1}     Coupled  0  0  0  0  0  0  0")
+    lines = "\n".join(f"{k + 1}  type{k + 1}  {k + 1}  {k + 2}  {seg['length']!r}  {seg['n_elems']}  -"
+                       for k, seg in enumerate(segs))
+    points = "\n".join(points)
+    tmax_ic = 120.0 if len(segs) == 1 else 1200.0  # free points settle slowly (lightly damped)
     return f"""--------------------- MoorDyn Input File ------------------------------------
 mooring-line, analysis=dynamic
 ---------------------- LINE TYPES ----------------------------------------------------------
 TypeName   Diam    Mass/m     EA     BA/-zeta    EI    Cd     Ca     CdAx    CaAx
 (name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2) (-)  (-)    (-)     (-)
-line  {problem.diameter!r}  {problem.mass()!r}  {problem.EA!r}  {problem.BA!r}  0  {problem.Cdn!r}  {problem.Can!r}  {problem.Cdt!r}  {problem.Cat!r}
+{types}
 ---------------------- POINTS ---------------------------------------
 ID   Attachment  X       Y     Z      Mass   Volume  CdA    Ca
 (#)   (word/ID) (m)     (m)   (m)    (kg)   (m^3)   (m^2)  (-)
-1     Fixed   {anchor[0]!r}  0  {anchor[2]!r}  0  0  0  0
-2     Coupled  0  0  0  0  0  0  0
+{points}
 ---------------------- LINES ----------------------------------------
 ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
 (#)   (name)     (ID)     (ID)      (m)       (-)      (-)
-1     line       1        2   {problem.length!r}  {problem.n_points}  -
+{lines}
 ---------------------- OPTIONS -----------------------------------------
 0             writeLog
 {dt!r}        dtM
@@ -74,7 +92,7 @@ ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
 {problem.rho_water!r}  rho
 {problem.g!r}  g
 1.0           dtIC
-120           TmaxIC
+{tmax_ic!r}           TmaxIC
 1e-5          threshIC
 1             disableOutput
 1             disableOutTime
@@ -97,23 +115,26 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
 
     if problem.current:
         raise ValueError("the MoorDyn peer here covers still water (current = 0)")
-    if problem.segments is not None:
-        raise ValueError("the MoorDyn peer here covers a line of one line type (segments = None)")
     record_dt = problem.dt if record_dt is None else record_dt
+    joints = None
+    if len(problem.segment_list()) > 1:  # free points start where this project's static start has them
+        x0 = problem.static_start(problem.build()).x0
+        nodes = np.cumsum([seg["n_elems"] for seg in problem.segment_list()])[:-1]
+        joints = [(x0[k, 0], x0[k, -1]) for k in nodes]
     motion = problem.motion_of_fairlead()
     fair0 = problem._ends()[-1]
     here = os.getcwd()
     with tempfile.TemporaryDirectory() as tmp, _silenced():
         os.chdir(tmp)  # MoorDyn writes its output files into the working directory
         path = Path(tmp) / "line.dat"
-        path.write_text(moordyn_input(problem, dt))
+        path.write_text(moordyn_input(problem, dt, joints))
         system = moordyn.Create(str(path))
         moordyn.Init(system, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
-        line = moordyn.GetLine(system, 1)
-        n = moordyn.GetLineN(line)
+        line, top = moordyn.GetLine(system, 1), moordyn.GetLine(system, len(problem.segment_list()))
+        n = moordyn.GetLineN(top)
         times = np.arange(0.0, problem.t_end + 0.5 * record_dt, record_dt)
         fair, anchor = np.empty(times.size), np.empty(times.size)
-        fair[0], anchor[0] = _tension(moordyn, line, n), _tension(moordyn, line, 0)
+        fair[0], anchor[0] = _tension(moordyn, top, n), _tension(moordyn, line, 0)
         start = time.perf_counter()
         for k in range(1, times.size):
             x, v, _ = motion.state(times[k])
@@ -122,7 +143,7 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
             pos[[0, 2]] = (x - fair0)[[0, -1]]
             vel[[0, 2]] = v[[0, -1]]
             moordyn.Step(system, pos.tolist(), vel.tolist(), float(times[k - 1]), float(record_dt))
-            fair[k], anchor[k] = _tension(moordyn, line, n), _tension(moordyn, line, 0)
+            fair[k], anchor[k] = _tension(moordyn, top, n), _tension(moordyn, line, 0)
         wall = time.perf_counter() - start
         moordyn.Close(system)
         os.chdir(here)
