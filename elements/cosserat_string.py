@@ -165,11 +165,11 @@ class CosseratString(ElementGroup):
 
     def __init__(self, conn, *, P, rho0, material: Material, alpha=1.0, D=None):
         super().__init__(conn)
-        self.P = self._field("P", P, lambda v: v > 0, "a finite number > 0")
-        self.rho0 = self._field("rho0", rho0, lambda v: v > 0, "a finite number > 0")
-        self.alpha = self._field("alpha", alpha, lambda v: v >= 0,
+        self.P = self._per_element("P", P, lambda v: v > 0, "a finite number > 0")
+        self.rho0 = self._per_element("rho0", rho0, lambda v: v > 0, "a finite number > 0")
+        self.alpha = self._per_element("alpha", alpha, lambda v: v >= 0,
                                  "a finite number >= 0 (alpha < 0 makes the mass indefinite)")
-        self._D_given = None if D is None else self._field("D", D, lambda v: v > 0, "lengths > 0")
+        self._D_given = None if D is None else self._per_element("D", D, lambda v: v > 0, "lengths > 0")
         if isinstance(material, str):
             material = registry.materials.get(material)()
         if not isinstance(material, Material):
@@ -177,22 +177,6 @@ class CosseratString(ElementGroup):
         self.material = material
         self.D = self._D_given
         self._local = None
-
-    def _field(self, name, value, ok, expected):
-        n = self.n_elems
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(name, value, expected) from None
-        scalar = arr.ndim == 0
-        if scalar:
-            arr = np.full(n, float(arr))
-        if arr.shape != (n,):
-            raise InputError(name, f"array of shape {arr.shape}", f"a scalar or an array of shape ({n},)")
-        bad = np.flatnonzero(~(np.isfinite(arr) & ok(arr)))
-        if bad.size:
-            raise InputError(name if scalar else f"{name}[{bad[0]}]", float(arr[bad[0]]), expected)
-        return arr
 
     def setup(self, X):
         super().setup(X)

@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..framework.core.element_group import ElementGroup
-from ..framework.core.errors import InputError
 
 
 class PointMass(ElementGroup):
@@ -32,22 +31,9 @@ class PointMass(ElementGroup):
 
     def __init__(self, conn, *, m, volume=0.0, added_mass=0.0):
         super().__init__(conn)
-        self.m = self._per_point("m", m, lambda v: v > 0, "a finite mass > 0")
-        self.volume = self._per_point("volume", volume, lambda v: v >= 0, "a finite volume >= 0")
-        self.added_mass = self._per_point("added_mass", added_mass, lambda v: v >= 0, "a finite mass >= 0")
-
-    def _per_point(self, name, value, ok, expected):
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(name, value, expected) from None
-        arr = np.full(self.n_elems, float(arr)) if arr.ndim == 0 else arr
-        if arr.shape != (self.n_elems,):
-            raise InputError(name, f"array of shape {arr.shape}", f"a scalar or shape ({self.n_elems},)")
-        bad = np.flatnonzero(~(np.isfinite(arr) & ok(arr)))
-        if bad.size:
-            raise InputError(name, float(arr[bad[0]]), expected)
-        return arr
+        self.m = self._per_element("m", m, lambda v: v > 0, "a finite mass > 0")
+        self.volume = self._per_element("volume", volume, lambda v: v >= 0, "a finite volume >= 0")
+        self.added_mass = self._per_element("added_mass", added_mass, lambda v: v >= 0, "a finite mass >= 0")
 
     def internal_force(self, x):
         return np.zeros((self.n_elems, 1, self.dim))

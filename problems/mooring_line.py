@@ -55,33 +55,48 @@ SLIDING_SPEED = 0.01
 SEGMENT_KEYS = ("length", "EA", "w", "mass_per_length", "diameter", "n_points", "BA", "Cdn", "Cdt", "Can", "Cat")
 
 
-def _segments(name, value):
-    """line segments, anchor first: mappings with a length and any of the line's properties"""
+def _mappings(name, value, keys, example, check_value, blanks=False):
+    """A sequence of mappings, each with ``keys[0]`` and any of the other ``keys`` (``blanks``:
+    entries may be None), every value checked by ``check_value(label, key, value)``; stored as
+    a tuple of sorted ``(key, value)`` tuples, which it also takes back."""
     if value is None:
         return None
     if isinstance(value, dict) or not hasattr(value, "__iter__") or isinstance(value, str):
-        raise InputError(name, value, "a sequence of mappings, anchor first, e.g. [{'length': 100, 'w': 1000}, ...]")
+        raise InputError(name, value, f"a sequence, anchor first, e.g. {example}")
     out = []
-    for k, seg in enumerate(value):
-        if isinstance(seg, tuple) and all(isinstance(item, tuple) and len(item) == 2 for item in seg):
-            seg = dict(seg)  # as stored: sorted (key, value) pairs
-        if not isinstance(seg, dict) or "length" not in seg:
-            raise InputError(f"{name}[{k}]", seg, "a mapping with a 'length' (and any of " + ", ".join(SEGMENT_KEYS[1:])
-                             + ")")
-        bad = sorted(set(seg) - set(SEGMENT_KEYS))
+    for k, item in enumerate(value):
+        if item is None and blanks:
+            out.append(None)
+            continue
+        if isinstance(item, tuple) and all(isinstance(pair, tuple) and len(pair) == 2 for pair in item):
+            item = dict(item)  # as stored: sorted (key, value) pairs
+        if not isinstance(item, dict) or keys[0] not in item:
+            raise InputError(f"{name}[{k}]", item, ("None, or " if blanks else "") + f"a mapping with a '{keys[0]}' "
+                             f"(and any of {', '.join(keys[1:])})")
+        bad = sorted(set(item) - set(keys))
         if bad:
-            raise InputError(f"{name}[{k}]", bad[0], "one of " + ", ".join(SEGMENT_KEYS))
-        for key, v in seg.items():
-            if key == "n_points":
-                integer(f"{name}[{k}].n_points", v, low=1)
-            elif key in ("length", "EA", "w", "mass_per_length", "diameter"):
-                positive(f"{name}[{k}].{key}", v)
-            else:
-                real(f"{name}[{k}].{key}", v, low=None if key == "BA" else 0.0)
-        out.append(tuple(sorted(seg.items())))
-    if len(out) < 1:
-        raise InputError(name, value, "at least one segment")
+            raise InputError(f"{name}[{k}]", bad[0], "one of " + ", ".join(keys))
+        for key, v in item.items():
+            check_value(f"{name}[{k}].{key}", key, v)
+        out.append(tuple(sorted(item.items())))
     return tuple(out)
+
+
+def _segment_value(label, key, v):
+    if key == "n_points":
+        integer(label, v, low=1)
+    elif key in ("length", "EA", "w", "mass_per_length", "diameter"):
+        positive(label, v)
+    else:
+        real(label, v, low=None if key == "BA" else 0.0)
+
+
+def _segments(name, value):
+    """line segments, anchor first: mappings with a length and any of the line's properties"""
+    out = _mappings(name, value, SEGMENT_KEYS, "[{'length': 100, 'w': 1000}, ...]", _segment_value)
+    if out is not None and len(out) < 1:
+        raise InputError(name, value, "at least one segment")
+    return out
 
 
 JUNCTION_KEYS = ("mass", "volume", "CdA", "Ca")
@@ -90,26 +105,9 @@ JUNCTION_KEYS = ("mass", "volume", "CdA", "Ca")
 def _junctions(name, value):
     """points at the joints of the segments, anchor first: each None or a mapping with a mass
     and any of volume, CdA, Ca"""
-    if value is None:
-        return None
-    if isinstance(value, dict) or not hasattr(value, "__iter__") or isinstance(value, str):
-        raise InputError(name, value, "a sequence, one entry per joint (None, or e.g. {'mass': 5000, 'volume': 0.6})")
-    out = []
-    for k, point in enumerate(value):
-        if point is None:
-            out.append(None)
-            continue
-        if isinstance(point, tuple) and all(isinstance(item, tuple) and len(item) == 2 for item in point):
-            point = dict(point)  # as stored: sorted (key, value) pairs
-        if not isinstance(point, dict) or "mass" not in point:
-            raise InputError(f"{name}[{k}]", point, "None, or a mapping with a 'mass' (and any of volume, CdA, Ca)")
-        bad = sorted(set(point) - set(JUNCTION_KEYS))
-        if bad:
-            raise InputError(f"{name}[{k}]", bad[0], "one of " + ", ".join(JUNCTION_KEYS))
-        for key, v in point.items():
-            (positive if key == "mass" else lambda n, x: real(n, x, low=0.0))(f"{name}[{k}].{key}", v)
-        out.append(tuple(sorted(point.items())))
-    return tuple(out)
+    return _mappings(name, value, JUNCTION_KEYS, "[None, {'mass': 5000, 'volume': 0.6}] (one entry per joint)",
+                     lambda label, key, v: positive(label, v) if key == "mass" else real(label, v, low=0.0),
+                     blanks=True)
 
 
 def damping_from_ratio(BA, segment_length, EA, mass) -> float:
@@ -533,9 +531,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         model = result.model
         asm = model.assembler()
         fair, anchor = np.empty(len(result.t)), np.empty(len(result.t))
+        top = len(self.segment_list()) - 1  # the fairlead's segment (point groups follow the segments)
         for k, t in enumerate(result.t):  # a loop over records, each a vectorised assembly
             cf = asm.contact_forces(result.x[k], result.acc[k], t, result.v[k])
-            fair[k], anchor[k] = np.linalg.norm(cf[len(self.segment_list()) - 1][-1, 1]), np.linalg.norm(cf[0][0, 0])
+            fair[k], anchor[k] = np.linalg.norm(cf[top][-1, 1]), np.linalg.norm(cf[0][0, 0])
         return fair, anchor
 
     # -- results --------------------------------------------------------------------------------
@@ -548,8 +547,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         # the grounded length: each node's seabed force over the weight per length of the line
         # about it (its elements' halves: at a joint of two line types, their mean by length)
         push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
+        segs = self.segment_list()
+        strings = model.groups[:len(segs)]  # one per segment; the junctions' point groups follow
         span, weight = np.zeros(len(x)), np.zeros(len(x))
-        for g, seg in zip(model.groups, self.segment_list()):
+        for g, seg in zip(strings, segs):
             half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)
             for end in range(2):
                 np.add.at(span, g.conn[:, end], half)
@@ -562,9 +563,9 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         asm = model.assembler()
         pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the line on its supports
         fA, fB = -pull[0], -pull[-1]
-        T = np.concatenate([g.tension(x) for g in model.groups[:len(self.segment_list())]])  # the strings
+        T = np.concatenate([g.tension(x) for g in strings])
         tension = np.concatenate([[np.linalg.norm(cf[0][0, 0])], T[:-1] * 0.5 + T[1:] * 0.5,
-                                  [np.linalg.norm(cf[len(self.segment_list()) - 1][-1, 1])]])
+                                  [np.linalg.norm(cf[len(segs) - 1][-1, 1])]])
         return {
             "fAH": float(-fA[0]), "fAV": float(-fA[-1]), "fBH": float(-fB[0]), "fBV": float(-fB[-1]),
             "LBot": float(grounded),
@@ -737,7 +738,9 @@ def segmented_catenary(XF, ZF, segments, CB=0.0, joints=()):
     # at the joint itself (the line leaving the seabed at the clump, with a vertical force V0
     # in [0, P] just past it).
     marks = sorted({0.0, L, *(top for P, top in zip(joints, tops) if P != 0.0)})
-    starts = [start[:3:2]] + [(start[0], 0.5 * (lo + hi)) for lo, hi in zip(marks[:-1], marks[1:])][:len(marks) - 1 if len(marks) > 2 else 0]
+    starts = [(start[0], start[2])]
+    if len(marks) > 2:
+        starts += [(start[0], 0.5 * (lo + hi)) for lo, hi in zip(marks[:-1], marks[1:])]
     if any(joints):
         try:  # the same line without its points: right where they all lie on the seabed
             H0, _, _, LB0 = segmented_catenary(XF, ZF, segments, CB)

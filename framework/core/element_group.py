@@ -63,6 +63,25 @@ class ElementGroup:
         self.conn = conn.astype(np.intp)
         self.dim = None
 
+    def _per_element(self, name, value, ok, expected) -> np.ndarray:
+        """A property given as a scalar or one value per element, checked: shape (n_elems,),
+        finite and ``ok`` elementwise, else an :class:`InputError` naming the offending entry
+        (``expected`` says what is valid)."""
+        n = self.n_elems
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(name, value, expected) from None
+        scalar = arr.ndim == 0
+        if scalar:
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise InputError(name, f"array of shape {arr.shape}", f"a scalar or an array of shape ({n},)")
+        bad = np.flatnonzero(~(np.isfinite(arr) & ok(arr)))
+        if bad.size:
+            raise InputError(name if scalar else f"{name}[{bad[0]}]", float(arr[bad[0]]), expected)
+        return arr
+
     # -- declare, then finalize ---------------------------------------------------
     def setup(self, X: np.ndarray) -> None:
         """Bind the group to the reference nodes ``X (n_nodes, dim)`` of its model."""

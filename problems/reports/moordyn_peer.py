@@ -44,33 +44,14 @@ def _silenced():
             os.close(fd)
 
 
-def moordyn_input(problem, dt: float, joints=None) -> str:
-    """MoorDyn's v2 input file for ``problem`` (a dynamic :class:`MooringLine`): the anchor at
-    the seabed, the fairlead coupled; MoorDyn's z is measured from the water surface, which is
-    put at the fairlead's height. A line of segments is one MoorDyn line per segment, each of
-    its own line type, joined at free points that carry the junctions' mass, volume, CdA and Ca
-    (none: a massless connection), started at ``joints`` (their positions ``(x, z)`` from the
-    anchor; default on the chord), from where MoorDyn's own static relaxation settles them."""
-    depth = problem.z + problem.seabed_height()
-    anchor = (-problem.x, 0.0, -problem.z)
-    segs = problem.segment_list()
-    types = "\n".join(f"type{k + 1}  {seg['diameter']!r}  {seg['mass']!r}  {seg['EA']!r}  {seg['BA']!r}  0  "
-                      f"{seg['Cdn']!r}  {seg['Can']!r}  {seg['Cdt']!r}  {seg['Cat']!r}" for k, seg in enumerate(segs))
-    if joints is None:
-        fractions = np.cumsum([seg["length"] for seg in segs])[:-1] / problem.length
-        joints = [(problem.x * f, problem.z * f) for f in fractions]
-    points = [f"1     Fixed   {anchor[0]!r}  0  {anchor[2]!r}  0  0  0  0"]
-    for k, (point, (px, pz)) in enumerate(zip(problem.junction_list() or [None] * (len(segs) - 1), joints)):
-        p = point or {"mass": 0.0, "volume": 0.0, "CdA": 0.0, "Ca": 0.0}
-        points.append(f"{k + 2}  Free  {float(px - problem.x)!r}  0  {float(pz - problem.z)!r}  "
-                      f"{float(p['mass'])!r}  {float(p['volume'])!r}  {float(p['CdA'])!r}  {float(p['Ca'])!r}")
-    points.append(f"{len(segs) + 1}     Coupled  0  0  0  0  0  0  0")
-    lines = "\n".join(f"{k + 1}  type{k + 1}  {k + 1}  {k + 2}  {seg['length']!r}  {seg['n_elems']}  -"
-                       for k, seg in enumerate(segs))
-    points = "\n".join(points)
-    tmax_ic = 120.0 if len(segs) == 1 else 1200.0  # free points settle slowly (lightly damped)
+def _input_file(title, types, points, lines, dt, scene, scene_depth, static_relaxation=True) -> str:
+    """A MoorDyn v2 input file: ``types``, ``points`` and ``lines`` are the rows of their
+    tables; ``scene`` (a problem) gives kbot, cbot, rho_water and g, ``scene_depth`` is the
+    water depth; ``static_relaxation`` asks MoorDyn to settle the lines before the run."""
+    types, points, lines = ("\n".join(rows) for rows in (types, points, lines))
+    relax = "1.0           dtIC\n120           TmaxIC\n1e-5          threshIC\n" if static_relaxation else ""
     return f"""--------------------- MoorDyn Input File ------------------------------------
-mooring-line, analysis=dynamic
+{title}
 ---------------------- LINE TYPES ----------------------------------------------------------
 TypeName   Diam    Mass/m     EA     BA/-zeta    EI    Cd     Ca     CdAx    CaAx
 (name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2) (-)  (-)    (-)     (-)
@@ -86,20 +67,43 @@ ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
 ---------------------- OPTIONS -----------------------------------------
 0             writeLog
 {dt!r}        dtM
-{problem.kbot!r}  kbot
-{problem.cbot!r}  cbot
-{depth!r}     WtrDpth
-{problem.rho_water!r}  rho
-{problem.g!r}  g
-1.0           dtIC
-{tmax_ic!r}           TmaxIC
-1e-5          threshIC
-1             disableOutput
+{scene.kbot!r}  kbot
+{scene.cbot!r}  cbot
+{scene_depth!r}     WtrDpth
+{scene.rho_water!r}  rho
+{scene.g!r}  g
+{relax}1             disableOutput
 1             disableOutTime
 ---------------------- OUTPUTS -----------------------------------------
 FAIRTEN1
 ------------------------- need this line -------------------------------------
 """
+
+
+def moordyn_input(problem, dt: float, joints=None) -> str:
+    """MoorDyn's v2 input file for ``problem`` (a dynamic :class:`MooringLine`): the anchor at
+    the seabed, the fairlead coupled; MoorDyn's z is measured from the water surface, which is
+    put at the fairlead's height. A line of segments is one MoorDyn line per segment, each of
+    its own line type, joined at free points that carry the junctions' mass, volume, CdA and Ca
+    (none: a massless connection), started at ``joints`` (their positions ``(x, z)`` from the
+    anchor; default on the chord), from where MoorDyn's own static relaxation settles them."""
+    anchor = (-problem.x, 0.0, -problem.z)
+    segs = problem.segment_list()
+    types = [f"type{k + 1}  {seg['diameter']!r}  {seg['mass']!r}  {seg['EA']!r}  {seg['BA']!r}  0  "
+             f"{seg['Cdn']!r}  {seg['Can']!r}  {seg['Cdt']!r}  {seg['Cat']!r}" for k, seg in enumerate(segs)]
+    if joints is None:
+        fractions = np.cumsum([seg["length"] for seg in segs])[:-1] / problem.length
+        joints = [(problem.x * f, problem.z * f) for f in fractions]
+    points = [f"1     Fixed   {anchor[0]!r}  0  {anchor[2]!r}  0  0  0  0"]
+    for k, (point, (px, pz)) in enumerate(zip(problem.junction_list() or [None] * (len(segs) - 1), joints)):
+        p = point or {"mass": 0.0, "volume": 0.0, "CdA": 0.0, "Ca": 0.0}
+        points.append(f"{k + 2}  Free  {float(px - problem.x)!r}  0  {float(pz - problem.z)!r}  "
+                      f"{float(p['mass'])!r}  {float(p['volume'])!r}  {float(p['CdA'])!r}  {float(p['Ca'])!r}")
+    points.append(f"{len(segs) + 1}     Coupled  0  0  0  0  0  0  0")
+    lines = [f"{k + 1}  type{k + 1}  {k + 1}  {k + 2}  {seg['length']!r}  {seg['n_elems']}  -"
+             for k, seg in enumerate(segs)]
+    return _input_file("mooring-line, analysis=dynamic", types, points, lines, dt, problem,
+                       problem.z + problem.seabed_height())
 
 
 #: A coupling interval (s) below which MoorDyn's tension histories no longer change measurably.
@@ -186,38 +190,14 @@ def spread_input(problem, dt: float, height: float | None = None) -> str:
 
     p = problem
     z_buoy = (p.buoy_height_still() if height is None else height) - p.depth
-    anchors = "\n".join(f"{k + 1}  Fixed  {p.radius * math.cos(math.radians(h))!r}  {p.radius * math.sin(math.radians(h))!r}"
-                        f"  {-p.depth!r}  0  0  0  0" for k, h in enumerate(HEADINGS))
-    lines = "\n".join(f"{k + 1}  line  {k + 1}  4  {p.length!r}  {p.n_points}  -" for k in range(3))
-    return f"""--------------------- MoorDyn Input File ------------------------------------
-spread-mooring
----------------------- LINE TYPES ----------------------------------------------------------
-TypeName   Diam    Mass/m     EA     BA/-zeta    EI    Cd     Ca     CdAx    CaAx
-(name)     (m)     (kg/m)     (N)    (N-s/-)     (N-m^2) (-)  (-)    (-)     (-)
-line  {p.diameter!r}  {p.mass_per_length!r}  {p.EA!r}  {p.BA!r}  0  {p.Cdn!r}  {p.Can!r}  {p.Cdt!r}  {p.Cat!r}
----------------------- POINTS ---------------------------------------
-ID   Attachment  X       Y     Z      Mass   Volume  CdA    Ca
-(#)   (word/ID) (m)     (m)   (m)    (kg)   (m^3)   (m^2)  (-)
-{anchors}
-4  Free  {p.buoy_offset!r}  0  {z_buoy!r}  {p.buoy_mass!r}  {p.buoy_volume!r}  {p.buoy_cda!r}  {p.buoy_ca!r}
----------------------- LINES ----------------------------------------
-ID   LineType   AttachA  AttachB  UnstrLen  NumSegs  LineOutputs
-(#)   (name)     (ID)     (ID)      (m)       (-)      (-)
-{lines}
----------------------- OPTIONS -----------------------------------------
-0             writeLog
-{dt!r}        dtM
-{p.kbot!r}  kbot
-{p.cbot!r}  cbot
-{p.depth!r}     WtrDpth
-{p.rho_water!r}  rho
-{p.g!r}  g
-1             disableOutput
-1             disableOutTime
----------------------- OUTPUTS -----------------------------------------
-FAIRTEN1
-------------------------- need this line -------------------------------------
-"""
+    types = [f"line  {p.diameter!r}  {p.mass_per_length!r}  {p.EA!r}  {p.BA!r}  0  {p.Cdn!r}  {p.Can!r}  {p.Cdt!r}  "
+             f"{p.Cat!r}"]
+    points = [f"{k + 1}  Fixed  {p.radius * math.cos(math.radians(h))!r}  {p.radius * math.sin(math.radians(h))!r}"
+              f"  {-p.depth!r}  0  0  0  0" for k, h in enumerate(HEADINGS)]
+    points.append(f"4  Free  {p.buoy_offset!r}  0  {z_buoy!r}  {p.buoy_mass!r}  {p.buoy_volume!r}  {p.buoy_cda!r}  "
+                  f"{p.buoy_ca!r}")
+    lines = [f"{k + 1}  line  {k + 1}  4  {p.length!r}  {p.n_points}  -" for k in range(3)]
+    return _input_file("spread-mooring", types, points, lines, dt, p, p.depth, static_relaxation=False)
 
 
 def run_moordyn_spread(problem, dt: float = 5e-4, record_dt: float = 0.1, height: float | None = None):
