@@ -127,3 +127,27 @@ def test_an_unloaded_stress_free_string_is_its_own_equilibrium():
     result = StaticSolver(Model(X, [rope], constraints=[Fixed([0, -1])])).solve()
     np.testing.assert_array_equal(result.x, X)
     assert result.counters.newton_iterations == 0
+
+
+@pytest.mark.parametrize("storage", ["dense", "banded", "cyclic", "sparse"])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_scalar_mass_is_the_isotropic_part_of_the_free_dof_mass(storage, dim):
+    """``M = M_s (x) I_dim`` over whole free nodes, in every storage; the factor of ``M_s``
+    solves with ``M_s``."""
+    from cosserat_strings.framework.core.linalg import factorize_cyclic
+
+    closed = storage == "cyclic"
+    m = chain_model(n=40, dim=dim, closed=closed, alpha=2.0, constraints=[] if closed else [Fixed([0, 39])],
+                    extra=[PointMass([7, 20], m=[0.3, 0.1])])
+    asm = Assembler(m, storage)
+    Ms = asm.scalar_mass()
+    Ms_dense = Ms.toarray() if hasattr(Ms, "toarray") else np.asarray(Ms)
+    assert Ms_dense.shape == (m.n_free // dim,) * 2
+    np.testing.assert_array_equal(np.kron(Ms_dense, np.eye(dim)), asm.csr(asm.mass()).toarray())
+    b = np.random.default_rng(3).normal(size=(Ms_dense.shape[0], 3))
+    np.testing.assert_allclose(Ms_dense @ factorize_cyclic(Ms).solve(b), b, atol=1e-12)
+
+
+def test_scalar_mass_needs_whole_free_nodes():
+    m = chain_model(constraints=[Fixed([0], components=[1])])
+    assert Assembler(m).scalar_mass() is None

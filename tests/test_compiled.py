@@ -147,8 +147,9 @@ def test_compiled_band_cholesky_matches_lapack(w, rng):
     np.testing.assert_allclose(inv, 1 / ref[0], rtol=1e-14)
     assert (lo, hi) == pytest.approx((np.min(ref[0] ** 2), np.max(ref[0] ** 2)), rel=1e-12)
     f = factorize(BandedMatrix(ab, w, symmetric=True))
-    b = rng.normal(size=(n, 2))
-    np.testing.assert_allclose(A @ f.solve(b), b, atol=1e-10)
+    for columns in (1, 2, 3):  # three columns of a tridiagonal band take their own loop
+        b = rng.normal(size=(n, columns))
+        np.testing.assert_allclose(A @ f.solve(b), b, atol=1e-10)
     not_definite = ab.copy()
     not_definite[w, 17] = -1.0
     assert band_cholesky_factor(not_definite, w, cb, inv)[0] == 17

@@ -400,6 +400,34 @@ class Assembler:
             self._mass_data = self.matrix([g.mass() for g in self.model.groups])
         return self._mass_data
 
+    def scalar_mass(self):
+        """The free-node mass ``M_s`` where the free-dof mass is ``M_s (x) I_dim`` (every group's
+        mass isotropic, every node wholly free or wholly constrained), read off :meth:`mass`
+        (every ``dim``-th row and column), in this storage: a dense array, a
+        :class:`~.linalg.BandedMatrix` (or its cyclic kind) or CSR. None where it has no such part."""
+        m = self.model
+        dim, n = m.dim, m.n_free
+        if n % dim or not all(g.isotropic_mass for g in m.groups):
+            return None
+        free = m.free.reshape(-1, dim)
+        if np.any(free != free[:, :1] + np.arange(dim)):
+            return None
+        data = self.mass()
+        if self.storage == "dense":
+            return data.reshape(n, n)[::dim, ::dim]
+        if self.storage == "sparse":
+            return self.as_matrix(data)[::dim][:, ::dim]
+        u = self.bandwidth
+        us = u // dim  # M_s[i, j] = M[dim i, dim j] = ab[u + dim (i - j), dim j]
+        ab = data[:(2 * u + 1) * n].reshape(2 * u + 1, n)[u - dim * us:u + dim * us + 1:dim, ::dim]
+        if self.storage == "banded":
+            return linalg.BandedMatrix(np.ascontiguousarray(ab), us, True)
+        keys = self._corner_keys
+        r, c = keys // n, keys % n
+        scalar = (r % dim == 0) & (c % dim == 0)
+        return linalg.CyclicBandedMatrix(np.ascontiguousarray(ab), us, r[scalar] // dim, c[scalar] // dim,
+                                         data[(2 * u + 1) * n:self.size][scalar], True)
+
     def mass_norm(self) -> float:
         """``max_i sum_j |M_ij|`` over the free dofs (the lumped mass of the heaviest dof)."""
         if self._mass_norm is None:
@@ -452,6 +480,8 @@ class Assembler:
 
     def full_mass(self):
         """The mass over all dofs, constrained ones included (dense or CSR, assembled once)."""
+        if "M_full" not in self._work and self.storage == "dense" and self.model.n_free == self.model.n_dofs:
+            self._work["M_full"] = self.mass().reshape(self.model.n_dofs, -1)  # nothing constrained: the same
         if "M_full" not in self._work:
             rows, cols, vals = [], [], []
             for dofs, g in zip(self._dofs, self.model.groups):

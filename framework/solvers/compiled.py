@@ -78,36 +78,50 @@ def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
     dim = x.shape[1]
     f = np.zeros_like(x)
     nf = free.size
-    rhs = np.empty((nf, dim))
+    whole = nf == x.shape[0]  # every node free (a free ring): flat loops, solved in place in acc
+    rhs = acc if whole else np.empty((nf, dim))
     z = np.empty((mass[2].size, dim))
     x_start = np.empty_like(x)
+    xs, vs, accs, fs, fes = x.ravel(), v.ravel(), acc.ravel(), f.ravel(), f_ext.ravel()
     m = drifts.size
     for s in range(1, n_steps + 1):
         dt = last if s == n_steps else dt_full
         x_start[:] = x
         for stage in range(m):
             hb, ha = kicks[stage] * dt, drifts[stage] * dt
-            for i in range(nf):
-                k = free[i]
-                for q in range(dim):
-                    v[k, q] += hb * acc[k, q]
-                    x[k, q] += ha * v[k, q]
-            f[:] = 0.0
+            if whole:
+                for i in range(xs.size):
+                    vs[i] += hb * accs[i]
+                    xs[i] += ha * vs[i]
+            else:
+                for i in range(nf):
+                    k = free[i]
+                    for q in range(dim):
+                        v[k, q] += hb * acc[k, q]
+                        x[k, q] += ha * v[k, q]
+            fs[:] = 0.0
             if element_force(x, kdata, f) >= 0:
                 return s  # a state outside an element's domain: the caller reports the step
-            for i in range(nf):
-                for q in range(dim):
-                    rhs[i, q] = f_ext[i, q] - f[free[i], q]
-            cyclic_solve(mass, rhs, z)
-            for i in range(nf):
-                k = free[i]
-                for q in range(dim):
-                    acc[k, q] = rhs[i, q]
+            if whole:
+                for i in range(xs.size):
+                    accs[i] = fes[i] - fs[i]
+                cyclic_solve(mass, acc, z)
+            else:
+                for i in range(nf):
+                    for q in range(dim):
+                        rhs[i, q] = f_ext[i, q] - f[free[i], q]
+                cyclic_solve(mass, rhs, z)
+                for i in range(nf):
+                    for q in range(dim):
+                        acc[free[i], q] = rhs[i, q]
         hb = kicks[m] * dt
-        for i in range(nf):
-            k = free[i]
-            for q in range(dim):
-                v[k, q] += hb * acc[k, q]
+        if whole:
+            for i in range(xs.size):
+                vs[i] += hb * accs[i]
+        else:
+            for i in range(nf):
+                for q in range(dim):
+                    v[free[i], q] += hb * acc[free[i], q]
         if element_reversed(x_start, x, kdata) >= 0:
             return s  # an element passed through its domain's edge within the step
         row = _record(rec, row, (offset + s) % every == 0, x, v, acc)

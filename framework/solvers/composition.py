@@ -104,15 +104,8 @@ class Composition(TimeIntegrator):
 
     def _scalar_mass(self):
         """The factor of ``M_s`` where ``M = M_s (x) I_dim`` over whole free nodes, else None."""
-        m = self.model
-        free = m.free.reshape(-1, m.dim) if m.n_free % m.dim == 0 else None
-        if free is None or not all(g.isotropic_mass for g in m.groups) \
-                or np.any(free != free[:, :1] + np.arange(m.dim)):
-            return None
-        M = self.asm.full_mass()  # M_e = M_s,e (x) I_dim: the scalar part is every dim-th entry
-        first = free[:, 0]
-        Ms = M[np.ix_(first, first)] if isinstance(M, np.ndarray) else M[first][:, first]
-        return factorize_cyclic(Ms, symmetric=True)
+        Ms = self.asm.scalar_mass()
+        return None if Ms is None else factorize_cyclic(Ms, symmetric=True)
 
     def _start(self):
         super()._start()
