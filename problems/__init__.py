@@ -1,4 +1,5 @@
 """Declarative problem definitions with their exact solutions."""
+from .bridle import MooringBridle
 from .catenary import Catenary
 from .falling_chain import FallingChain
 from .mooring_line import MooringLine
@@ -11,4 +12,4 @@ from .tethered_mass import TetheredMass
 from .whirling_rope import WhirlingRope
 
 __all__ = ["RotatingStraight", "RotatingCircle", "Catenary", "TautString", "TetheredMass", "WhirlingRope", "FallingChain",
-           "MooringLine", "ReleasedCable", "SpreadMooring"]
+           "MooringLine", "MooringBridle", "ReleasedCable", "SpreadMooring"]

@@ -544,22 +544,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         model, x = result.model, result.x
         cf = result.contact_forces
         seabeds = [ld for ld in model.loads if isinstance(ld, Seabed)]
-        # the grounded length: each node's seabed force over the weight per length of the line
-        # about it (its elements' halves: at a joint of two line types, their mean by length)
-        push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
         segs = self.segment_list()
         strings = model.groups[:len(segs)]  # one per segment; the junctions' point groups follow
-        span, weight = np.zeros(len(x)), np.zeros(len(x))
-        for g, seg in zip(strings, segs):
-            half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)
-            for end in range(2):
-                np.add.at(span, g.conn[:, end], half)
-                np.add.at(weight, g.conn[:, end], seg["w"] * half)
-        for point in self.junction_list():  # a point's net weight rests with its node's share of the line
-            if point is not None:
-                weight[point["node"]] += self.junction_weight(point)
-        reaction = float(push.sum())
-        grounded = float(np.sum(push * span / np.where(weight > 0, weight, 1.0)))
+        points = [(p["node"], self.junction_weight(p)) for p in self.junction_list() if p is not None]
+        grounded, reaction = grounded_length(model, x, seabeds, strings, [seg["w"] for seg in segs], points)
         asm = model.assembler()
         pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the line on its supports
         fA, fB = -pull[0], -pull[-1]
@@ -616,6 +604,24 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         out = {k: abs(summary[k] - exact[k]) / scale for k in ("fAH", "fAV", "fBH", "fBV")}
         out["LBot"] = abs(summary["LBot"] - exact["LBot"]) / self.length
         return out
+
+
+def grounded_length(model, x, seabeds, strings, weights, points=()):
+    """The length of line lying on the seabed at ``x`` and the seabed's total reaction: each
+    node's force from ``seabeds`` over the wet weight per length of the line about it (its
+    elements' halves, from the string groups ``strings`` of wet weights ``weights``: at a joint
+    of two line types, their mean by length); a point body ``(node, net weight)`` in ``points``
+    rests with its node's share of the line."""
+    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
+    span, weight = np.zeros(len(x)), np.zeros(len(x))
+    for g, w in zip(strings, weights):
+        half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)
+        for end in range(2):
+            np.add.at(span, g.conn[:, end], half)
+            np.add.at(weight, g.conn[:, end], w * half)
+    for node, W in points:
+        weight[node] += W
+    return float(np.sum(push * span / np.where(weight > 0, weight, 1.0))), float(np.sum(push))
 
 
 def segmented_profile(segments, H, VA, LB, s, joints=()):
@@ -900,6 +906,9 @@ def elastic_catenary(XF, ZF, L, EA, w, CB=0.0) -> CatenarySolution:
         return ok, H, VF
 
     ok, H, VF = solve(suspended, H0, V0)
+    if not ok and reach >= L * (1.0 - 1e-3):  # a taut line: start from the tension of its stretch
+        T = EA * max(reach / L - 1.0, 0.0) + 0.5 * w * L
+        ok, H, VF = solve(suspended, max(T * XF / reach, 1e-6 * w * L), T * ZF / reach + 0.5 * w * L)
     if ok and VF - w * L >= 0.0 or (ok and CB < 0):
         sol = CatenarySolution(H, VF, H, VF - w * L, 0.0, EA, w, mu, L)
         if CB < 0:
