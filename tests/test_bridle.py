@@ -95,3 +95,42 @@ def test_bridle_runs_from_the_command_line(capsys):
     assert main(["run", "mooring-bridle", "--set", "n_points=20", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["error"]["bridle_z"] < 1e-3 and out["result"]["fairlead_tension"][0] > 0
+
+
+def _moorpy_bridle(mp, p):
+    """The same bridle as a MoorPy System: three lines joined at a free point (frictionless
+    seabed: MoorPy's System zeroes the friction of a line anchored on the seabed)."""
+    ms = mp.System(depth=p.z + 100.0)
+    for name, w, EA in (("main", p.w, p.EA), ("leg", p.leg_w, p.leg_EA)):
+        d = 1e-6  # a vanishing diameter: the wet weight is the weight given
+        ms.setLineType(name=name, lineType=dict(name=name, d_vol=d, w=w, m=w / ms.g + ms.rho * np.pi / 4 * d * d,
+                                                EA=EA, material=None, d_nom=d, MBL=0, cost=0))
+    floor = -ms.depth
+    ms.addPoint(1, [0.0, 0.0, floor])
+    ms.addPoint(0, [p.x - 30.0, 0.0, floor + p.z - 50.0], m=0.0, v=0.0, fExt=np.array([0.0, 0.0, -p.bridle_weight]))
+    ms.addPoint(1, [p.x, 0.5 * p.spread, floor + p.z])
+    ms.addPoint(1, [p.x, -0.5 * p.spread, floor + p.z])
+    ms.addLine(p.length, "main", pointA=1, pointB=2)
+    ms.addLine(p.leg_length, "leg", pointA=2, pointB=3)
+    ms.addLine(p.leg_length, "leg", pointA=2, pointB=4)
+    ms.initialize()
+    ms.solveEquilibrium(tol=1e-9, maxIter=5000)
+    r = ms.pointList[1].r
+    return {"bridle_x": r[0], "bridle_z": r[2] - floor, "fairlead_tension": ms.lineList[1].TB,
+            "LBot": ms.lineList[0].LBot}
+
+
+@pytest.mark.parametrize("weight", [0.0, 5e3, -8e3], ids=["plain", "clump", "buoy"])
+def test_bridle_against_moorpy(weight):
+    """MoorPy's quasi-static System on the same network agrees with the closed-form balance to
+    round-off (1e-9: two independent solutions of the same equations) and with the finite
+    elements at the level of their discretisation error."""
+    mp = pytest.importorskip("moorpy", reason="moorpy is not installed (pip install '.[peers]')")
+    p = MooringBridle(bridle_weight=weight, n_points=120)
+    peer, exact = _moorpy_bridle(mp, p), p.exact()
+    s = p.summary(p.solve())
+    for key in ("bridle_x", "bridle_z", "LBot"):
+        assert abs(peer[key] - exact[key]) < 1e-9 * p.length
+        assert abs(s[key] - peer[key]) < 1e-4 * p.length
+    assert peer["fairlead_tension"] == pytest.approx(exact["fairlead_tension"][0], rel=1e-9)
+    assert s["fairlead_tension"][0] == pytest.approx(peer["fairlead_tension"], rel=1e-4)
