@@ -497,15 +497,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         weight = sum(seg["wet_weight"] * seg["length"] for seg in segs)
         stiffest = max(seg["EA"] for seg in segs)
         soft = StaticSolver.STIFF * weight
-        if stiffest > soft:
-            try:
-                res, stages = stiffness_continuation(model, self.with_settings(EA=soft).guess(), soft / stiffest,
-                                                     callbacks=callbacks)
-                if not res.flags:
-                    return attrs.evolve(res, strategy=f"stiffness continuation ({stages} stiffnesses)")
-            except SolverError:
-                pass
-        return StaticSolver(model).solve(callbacks)
+        return solve_stiff_lines(model, lambda: self.with_settings(EA=soft).guess(), weight, stiffest, callbacks)
 
     def static_start(self, model):
         """The model at rest in its static equilibrium with the fairlead at its mean position
@@ -604,6 +596,24 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         out = {k: abs(summary[k] - exact[k]) / scale for k in ("fAH", "fAV", "fBH", "fBV")}
         out["LBot"] = abs(summary["LBot"] - exact["LBot"]) / self.length
         return out
+
+
+def solve_stiff_lines(model, soft_start, weight, stiffest, callbacks=()):
+    """The static equilibrium of mooring lines of total wet weight ``weight`` whose stiffest
+    has ``EA = stiffest``: where that is above ``StaticSolver.STIFF`` times the weight, the
+    lines are solved first that stiff, from ``soft_start()``, and stiffened tenfold at a time
+    (:func:`~cosserat_strings.framework.solvers.static.stiffness_continuation`): for a nearly
+    inextensible line a start a little off in shape carries forces that dwarf the weight. The
+    static solver's own strategies follow where that fails."""
+    soft = StaticSolver.STIFF * weight
+    if stiffest > soft:
+        try:
+            res, stages = stiffness_continuation(model, soft_start(), soft / stiffest, callbacks=callbacks)
+            if not res.flags:
+                return attrs.evolve(res, strategy=f"stiffness continuation ({stages} stiffnesses)")
+        except SolverError:
+            pass
+    return StaticSolver(model).solve(callbacks)
 
 
 def grounded_length(model, x, seabeds, strings, weights, points=()):

@@ -1,0 +1,139 @@
+"""Line networks of any shape: fixed and free points joined by lines of their own types,
+against the free points' balance of closed-form catenaries (independent of the finite
+elements), against the bridle and spread-mooring problems built by hand, and against
+MoorPy's quasi-static System."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cosserat_strings.framework import InputError
+from cosserat_strings.framework.meta.cli import main
+from cosserat_strings.problems import MooringBridle, MooringNetwork, SpreadMooring
+
+#: A free point held by two raised anchors and pulled up to a fairlead, every line hanging
+#: free: no symmetry, three line types.
+POINTS = [{"position": [0.0, 0.0, 50.0], "fixed": True}, {"position": [300.0, 200.0, 80.0], "fixed": True},
+          {"position": [250.0, -50.0, 200.0], "fixed": True}, {"position": [200.0, 50.0, 120.0], "weight": 2e3}]
+LINES = [{"ends": [0, 3], "length": 225.0, "EA": 4e8, "w": 150.0},
+         {"ends": [3, 1], "length": 190.0, "EA": 2e8, "w": 80.0},
+         {"ends": [3, 2], "length": 145.0, "EA": 3e8, "w": 100.0}]
+
+
+def test_an_asymmetric_network_converges_to_the_closed_form_at_second_order():
+    net = MooringNetwork(points=POINTS, lines=LINES)
+    exact = net.exact()
+    errors = []
+    for n in (20, 40, 80):
+        p = net.with_settings(n_points=n)
+        res = p.solve()
+        assert not res.flags
+        errors.append(p.errors(p.summary(res), exact, None))
+    for key in ("positions", "end_tensions"):
+        e = [row[key] for row in errors]
+        assert np.log2(e[0] / e[1]) == pytest.approx(2.0, abs=0.05)  # measured 2.00, 2.00
+        assert np.log2(e[1] / e[2]) == pytest.approx(2.0, abs=0.05)
+    assert errors[-1]["positions"] < 1e-5  # measured 4.9e-6 of the longest line
+
+
+def test_the_equilibrium_does_not_depend_on_the_start():
+    """From the given starts (far off: Newton alone fails there and the static solver's
+    fallbacks take over) the finite elements find the same equilibrium as from the
+    catenaries' balance."""
+    base = MooringNetwork(points=POINTS, lines=LINES, n_points=12)
+    a = base.summary(base.solve())
+    given = base.with_settings(start="given")
+    node = base._layout()[0][3]
+    assert np.array_equal(given.build().x0[node], POINTS[3]["position"])
+    assert np.linalg.norm(base.build().x0[node] - POINTS[3]["position"]) > 10.0  # the catenaries' balance is far off
+    b = given.summary(given.solve())
+    assert np.max(np.abs(np.subtract(a["positions"], b["positions"]))) < 1e-8 * 225.0
+
+
+def test_the_network_reproduces_the_bridle_built_by_hand():
+    """The default network is the bridle with a clump: the same closed form to round-off,
+    and the same finite-element equilibrium (other node numbers, the same equations)."""
+    net, bridle = MooringNetwork(n_points=60), MooringBridle(bridle_weight=5e3, n_points=60)
+    en, eb = net.exact(), bridle.exact()
+    assert en["positions"][1][0] == pytest.approx(eb["bridle_x"], rel=1e-12)
+    assert en["positions"][1][2] == pytest.approx(eb["bridle_z"], rel=1e-12)
+    assert en["end_tensions"][1][1] == pytest.approx(eb["fairlead_tension"][0], rel=1e-10)
+    assert en["LBot"][0] == pytest.approx(eb["LBot"], rel=1e-10)
+    sn, sb = net.summary(net.solve()), bridle.summary(bridle.solve())
+    assert abs(sn["positions"][1][0] - sb["bridle_x"]) < 1e-8 * bridle.length
+    assert abs(sn["positions"][1][2] - sb["bridle_z"]) < 1e-8 * bridle.length
+    assert sn["end_tensions"][1][1] == pytest.approx(sb["fairlead_tension"][0], rel=1e-8)
+
+
+def test_the_network_reproduces_the_spread_mooring_in_still_water():
+    """Three anchors at 120 degrees and a buoy (a negative net weight): the free point rises
+    on the axis to the spread mooring's closed-form height."""
+    sm = SpreadMooring(current=0.0)
+    w = sm.wet_weight()
+    points = [{"position": [0.0, 0.0, 150.0], "weight": -sm.net_buoyancy()}]
+    lines = []
+    for k, heading in enumerate((0.0, 120.0, 240.0)):
+        a = math.radians(heading)
+        points.append({"position": [sm.radius * math.cos(a), sm.radius * math.sin(a), 0.0], "fixed": True})
+        lines.append({"ends": [k + 1, 0], "length": sm.length, "EA": sm.EA, "w": w})
+    net = MooringNetwork(points=points, lines=lines, n_points=40)
+    exact = net.exact()
+    assert exact["positions"][0][2] == pytest.approx(sm.buoy_height_still(), rel=1e-9)
+    assert np.hypot(*exact["positions"][0][:2]) < 1e-9 * sm.length
+    e = net.errors(net.summary(net.solve()), exact, None)
+    assert e["positions"] < 1e-4 and e["end_tensions"] < 1e-3  # the spread problem's own N = 40 level
+
+
+def _moorpy(mp, points, lines, depth=100.0):
+    ms = mp.System(depth=depth)
+    for k, line in enumerate(lines):
+        d = 1e-6  # a vanishing diameter: the wet weight is the weight given
+        ms.setLineType(name=f"t{k}", lineType=dict(name=f"t{k}", d_vol=d, w=line["w"], EA=line["EA"], material=None,
+                                                   m=line["w"] / ms.g + ms.rho * np.pi / 4 * d * d, d_nom=d, MBL=0,
+                                                   cost=0))
+    for p in points:
+        ms.addPoint(1 if p.get("fixed") else 0, np.array(p["position"]) - [0.0, 0.0, depth],
+                    fExt=np.array([0.0, 0.0, -p.get("weight", 0.0)]))
+    for k, line in enumerate(lines):
+        ms.addLine(line["length"], f"t{k}", pointA=line["ends"][0] + 1, pointB=line["ends"][1] + 1)
+    ms.initialize()
+    ms.solveEquilibrium(tol=1e-9, maxIter=5000)
+    return ms
+
+
+def test_an_asymmetric_network_against_moorpy():
+    mp = pytest.importorskip("moorpy", reason="moorpy is not installed (pip install '.[peers]')")
+    ms = _moorpy(mp, POINTS, LINES)
+    net = MooringNetwork(points=POINTS, lines=LINES, n_points=80)
+    exact = net.exact()
+    peer = ms.pointList[3].r + [0.0, 0.0, 100.0]
+    assert np.max(np.abs(peer - exact["positions"][3])) < 1e-9 * 225.0  # measured 1.6e-11 m
+    for line, T in zip(ms.lineList, exact["end_tensions"]):
+        assert line.TA == pytest.approx(T[0], rel=1e-9) and line.TB == pytest.approx(T[1], rel=1e-9)
+    s = net.summary(net.solve())
+    assert np.max(np.abs(peer - s["positions"][3])) < 1e-5 * 225.0  # the discretisation error at N = 80
+
+
+def test_network_inputs_are_checked():
+    with pytest.raises(InputError, match=r"lines\[0\].ends"):
+        MooringNetwork(points=POINTS, lines=[{"ends": [0, 7], "length": 100.0, "EA": 1e8, "w": 10.0}])
+    with pytest.raises(InputError, match=r"lines\[0\]"):
+        MooringNetwork(points=POINTS, lines=[{"ends": [0, 3], "length": 100.0, "w": 10.0}])  # no EA
+    with pytest.raises(InputError, match=r"points\[1\]"):
+        MooringNetwork(points=POINTS, lines=LINES[:1] + LINES[2:])  # point 1 holds no line
+    with pytest.raises(InputError, match="fixed point"):
+        MooringNetwork(points=[{"position": [0, 0, 0]}, {"position": [1, 0, 1]}],
+                       lines=[{"ends": [0, 1], "length": 2.0, "EA": 1e6, "w": 1.0}])
+    with pytest.raises(InputError, match="weight"):
+        MooringNetwork(points=[dict(POINTS[0], weight=1.0)] + POINTS[1:], lines=LINES)
+    with pytest.raises(InputError, match="position"):
+        MooringNetwork(points=[{"position": [0, 0, -5.0], "fixed": True}] + POINTS[1:], lines=LINES)  # below the seabed
+    with pytest.raises(InputError, match="start"):
+        MooringNetwork(start="nowhere")
+
+
+def test_network_runs_from_the_command_line(capsys):
+    assert main(["run", "mooring-network", "--set", "n_points=20", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["error"]["positions"] < 1e-3 and len(out["result"]["end_tensions"]) == 3
