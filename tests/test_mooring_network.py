@@ -137,3 +137,22 @@ def test_network_runs_from_the_command_line(capsys):
     assert main(["run", "mooring-network", "--set", "n_points=20", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["error"]["positions"] < 1e-3 and len(out["result"]["end_tensions"]) == 3
+
+
+def test_the_shape_plot_marks_each_lines_touchdown_along_the_line(monkeypatch, tmp_path):
+    """Nodes renumbered across lines: the touchdown is found along each line's own elements
+    (where it last leaves the seabed, about LBot from the anchor), and the seabed drawn once."""
+    from cosserat_strings.framework.services import plotting
+
+    figures = []
+    monkeypatch.setattr(plotting, "save_figure", lambda fig, path, dpi=110: figures.append(fig) or path)
+    net = MooringNetwork(n_points=40)
+    res = net.solve()
+    plotting.plot_shapes(tmp_path / "shape.png", res.model, [res.x], [1.0], "network")
+    ax = figures[0].axes[0]
+    labels = ax.get_legend_handles_labels()[1]
+    assert labels.count("seabed") == 1
+    marks = [line for line in ax.get_lines() if line.get_marker() == "v"]
+    assert len(marks) == 1  # only the main line rests on the seabed
+    x_td = marks[0].get_xdata()[0]
+    assert abs(x_td - net.summary(res)["LBot"][0]) < 450.0 / 40  # within an element of the grounded length

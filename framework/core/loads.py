@@ -148,6 +148,10 @@ class GroupSelection:
             self._selected = weakref.WeakSet()
         self._selected.update(model.groups[k] for k in self.groups)
 
+    def acts_on(self, group) -> bool:
+        """Whether this load acts on ``group`` (a group of a model it was bound to)."""
+        return self._on(group)
+
     def _on(self, group) -> bool:
         if not self._applies(group):
             return False

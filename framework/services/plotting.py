@@ -104,16 +104,26 @@ def plot_shapes(path, model, frames, times, title, time_label="t", exact=None) -
         if len(frames) > 1:
             tip = x[-1]
             ax.annotate(f"{time_label}={t:.3g}", (tip[i], tip[j]), fontsize=7, color="0.3")
+    levels = []
     for load in getattr(model, "loads", ()):
         level = getattr(load, "seabed_level", None)
-        if level is not None:  # a seabed: its line, and where the line last leaves it
-            lo_, hi_ = float(np.min(frames[-1][:, i])), float(np.max(frames[-1][:, i]))
+        if level is None:
+            continue
+        if level not in levels:  # a seabed: its line, once
+            levels.append(level)
             ax.axhline(level, color="saddlebrown", lw=1.2, label="seabed")
-            on = np.flatnonzero(frames[-1][:, j] <= level + 1e-4 * max(hi_ - lo_, 1e-300))  # on it, to the eye
-            if on.size:
-                td = frames[-1][on.max()]
-                ax.plot([td[i]], [td[j]], "v", color="saddlebrown", ms=7, label=f"touchdown ({axis_names[i]} = {td[i]:.4g})")
-            ax.legend(fontsize=8, loc="upper left")
+        last = frames[-1]
+        span = max(float(np.ptp(last[:, i])), 1e-300)
+        for g in _string_groups(model):  # where each line last leaves it, along the line's own elements
+            if not getattr(load, "acts_on", lambda group: True)(g):
+                continue
+            along = np.concatenate([g.conn[:, 0], g.conn[-1:, 1]])
+            on = np.flatnonzero(last[along, j] <= level + 1e-4 * span)  # on it, to the eye
+            if on.size and on.max() < along.size - 1:
+                td = last[along[on.max()]]
+                ax.plot([td[i]], [td[j]], "v", color="saddlebrown", ms=7,
+                        label=f"touchdown ({axis_names[i]} = {td[i]:.4g})")
+        ax.legend(fontsize=8, loc="upper left")
     if exact and "x" in exact and "z" in exact and x.shape[1] >= 2:
         ax.plot(exact["x"], exact["z"], "k--", lw=1.0, label="exact")
         ax.legend(fontsize=8, loc="lower right")
