@@ -153,3 +153,52 @@ def test_compiled_steps_of_a_line_of_segments_match_the_numpy_route(monkeypatch)
     reference = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end, record_every=5).solve()
     assert np.ptp(reference.x[:, -1, 0]) > 2.0
     np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-7)
+
+
+@needs_numba
+@pytest.mark.parametrize("current", sorted(CURRENTS))
+def test_compiled_point_drag_matches_its_numpy_force_tangent_and_damping(current):
+    """A point group's compiled pass (no internal force: the :data:`NoForce` record) with the
+    drag on it gives the numpy route's force, position tangent and velocity damping."""
+    from cosserat_strings.elements import PointMass
+    from cosserat_strings.framework import Fixed, Model
+    from cosserat_strings.framework.core.compiled import NoForce
+    from cosserat_strings.framework.core.hydrodynamics import PointDrag
+
+    rng = np.random.default_rng(11)
+    X = np.array([[0.0, 0.0, -120.0], [5.0, 1.0, -180.0], [9.0, -2.0, -40.0], [1.0, 1.0, -250.0]])
+    group = PointMass([0, 1, 2, 3], m=[10.0, 20.0, 5.0, 8.0])
+    drag = PointDrag(3.5, current=CURRENTS[current])
+    model = Model(X, [group], constraints=[Fixed([3])], loads=[drag])
+    asm = model.assembler(storage="banded")
+    x, v, a = X + rng.normal(scale=2.0, size=X.shape), rng.normal(scale=0.7, size=X.shape), np.zeros_like(X)
+    w, kv = 0.9, 37.0
+    layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
+    f_int, f_ext, K = np.zeros(model.n_dofs), np.zeros(model.n_dofs), np.zeros(asm.size + 1)
+    assert add_step_system(x, v, a, NoForce(group.n_elems), (drag.compiled(group),), group.conn, model.eq, layout,
+                           (w, kv, 0.0), f_int, f_ext, K) == -1
+    assert not f_int.any()
+    reference = asm.external_force(x, 0.0, v)
+    np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
+    share = -w * asm.external_tangent(x, 0.0, v) + kv * asm.external_damping(x, 0.0, v)
+    np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
+    if current == "sheared":
+        assert np.abs(asm.external_tangent(x, 0.0, v)).max() > 0  # the current's slope reaches the matrix
+
+
+@needs_numba
+def test_compiled_steps_of_a_spread_mooring_with_a_dragged_buoy_match_the_numpy_route(monkeypatch):
+    """Three lines and a buoy with drag and added mass: the buoy's group (its own kind of load)
+    takes the compiled route with the lines and reaches the numpy route's states."""
+    from cosserat_strings.problems import SpreadMooring
+
+    p = SpreadMooring(analysis="dynamic", current=0.3, n_points=8, t_end=8.0, dt=0.2, buoy_cda=8.0, buoy_ca=0.5)
+    start = p.dynamic_start(p.build())
+    run = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end, record_every=5)
+    compiled = run.solve()
+    assert run._loaded is not None and len(run._loaded["system"][0]) == 2 and run.counters.n_jev <= 2
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    reference = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end, record_every=5).solve()
+    assert np.ptp(reference.x[:, p.buoy, 0]) > 0.1  # the current pushed the buoy
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-6)

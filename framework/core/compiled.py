@@ -7,9 +7,15 @@ functions are module-level (numba caches them across processes) and call the stu
 """
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 
 from . import jit
+
+#: The compiled record of a group without internal force (point masses) that compiled steps
+#: visit for the loads on it: its force and tangent are zero, and nothing in it can reverse.
+NoForce = collections.namedtuple("NoForce", ["n_elems"])
 
 
 def element_force(x, data, out):
@@ -224,3 +230,29 @@ def add_step_system(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, 
         if want:
             _scatter(layout, band, free, Ke, K)
     return -1
+
+
+if jit.available():
+    from numba.extending import overload
+
+    def _is_no_force(data):
+        return record_class(data) is NoForce
+
+    @overload(element_force)
+    def _no_force(x, data, out):
+        return (lambda x, data, out: -1) if _is_no_force(data) else None
+
+    @overload(element_reversed)
+    def _no_force_reversed(x0, x1, data):
+        return (lambda x0, x1, data: -1) if _is_no_force(data) else None
+
+    @overload(element_matrix, inline="always")
+    def _no_force_matrix(x, data, e, fe, Ke):
+        if not _is_no_force(data):
+            return None
+
+        def impl(x, data, e, fe, Ke):
+            fe[:] = 0.0
+            Ke[:] = 0.0
+            return True
+        return impl

@@ -328,6 +328,13 @@ class PointDrag(GroupSelection, Load):
             K[:, :, -1] = np.einsum("eij,ej->ei", self._jacobian(u), dU[:, 0])
         return K
 
+    def compiled(self, group):
+        """The drag on the points, compiled (:func:`_point_drag_element`)."""
+        if not self._on(group):
+            return None
+        z, u = self.current.table(group.dim) if self.current is not None else (np.zeros(1), np.zeros((1, group.dim)))
+        return PointDragData(group.conn, 0.5 * self.rho * self.CdA, z, np.ascontiguousarray(u))
+
     def point_data(self, model, x, t, v=None) -> dict:
         return {"point_drag_force": self.nodal_sum(model, x, t, v)}
 
@@ -338,6 +345,11 @@ class PointDrag(GroupSelection, Load):
 #: What the compiled added mass needs (:meth:`AddedMass.compiled`): connectivity, and per
 #: element a node's share ``Can m`` and ``(Cat - Can) m`` (``m = rho pi d^2 D / 8``).
 AddedMassData = collections.namedtuple("AddedMassData", ["conn", "mn", "dm"])
+
+
+#: What the compiled point drag needs (:meth:`PointDrag.compiled`): the points, ``k = rho CdA / 2``
+#: and the current's table (one row: uniform).
+PointDragData = collections.namedtuple("PointDragData", ["conn", "k", "cz", "cu"])
 
 
 #: What the compiled drag needs (:meth:`MorisonDrag.compiled`): the group's connectivity, the
@@ -507,6 +519,36 @@ def _added_mass_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
                 Ke[row, end * dim + q] += ka * (mn * (1.0 if p == q else 0.0) + dm * ed[p] * ed[q])
 
 
+@jit.jit(inline=True)
+def _point_drag_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+    """:meth:`PointDrag.element_forces`, ``element_tangents`` and ``element_damping`` of point
+    ``e``, compiled: ``f = -k |u| u`` on ``u = v - U(z)``; ``C = -d f / d u = k (|u| I + u u^T / |u|)``
+    into the step matrix by ``kv``, and a sheared current's ``d f / d z = C dU/dz`` by ``-kx``."""
+    dim = x.shape[1]
+    node = data.conn[e, 0]
+    U, dU = _current_at(data.cz, data.cu, x[node, dim - 1], dim)
+    u = (component(v, node, 0, dim) - U[0], component(v, node, 1, dim) - U[1], component(v, node, 2, dim) - U[2])
+    speed = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    k = data.k
+    for p in range(3):  # a constant trip count: unrolled
+        if p < dim:
+            fe[0, p] -= k * speed * u[p]
+    if kx == 0.0 and kv == 0.0:
+        return
+    over = 1.0 / speed if speed > 0.0 else 1.0
+    for p in range(3):
+        if p >= dim:
+            continue
+        slope = 0.0
+        for q in range(3):
+            if q >= dim:
+                continue
+            cpq = k * ((speed if p == q else 0.0) + u[p] * u[q] * over)
+            Ke[p, q] += kv * cpq
+            slope += cpq * dU[q]
+        Ke[p, dim - 1] -= kx * slope
+
+
 if jit.available():
     from numba.extending import overload
 
@@ -515,5 +557,5 @@ if jit.available():
     @overload(load_element, inline="always")
     def _load_element_drag(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
         kernel = {DragData: _drag_element, ShearedDragData: _sheared_drag_element,
-                  AddedMassData: _added_mass_element}.get(record_class(data))
+                  AddedMassData: _added_mass_element, PointDragData: _point_drag_element}.get(record_class(data))
         return None if kernel is None else kernel.py_func

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
-from ..core.compiled import add_step_system, element_force, element_reversed
+from ..core.compiled import add_step_system, element_force, element_reversed, literal_unroll
 from ..core.linalg import band_cholesky_solve, band_lu_factor, band_lu_solve
 
 
@@ -325,11 +325,13 @@ def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, coupling,
         vf[k] = v_pred[i] + gdt * work[i]
         af[k] = work[i]
     f_int, f_ext = np.zeros(xf.size), f_const.copy()
-    for part in parts:  # each string group with the loads on it
-        bad = add_step_system(xw, vw, aw, part[0], part[2], part[1], eq, layout, (w, w * gdt * c, w * c), f_int,
-                              f_ext, K)
-        if bad >= 0:
-            return bad, np.inf, np.inf
+    bad = -1
+    for part in literal_unroll(parts):  # each group with the loads on it (a tuple of mixed types, unrolled)
+        if bad < 0:
+            bad = add_step_system(xw, vw, aw, part[0], part[2], part[1], eq, layout, (w, w * gdt * c, w * c), f_int,
+                                  f_ext, K)
+    if bad >= 0:
+        return bad, np.inf, np.inf
     matvec(mass, work, r)
     norm, l2 = 0.0, 0.0
     for i in range(free.size):
@@ -461,9 +463,11 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
         counts[0] += it
         for i in range(nf):
             xwf[free[i]] = q[i]
-        for part in system[0]:
-            if element_reversed(x, xw, part[0]) >= 0:
-                return REVERSED, s - 1  # the numpy route takes the step, and reports the element
+        flipped = False
+        for part in literal_unroll(system[0]):
+            flipped = flipped or element_reversed(x, xw, part[0]) >= 0
+        if flipped:
+            return REVERSED, s - 1  # the numpy route takes the step, and reports the element
         for i in range(nf):  # the step converged at q
             k = free[i]
             a1 = c * (q[i] - x_pred[i])

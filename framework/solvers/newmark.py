@@ -13,6 +13,7 @@ import attrs
 import numpy as np
 
 from ..core import jit
+from ..core.compiled import NoForce
 from ..core.errors import InputError
 from ..core.linalg import BandedMatrix, CyclicBandedMatrix, factorize
 from ..core.validation import attrs_validator, real
@@ -345,8 +346,8 @@ class Newmark(TimeIntegrator):
         implicit scheme without viscous damping, a banded pattern (an open chain, or a network
         numbered by levels; a half-bandwidth up to :attr:`LOADED_BANDWIDTH`), every group with
         internal force with a compiled force, and every load either constant or offering a
-        compiled record on each such group it acts on (:meth:`Load.compiled`; the same kinds
-        on every group: one compiled signature), and no force elsewhere."""
+        compiled record on each group it acts on (:meth:`Load.compiled`: string groups and
+        point masses alike, each with its own kinds of loads), and no nodal force."""
         m, asm = self.model, self.asm
         if not jit.available() or self.scheme.explicit or self.damping or self.stiffness_damping \
                 or asm.storage not in ("dense", "banded") or asm.bandwidth > self.LOADED_BANDWIDTH:
@@ -355,13 +356,11 @@ class Newmark(TimeIntegrator):
         forced = [g for g in m.groups if g.has_internal_force]
         if not varying or not forced or any(g.compiled_force() is None for g in forced):
             return None
+        if any(ld.nodal_forces(m, m.X, 0.0) is not None for ld in varying):
+            return None
         zero = np.zeros_like(m.X)
-        parts, kinds = [], None
-        for ld in varying:
-            if ld.nodal_forces(m, m.X, 0.0) is not None or any(ld.forces(g, m.X, 0.0, zero, zero) is not None
-                                                              for g in m.groups if g not in forced):
-                return None
-        for group in forced:
+        parts = []
+        for group in m.groups:  # each group with internal force or with varying loads on it
             records = []
             for ld in varying:
                 data = ld.compiled(group)
@@ -370,11 +369,10 @@ class Newmark(TimeIntegrator):
                         return None  # a load on this group without a compiled record
                     continue
                 records.append(data)
-            records.sort(key=lambda data: type(data).__name__)  # one compiled signature per set of load kinds
-            if kinds is not None and [type(r) for r in records] != kinds:
-                return None  # groups with other kinds of loads: the numpy route
-            kinds = [type(r) for r in records]
-            parts.append((group.compiled_force(), group.conn, tuple(records)))
+            if group.has_internal_force or records:
+                records.sort(key=lambda data: type(data).__name__)  # one compiled signature per set of load kinds
+                force = group.compiled_force() if group.has_internal_force else NoForce(group.n_elems)
+                parts.append((force, group.conn, tuple(records)))
         u = asm.bandwidth
         mass = BandedMatrix.from_matrix(asm.csr(asm.mass()), u).ab
         none = np.zeros(0, dtype=np.intp)
