@@ -296,22 +296,10 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return (point["mass"] - self.rho_water * point["volume"]) * self.g
 
     def _point_groups(self, first: int, dynamic: bool, current=None):
-        """One point mass per junction point (groups ``first``, ``first + 1``, ...) and its loads:
-        gravity and buoyancy on it; in water also its drag ``CdA`` relative to the ``current``
-        and its added mass ``Ca rho volume`` in its inertia."""
-        groups, loads = [], []
-        down = np.zeros(self.dim)
-        down[-1] = -self.g
-        for point in self.junction_list():
-            if point is None:
-                continue
-            k = first + len(groups)
-            added = point["Ca"] * self.rho_water * point["volume"] if dynamic else 0.0
-            groups.append(PointMass([point["node"]], m=point["mass"], volume=point["volume"], added_mass=added))
-            loads += [Gravity(down, groups=[k]), Buoyancy(self.rho_water, down, groups=[k])]
-            if dynamic and point["CdA"] > 0.0:
-                loads.append(PointDrag(point["CdA"], rho=self.rho_water, current=current, groups=[k]))
-        return groups, loads
+        """One point mass per junction point (groups ``first``, ``first + 1``, ...) and its loads
+        (:func:`point_bodies`)."""
+        return point_bodies([p for p in self.junction_list() if p is not None], first, self.dim, self.rho_water,
+                            self.g, dynamic, current)
 
     def seabed_height(self) -> float:
         """The anchor's height above the seabed."""
@@ -434,16 +422,8 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         current = Current(flow) if self.current else None
         loads = self._weights(dynamic=True)
         for k, seg in enumerate(self.segment_list()):
-            d = seg["diameter"]
-            stiffness = self.kbot * d
-            loads += [Seabed(z=-self.seabed_height(), stiffness=stiffness, damping=self.cbot * d, sliding=self.sliding(),
-                             sliding_speed=SLIDING_SPEED, smoothing=SMOOTHING_IN_WATER * seg["wet_weight"] / stiffness,
-                             direction=np.eye(self.dim)[0], groups=[k]),
-                      MorisonDrag(d, Cdn=seg["Cdn"], Cdt=seg["Cdt"], rho=self.rho_water, current=current, groups=[k])]
-            if seg["BA"] > 0.0:
-                loads.append(AxialDamping(seg["BA"], groups=[k]))
-            if seg["Can"] > 0.0 or seg["Cat"] > 0.0:
-                loads.append(AddedMass(d, Can=seg["Can"], Cat=seg["Cat"], rho=self.rho_water, groups=[k]))
+            loads += loads_in_water(seg, k, self.rho_water, self.kbot, self.cbot, -self.seabed_height(), self.sliding(),
+                                    np.eye(self.dim)[0], current)
         points, point_loads = self._point_groups(len(groups), dynamic=True, current=current)
         fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
         return Model(self._ends(), groups + points, constraints=[Fixed([0]), fairlead], loads=loads + point_loads,
@@ -596,6 +576,44 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         out = {k: abs(summary[k] - exact[k]) / scale for k in ("fAH", "fAV", "fBH", "fBV")}
         out["LBot"] = abs(summary["LBot"] - exact["LBot"]) / self.length
         return out
+
+
+def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None):
+    """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
+    seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
+    the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
+    Morison drag relative to the ``current``, the axial damping ``BA`` and the added mass
+    (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
+    ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
+    d = line["diameter"]
+    stiffness = kbot * d
+    loads = [Seabed(z=level, stiffness=stiffness, damping=cbot * d, sliding=sliding, sliding_speed=SLIDING_SPEED,
+                    smoothing=SMOOTHING_IN_WATER * line["wet_weight"] / stiffness, direction=direction,
+                    groups=[group]),
+             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group])]
+    if line["BA"] > 0.0:
+        loads.append(AxialDamping(line["BA"], groups=[group]))
+    if line["Can"] > 0.0 or line["Cat"] > 0.0:
+        loads.append(AddedMass(d, Can=line["Can"], Cat=line["Cat"], rho=rho, groups=[group]))
+    return loads
+
+
+def point_bodies(points, first, dim, rho, g, dynamic, current=None):
+    """One point mass per point of ``points`` (mappings with its ``node``, ``mass``, ``volume``,
+    ``CdA``, ``Ca``), groups ``first``, ``first + 1``, ..., and its loads: gravity and buoyancy;
+    in water (``dynamic``) also its drag ``CdA`` relative to the ``current`` and its added mass
+    ``Ca rho volume`` in its inertia, as MoorDyn's points."""
+    groups, loads = [], []
+    down = np.zeros(dim)
+    down[-1] = -g
+    for point in points:
+        k = first + len(groups)
+        added = point["Ca"] * rho * point["volume"] if dynamic else 0.0
+        groups.append(PointMass([point["node"]], m=point["mass"], volume=point["volume"], added_mass=added))
+        loads += [Gravity(down, groups=[k]), Buoyancy(rho, down, groups=[k])]
+        if dynamic and point["CdA"] > 0.0:
+            loads.append(PointDrag(point["CdA"], rho=rho, current=current, groups=[k]))
+    return groups, loads
 
 
 def solve_stiff_lines(model, soft_start, weight, stiffest, callbacks=()):

@@ -3,14 +3,22 @@ points (anchors, fairleads) and free connection points (bridle points, clumps, b
 and lines of their own line types between them, over a flat seabed at ``z = 0``.
 
 ``points`` is a sequence of mappings, each with a ``position`` ``[x, y, z]`` (a fixed
-point's place; a free point's start), and optionally ``fixed`` (default False) and
-``weight`` (a free point's net weight: weight less buoyancy, negative for a buoy).
-``lines`` is a sequence of mappings, each with its ``ends`` ``[i, j]`` (indices into
-``points``), ``length`` (unstretched), ``EA``, ``w`` (wet weight per length) and
-optionally ``n_points`` and ``CB`` (seabed friction, fully mobilised as MoorPy's; for a
-line whose lower end rests on the seabed). A line without ``n_points`` takes
-``n_points x length / (the longest line's length)``, at least 2, so that one knob refines
-the whole network.
+point's place; a free point's start), and optionally ``fixed`` (default False), ``vessel``
+(a fixed point that moves with the vessel in dynamics) and either ``weight`` (a free point's
+net weight: weight less buoyancy, negative for a buoy) or MoorDyn's point body: ``mass``,
+``volume``, ``CdA``, ``Ca``. ``lines`` is a sequence of mappings, each with its ``ends``
+``[i, j]`` (indices into ``points``), ``length`` (unstretched), ``EA``, ``w`` (wet weight
+per length) or ``mass_per_length``, and optionally ``n_points``, ``CB`` (seabed friction,
+fully mobilised as MoorPy's in statics; for a line whose lower end rests on the seabed) and
+MoorDyn's line type in water (``diameter``, ``BA``, ``Cdn``, ``Cdt``, ``Can``, ``Cat``). A
+line without ``n_points`` takes ``n_points x length / (the longest line's length)``, at
+least 2, so that one knob refines the whole network.
+
+``analysis=dynamic`` puts the network in water, as MoorDyn models it: each line with its
+drag relative to a ``current``, added mass, axial damping and MoorDyn's seabed (``kbot``,
+``cbot``), the tension-only law; each point body with its weight, buoyancy, drag and added
+mass. It starts at rest in its static equilibrium in water, and the vessel's points surge
+and heave (sinusoids ramped in over ``ramp``).
 
 The scene is one string group per line; the lines share the points' nodes, so any number
 of elements meet at a point. The nodes are renumbered by reverse Cuthill-McKee
@@ -39,17 +47,24 @@ import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from ..elements.cosserat_string import CosseratString
-from ..framework import BodyForce, Fixed, Model, NodalForce
+from ..framework import BodyForce, Fixed, Model, NodalForce, Prescribed, create_integrator
+from ..framework.core.hydrodynamics import Current
+from ..framework.core.motion import Motion
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
 from ..framework.core.loads import Seabed
 from ..framework.core.validation import attrs_validator, boolean, finite_array, integer, one_of, positive, real
-from ..framework.meta.problem import Problem, Refinable
+from ..framework.meta.problem import Dynamic, Problem, Refinable
 from ..materials.laws import Linear
+from ..materials.tension_only import SlackLinear
+from .base import dt_field, integrator_field
 from .mooring_line import (SMOOTHING, _equal_chords, _mappings, elastic_catenary, grounded_length, inextensible_profile,
-                           solve_stiff_lines)
+                           loads_in_water, point_bodies, solve_stiff_lines)
 
-POINT_KEYS = ("position", "fixed", "weight")
-LINE_KEYS = ("ends", "length", "EA", "w", "n_points", "CB")
+POINT_KEYS = ("position", "fixed", "weight", "vessel", "mass", "volume", "CdA", "Ca")
+LINE_KEYS = ("ends", "length", "EA", "w", "n_points", "CB", "mass_per_length", "diameter", "BA", "Cdn", "Cdt", "Can",
+             "Cat")
+#: A line's water properties where it does not give them (MoorDyn's usual ones, as mooring-line's).
+LINE_DEFAULTS = {"diameter": 0.09, "BA": 0.0, "Cdn": 1.2, "Cdt": 0.008, "Can": 1.0, "Cat": 0.0}
 #: A point this close to the seabed (relative to the longest line) rests on it.
 ON_SEABED = 1e-9
 
@@ -59,10 +74,12 @@ def _point_value(label, key, v):
         p = finite_array(label, v, ndim=1)
         if p.size != 3 or p[2] < 0.0:
             raise InputError(label, list(p), "[x, y, z] with z >= 0 (the seabed is z = 0)")
-    elif key == "fixed":
+    elif key in ("fixed", "vessel"):
         boolean(label, v)
-    else:
+    elif key == "weight":
         real(label, v)
+    else:
+        real(label, v, low=0.0)
 
 
 def _line_value(label, key, v):
@@ -73,26 +90,32 @@ def _line_value(label, key, v):
             integer(label, end, low=0)
     elif key == "n_points":
         integer(label, v, low=1)
-    elif key == "CB":
+    elif key in ("CB", "Cdn", "Cdt", "Can", "Cat"):
         real(label, v, low=0.0)
+    elif key == "BA":
+        real(label, v)
     else:
         positive(label, v)
 
 
 def _points(name, value):
-    """the network's points: mappings with a position [x, y, z] and any of fixed, weight"""
+    """the network's points: mappings with a position [x, y, z] and any of fixed, vessel, weight,
+    mass, volume, CdA, Ca"""
     out = _mappings(name, value, POINT_KEYS, "[{'position': [0, 0, 0], 'fixed': True}, ...]", _point_value)
     return None if out is None else tuple(tuple((k, tuple(v) if k == "position" else v) for k, v in p) for p in out)
 
 
 def _lines(name, value):
-    """the network's lines: mappings with ends [i, j], length, EA, w and any of n_points, CB"""
+    """the network's lines: mappings with ends [i, j], length, EA, w (or mass_per_length) and any
+    of n_points, CB, diameter, BA, Cdn, Cdt, Can, Cat"""
     out = _mappings(name, value, LINE_KEYS, "[{'ends': [0, 1], 'length': 450, 'EA': 7.5e8, 'w': 200}, ...]",
                     _line_value)
     if out is None:
         return None
     for k, line in enumerate(out):
-        missing = [key for key in ("length", "EA", "w") if key not in dict(line)]
+        missing = [key for key in ("length", "EA") if key not in dict(line)]
+        if "w" not in dict(line) and "mass_per_length" not in dict(line):
+            missing.append("w (or mass_per_length)")
         if missing:
             raise InputError(f"{name}[{k}]", dict(line), f"a line with its {', '.join(missing)}")
     return tuple(tuple((key, tuple(v) if key == "ends" else v) for key, v in line) for line in out)
@@ -100,7 +123,7 @@ def _lines(name, value):
 
 def _bridle_points():
     return ({"position": [0.0, 0.0, 0.0], "fixed": True}, {"position": [370.0, 0.0, 140.0], "weight": 5e3},
-            {"position": [400.0, 20.0, 200.0], "fixed": True}, {"position": [400.0, -20.0, 200.0], "fixed": True})
+            {"position": [400.0, 20.0, 200.0], "vessel": True}, {"position": [400.0, -20.0, 200.0], "vessel": True})
 
 
 def _bridle_lines():
@@ -110,11 +133,13 @@ def _bridle_lines():
 
 
 @attrs.frozen
-class MooringNetwork(Problem, Refinable):
-    """Mooring lines of their own line types joined at fixed and free points, over a flat seabed."""
+class MooringNetwork(Problem, Refinable, Dynamic):
+    """Mooring lines of their own line types joined at fixed and free points, over a flat seabed;
+    with ``analysis=dynamic``, in water, the vessel's points moving."""
 
     name = "mooring-network"
-    description = "mooring lines joined at fixed and free points (MoorPy's and MoorDyn's line networks), statics"
+    description = ("mooring lines joined at fixed and free points (MoorPy's and MoorDyn's line networks): statics, "
+                   "or dynamics in water with the vessel's points moving")
 
     points: tuple = attrs.field(factory=_bridle_points, converter=lambda v: _points("points", v),
                                 validator=attrs_validator(_points))
@@ -124,12 +149,34 @@ class MooringNetwork(Problem, Refinable):
     seabed_stiffness: float = attrs.field(default=1e7, validator=attrs_validator(positive))
     alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
     start: str = attrs.field(default="catenary", validator=attrs_validator(one_of, options=("catenary", "given")))
+    analysis: str = attrs.field(default="static", validator=attrs_validator(one_of, options=("static", "dynamic")))
+    # -- in water (analysis=dynamic) --
+    rho_water: float = attrs.field(default=1025.0, validator=attrs_validator(positive))
+    g: float = attrs.field(default=9.81, validator=attrs_validator(positive))
+    kbot: float = attrs.field(default=3.0e6, validator=attrs_validator(positive))
+    cbot: float = attrs.field(default=3.0e5, validator=attrs_validator(real, low=0.0))
+    current: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    surge_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    surge_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    heave_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    heave_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    ramp: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(real, low=0.0)))
+    integrator: str = integrator_field()
+    dt: float | None = dt_field(0.1)
+    t_end: float = attrs.field(default=36.0, validator=attrs_validator(positive))
+    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
+    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
 
     meanings = {
         "points": "fixed and free points: mappings with a position [x, y, z] (a free point's start) and any of "
-                  "fixed (default False) and weight (a free point's net weight; negative: a buoy)",
-        "lines": "lines between points: mappings with ends [i, j], length, EA, w (wet weight per length) and any "
-                 "of n_points and CB (seabed friction of a line resting on the seabed)",
+                  "fixed (default False), vessel (a fixed point that moves with the vessel, dynamic), weight (a free "
+                  "point's net weight; negative: a buoy), or mass (kg) with volume (m^3), CdA (m^2) and Ca (of the "
+                  "displaced water), as MoorDyn's points (the net weight is then (mass - rho_water volume) g)",
+        "lines": "lines between points: mappings with ends [i, j], length, EA, w (wet weight per length) or "
+                 "mass_per_length, and any of n_points, CB (seabed friction of a line resting on the seabed: static "
+                 "fully mobilised, dynamic regularised), and in water diameter (0.09), BA, Cdn (1.2), Cdt (0.008), "
+                 "Can (1), Cat (0), MoorDyn's line type (a mass_per_length sets w = (mass_per_length - rho_water "
+                 "pi diameter^2 / 4) g)",
         "n_points": "Cosserat points of the longest line (a line without its own n_points takes its share by "
                     "length, at least 2)",
         "seabed_stiffness": "seabed penalty stiffness relative to w / length (as mooring-line's)",
@@ -137,6 +184,23 @@ class MooringNetwork(Problem, Refinable):
         "start": "catenary: Newton starts with the free points where the lines' closed-form catenaries balance "
                  "(as mooring codes start their statics; the given starts where that fails); given: at the given "
                  "starts. The equilibrium found is the same",
+        "analysis": "static (the equilibrium) or dynamic (in water, from the static equilibrium at rest, the "
+                    "vessel's points moving)",
+        "rho_water": "water density (buoyancy of points with a volume; dynamic: drag, added mass)",
+        "g": "gravitational acceleration (points with a mass; lines with a mass_per_length)",
+        "kbot": "dynamic: seabed stiffness per unit area (Pa/m), as MoorDyn's kBot",
+        "cbot": "dynamic: seabed damping per unit area (Pa s/m), as MoorDyn's cBot",
+        "current": "dynamic: a uniform current along +x (a speed)",
+        "surge_amplitude": "dynamic: the vessel points' surge (along +x) amplitude",
+        "surge_period": "dynamic: the vessel points' surge period",
+        "heave_amplitude": "dynamic: the vessel points' heave amplitude",
+        "heave_period": "dynamic: the vessel points' heave period",
+        "ramp": "dynamic: seconds over which the vessel's motion is ramped in (smoothly); None: one surge period",
+        "integrator": "dynamic: time integrator (implicit Newmark: drag needs the step's own velocity)",
+        "dt": "dynamic: time step",
+        "t_end": "dynamic: end time of the run",
+        "record_every": "dynamic: keep every k-th step in the result",
+        "force": "dynamic: run even where the integrator's stability check refuses the step",
     }
 
     quantities = ("positions",)
@@ -157,32 +221,53 @@ class MooringNetwork(Problem, Refinable):
         for i, point in enumerate(self.point_list()):
             if used[i] == 0:
                 raise InputError(f"points[{i}]", self.points[i], "a point that some line ends at")
-            if point["weight"] and point["fixed"]:
-                raise InputError(f"points[{i}].weight", point["weight"], "0 on a fixed point (its support carries it)")
+            if point["fixed"] and (point["weight"] or point["mass"]):
+                key = "weight" if point["weight"] else "mass"
+                raise InputError(f"points[{i}].{key}", point[key], "0 on a fixed point (its support carries it)")
+            if "weight" in dict(self.points[i]) and "mass" in dict(self.points[i]):
+                raise InputError(f"points[{i}].weight", point["weight"], "a weight or a mass, not both")
+        for k, line in enumerate(self.line_list()):
+            if line["w"] <= 0.0:
+                raise InputError(f"lines[{k}].mass_per_length", line["mass_per_length"],
+                                 "a line heavier than the water it displaces")
         if all(not p["fixed"] for p in self.point_list()):
             raise InputError("points", "no fixed point", "at least one fixed point (an anchor)")
 
     # -- the scene ------------------------------------------------------------------------------
     def point_list(self) -> list[dict]:
-        """Each point with its defaults filled in (position as an array)."""
+        """Each point with its defaults filled in (position as an array; ``weight`` its net
+        weight, from its mass and volume where given)."""
         out = []
         for p in self.points:
             p = dict(p)
-            out.append({"position": np.asarray(p["position"], dtype=float), "fixed": bool(p.get("fixed", False)),
-                        "weight": float(p.get("weight", 0.0))})
+            vessel = bool(p.get("vessel", False))
+            mass, volume = float(p.get("mass", 0.0)), float(p.get("volume", 0.0))
+            weight = float(p["weight"]) if "weight" in p else (mass - self.rho_water * volume) * self.g
+            out.append({"position": np.asarray(p["position"], dtype=float), "fixed": bool(p.get("fixed", False)) or vessel,
+                        "vessel": vessel, "weight": weight, "mass": mass, "volume": volume,
+                        "CdA": float(p.get("CdA", 0.0)), "Ca": float(p.get("Ca", 0.0))})
         return out
 
     def line_list(self) -> list[dict]:
-        """Each line with its defaults filled in (``n_elems``: its Cosserat points)."""
+        """Each line with its defaults filled in (``n_elems``: its Cosserat points; ``w`` its wet
+        weight, from its mass per length where given; ``mass`` its mass per length in water)."""
         raw = [dict(line) for line in self.lines]
         longest = max(line["length"] for line in raw)
         out = []
         for line in raw:
             n = line.get("n_points") or max(2, round(self.n_points * line["length"] / longest))
-            out.append({"ends": tuple(int(e) for e in line["ends"]), "length": float(line["length"]),
-                        "EA": float(line["EA"]), "w": float(line["w"]), "CB": float(line.get("CB", 0.0)),
-                        "n_elems": int(n)})
+            item = {**LINE_DEFAULTS, **{k: float(v) for k, v in line.items() if k in LINE_DEFAULTS}}
+            displaced = self.rho_water * math.pi * item["diameter"] ** 2 / 4.0
+            mpl = line.get("mass_per_length")
+            w = float(line["w"]) if "w" in line else (float(mpl) - displaced) * self.g
+            item.update(ends=tuple(int(e) for e in line["ends"]), length=float(line["length"]), EA=float(line["EA"]),
+                        w=w, wet_weight=w, mass_per_length=mpl, mass=float(mpl) if mpl is not None else w / self.g + displaced,
+                        CB=float(line.get("CB", 0.0)), n_elems=int(n))
+            out.append(item)
         return out
+
+    def in_time(self) -> bool:
+        return self.analysis == "dynamic"
 
     def _layout(self):
         """``(point_node, line_nodes)``: each point's node and each line's nodes from its first end
@@ -221,8 +306,17 @@ class MooringNetwork(Problem, Refinable):
 
     def build(self) -> Model:
         """One string group per line, sharing the points' nodes; the fixed points held; each
-        line's wet weight and seabed; each free point's net weight. Each line starts on its
-        inextensible catenary between its ends' starts (:attr:`start`)."""
+        line's wet weight and seabed; each free point's net weight; in water (``analysis=dynamic``,
+        :meth:`_build_in_water`) the lines' and the points' MoorDyn loads and the vessel's
+        points moving. Each line starts on its inextensible catenary between its ends' starts
+        (:attr:`start`)."""
+        if self.analysis == "dynamic":
+            return self._build_in_water()
+        groups, loads, constraints, X, start, xi = self._scene(dynamic=False, law=Linear())
+        return Model(X, groups, constraints=constraints, loads=loads, x0=start, xi=xi)
+
+    def _scene(self, dynamic: bool, law):
+        """The groups, loads, constraints, reference positions, start and arc lengths."""
         points, lines = self.point_list(), self.line_list()
         if self.start == "catenary":
             try:
@@ -232,46 +326,94 @@ class MooringNetwork(Problem, Refinable):
                 pass  # the given starts
         point_node, line_nodes = self._layout()
         n_nodes = int(max(nodes.max() for nodes in line_nodes)) + 1
-        X = np.zeros((n_nodes, 3))
-        start = np.zeros((n_nodes, 3))
-        xi = np.zeros(n_nodes)
+        X, start, xi = np.zeros((n_nodes, 3)), np.zeros((n_nodes, 3)), np.zeros(n_nodes)
         groups, loads = [], []
-        law = Linear()
+        flow = Current([self.current, 0.0, 0.0]) if dynamic and self.current else None
         for k, (line, nodes) in enumerate(zip(lines, line_nodes)):
             a, b = (points[e]["position"] for e in line["ends"])
             X[nodes] = a + np.outer(np.linspace(0.0, 1.0, nodes.size), b - a)
             start[nodes] = self._line_start(a, b, line)
             xi[nodes[1:-1]] = line["length"] * np.arange(1, nodes.size - 1) / (nodes.size - 1)
-            n = line["n_elems"]
-            groups.append(CosseratString(np.stack([nodes[:-1], nodes[1:]], axis=1), P=line["EA"], rho0=line["w"] / 9.81,
-                                         alpha=self.alpha, material=law, D=line["length"] / n))
+            groups.append(CosseratString(np.stack([nodes[:-1], nodes[1:]], axis=1), P=line["EA"],
+                                         rho0=line["mass"] if dynamic else line["w"] / 9.81, alpha=self.alpha,
+                                         material=law, D=line["length"] / line["n_elems"]))
             low, high = (b, a) if b[2] < a[2] else (a, b)
             direction = np.append(high[:2] - low[:2], 0.0)
             if np.linalg.norm(direction) == 0.0:
                 direction = np.array([1.0, 0.0, 0.0])
+            loads.append(BodyForce([0.0, 0.0, -line["w"]], groups=[k]))
+            if dynamic:
+                loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow)
+                continue
             stiffness = self.seabed_stiffness * line["w"] / line["length"]
             smooth = SMOOTHING * line["w"] / stiffness
-            loads += [BodyForce([0.0, 0.0, -line["w"]], groups=[k]),
-                      Seabed(z=Seabed.resting_depth(stiffness, smooth, line["w"]), stiffness=stiffness,
-                             friction=line["CB"], direction=direction, smoothing=smooth, level=0.0, groups=[k])]
+            loads.append(Seabed(z=Seabed.resting_depth(stiffness, smooth, line["w"]), stiffness=stiffness,
+                                friction=line["CB"], direction=direction, smoothing=smooth, level=0.0, groups=[k]))
+        bodies = []
         for i, point in enumerate(points):
-            start[point_node[i]] = X[point_node[i]] = point["position"]
-            if point["weight"]:
-                loads.append(NodalForce([int(point_node[i])], [0.0, 0.0, -point["weight"]]))
-        fixed = [int(point_node[i]) for i, p in enumerate(points) if p["fixed"]]
-        return Model(X, groups, constraints=[Fixed(fixed)], loads=loads, x0=start, xi=xi)
+            node = int(point_node[i])
+            start[node] = X[node] = point["position"]
+            if point["mass"] > 0.0:
+                bodies.append({"node": node, **{key: point[key] for key in ("mass", "volume", "CdA", "Ca")}})
+            elif point["weight"]:
+                loads.append(NodalForce([node], [0.0, 0.0, -point["weight"]]))
+        points_groups, point_loads = point_bodies(bodies, len(groups), 3, self.rho_water, self.g, dynamic, flow)
+        fixed = [int(point_node[i]) for i, p in enumerate(points) if p["fixed"] and not (dynamic and p["vessel"])]
+        constraints = [Fixed(fixed)] if fixed else []
+        if dynamic:
+            constraints += [Prescribed.following(int(point_node[i]), self._vessel_motion(p["position"]))
+                            for i, p in enumerate(points) if p["vessel"]]
+        return groups + points_groups, loads + point_loads, constraints, X, start, xi
+
+    def ramp_time(self) -> float:
+        """Seconds over which the vessel's motion is ramped in: ``ramp``, or one surge period."""
+        return self.surge_period if self.ramp is None else self.ramp
+
+    def _vessel_motion(self, base) -> Motion:
+        waves = [(0, self.surge_amplitude, self.surge_period), (2, self.heave_amplitude, self.heave_period)]
+        return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=self.ramp_time())
+
+    def _build_in_water(self, law=None) -> Model:
+        """The network in water: each line with MoorDyn's line model on it (:func:`~.mooring_line.loads_in_water`:
+        seabed, drag relative to the current, axial damping, added mass) and its wet weight, a
+        point with a mass as a point body (:func:`~.mooring_line.point_bodies`), the vessel's
+        points following its motion. The lines' law is tension-only, as MoorDyn's."""
+        groups, loads, constraints, X, start, xi = self._scene(dynamic=True, law=SlackLinear() if law is None else law)
+        return Model(X, groups, constraints=constraints, loads=loads, x0=start, xi=xi)
 
     # -- solving --------------------------------------------------------------------------------
-    def solve(self, model=None, callbacks=()):
-        """Newton from the given starts, through :func:`~.mooring_line.solve_stiff_lines` (the
-        lines softened first where they are stiff against their weight)."""
-        model = self.build() if model is None else model
+    def _weight_and_stiffest(self):
         lines = self.line_list()
-        weight = sum(line["w"] * line["length"] for line in lines)
-        return solve_stiff_lines(model, lambda: model.x0, weight, max(line["EA"] for line in lines), callbacks)
+        return sum(line["w"] * line["length"] for line in lines), max(line["EA"] for line in lines)
+
+    def solve(self, model=None, callbacks=()):
+        """Statics: Newton from the start, through :func:`~.mooring_line.solve_stiff_lines` (the
+        lines softened first where they are stiff against their weight). Dynamics: from the
+        static equilibrium at rest (:meth:`static_start`)."""
+        model = self.build() if model is None else model
+        if self.analysis == "dynamic":
+            start = self.static_start(model)
+            run = create_integrator(start, self.integrator, dt=self.dt, t_end=self.t_end,
+                                    record_every=self.record_every, force=self.force)
+            return run.solve(callbacks)
+        return solve_stiff_lines(model, lambda: model.x0, *self._weight_and_stiffest(), callbacks)
+
+    def static_start(self, model):
+        """The model at rest in its static equilibrium in water, the vessel at its mean position
+        (each load as it acts at rest: the drag of the current on the lines at rest, no
+        damping), with the linear law (the same in tension)."""
+        static = self._build_in_water(law=Linear())
+        at_rest = [ld.at_rest() for ld in static.loads]
+        static = static.with_loads([ld for ld in at_rest if ld is not None])
+        res = solve_stiff_lines(static, lambda: static.x0, *self._weight_and_stiffest())
+        if res.flags:
+            raise SolverError("the static equilibrium to start from is flagged (" + "; ".join(res.flags) + ")")
+        return model.with_state(x0=res.x, v0=np.zeros_like(res.x))
 
     # -- results --------------------------------------------------------------------------------
     def summary(self, result) -> dict:
+        if self.analysis == "dynamic":
+            return self._summary_in_time(result)
         model, x = result.model, result.x
         cf = result.contact_forces
         point_node, _ = self._layout()
@@ -289,6 +431,39 @@ class MooringNetwork(Problem, Refinable):
                              for n, p in zip(point_node, self.point_list())],
             "seabed_reaction": grounded_length(model, x, seabeds, [], [])[1],
         }
+
+    def fairlead_ends(self) -> list:
+        """``(line, end)`` of every line end at a vessel point (end 0: the line's first point)."""
+        vessel = [p["vessel"] for p in self.point_list()]
+        return [(k, e) for k, line in enumerate(self.line_list()) for e in range(2) if vessel[line["ends"][e]]]
+
+    def _summary_in_time(self, result) -> dict:
+        """The free points' paths and, at every line end on a vessel point, the tension history
+        and its extremes after the ramp."""
+        model = result.model
+        asm = model.assembler()
+        ends = self.fairlead_ends()
+        T = np.empty((len(result.t), len(ends)))
+        for r, t in enumerate(result.t):  # a loop over records, each a vectorised assembly
+            cf = asm.contact_forces(result.x[r], result.acc[r], t, result.v[r])
+            for c, (k, e) in enumerate(ends):
+                T[r, c] = np.linalg.norm(cf[k][0, 0] if e == 0 else cf[k][-1, 1])
+        t = np.asarray(result.t)
+        after = t >= self.ramp_time()
+        if not after.any():
+            after = np.ones_like(t, dtype=bool)
+        point_node, _ = self._layout()
+        free = [i for i, p in enumerate(self.point_list()) if not p["fixed"]]
+        return {"t": t.tolist(), "fairlead_ends": [list(end) for end in ends], "fairlead_tension": T.T.tolist(),
+                "fairlead_tension_max": T[after].max(axis=0).tolist() if ends else [],
+                "fairlead_tension_min": T[after].min(axis=0).tolist() if ends else [],
+                "free_points": free, "paths": [np.asarray(result.x)[:, point_node[i]].tolist() for i in free],
+                "after_ramp_s": float(self.ramp_time())}
+
+    def references(self, result):
+        if self.analysis == "dynamic":
+            return None, None
+        return super().references(result)
 
     def line_forces(self, a, b, line):
         """The closed-form elastic catenary of ``line`` from point ``a`` to ``b`` (positions), in

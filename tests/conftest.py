@@ -33,3 +33,23 @@ def observed_order(h, err):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+def cycle_energy_balance(traj, driven, lossy, water, t_from):
+    """Over the records from ``t_from`` on: the work ``W`` of the reactions at the ``driven``
+    nodes, the energy ``D`` the ``lossy`` loads dissipate, the work ``A`` done on the ``water``
+    loads (added mass) and the change ``dE`` of the mechanical energy, each integrated from
+    the recorded states (trapezoids); ``W = D + A + dE`` to the quadrature's error."""
+    asm = traj.model.assembler()
+    power_in, power_lost, power_water = [], [], []
+    for k, t in enumerate(traj.t):
+        x, v, a = traj.x[k], traj.v[k], traj.acc[k]
+        reaction = (asm.mass_times(a) + asm.internal_force(x) - asm.external_force(x, t, v, a)).reshape(x.shape)
+        power_in.append(sum(reaction[n] @ v[n] for n in driven))
+        for loads, out in ((lossy, power_lost), (water, power_water)):
+            f = asm.vector(asm.element_external_forces(x, t, loads=loads, v=v, a=a)).reshape(x.shape)
+            out.append(-(f * v).sum())
+    cycle = traj.t >= t_from - 1e-9
+    W, D, A = (np.trapezoid(np.array(P)[cycle], traj.t[cycle]) for P in (power_in, power_lost, power_water))
+    return W, D, A, traj.total_energy[-1] - traj.total_energy[cycle][0]
+

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import cycle_energy_balance
 from cosserat_strings.framework import AddedMass, InputError, MorisonDrag
 from cosserat_strings.framework.core.internal_damping import AxialDamping
 from cosserat_strings.framework.meta.cli import main
@@ -36,21 +37,10 @@ def test_fairlead_work_equals_dissipation_plus_energy_change():
                     surge_amplitude=3.0, surge_period=10.0, **LINE)
     traj = p.solve()
     model = traj.model
-    asm = model.assembler()
     lossy = [ld for ld in model.loads if isinstance(ld, (MorisonDrag, AxialDamping))]
     water = [ld for ld in model.loads if isinstance(ld, AddedMass)]
     assert len(lossy) == 2 and len(water) == 1 and traj.x[..., -1].min() > -20.0  # never on the seabed
-    power_in, power_lost, power_water = [], [], []
-    for k, t in enumerate(traj.t):
-        x, v, a = traj.x[k], traj.v[k], traj.acc[k]
-        reaction = (asm.mass_times(a) + asm.internal_force(x) - asm.external_force(x, t, v, a)).reshape(x.shape)
-        power_in.append(reaction[-1] @ v[-1])
-        for loads, out in ((lossy, power_lost), (water, power_water)):
-            f = asm.vector(asm.element_external_forces(x, t, loads=loads, v=v, a=a)).reshape(x.shape)
-            out.append(-(f * v).sum())
-    cycle = traj.t >= 10.0 - 1e-9
-    W, D, A = (np.trapezoid(np.array(P)[cycle], traj.t[cycle]) for P in (power_in, power_lost, power_water))
-    dE = traj.total_energy[-1] - traj.total_energy[cycle][0]
+    W, D, A, dE = cycle_energy_balance(traj, [len(model.X) - 1], lossy, water, 10.0)
     assert D > 0 and abs(W - D - A - dE) < 2e-4 * W
     assert abs(W - D) < 0.01 * W
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import cycle_energy_balance
 from cosserat_strings.framework import InputError
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.problems import MooringBridle, MooringNetwork, SpreadMooring
@@ -156,3 +157,79 @@ def test_the_shape_plot_marks_each_lines_touchdown_along_the_line(monkeypatch, t
     assert len(marks) == 1  # only the main line rests on the seabed
     x_td = marks[0].get_xdata()[0]
     assert abs(x_td - net.summary(res)["LBot"][0]) < 450.0 / 40  # within an element of the grounded length
+
+
+def test_a_single_line_network_in_water_is_the_mooring_line():
+    """One line from an anchor to a vessel point under surge: the network's generic build in
+    water (MoorDyn's line model, the tension-only law, the static start) reproduces the
+    hand-built dynamic mooring line's fairlead tension history to round-off."""
+    from cosserat_strings.problems import MooringLine
+
+    motion = dict(surge_amplitude=5.0, surge_period=12.0, t_end=24.0, dt=0.1)
+    line = dict(length=500.0, EA=7.51e8, mass_per_length=100.0, diameter=0.09, BA=1e5)
+    ml = MooringLine(analysis="dynamic", n_points=20, x=400.0, z=200.0, **line, **motion)
+    net = MooringNetwork(points=[{"position": [0, 0, 0], "fixed": True}, {"position": [400.0, 0, 200.0], "vessel": True}],
+                         lines=[{"ends": [0, 1], "n_points": 20, **line}], analysis="dynamic", **motion)
+    T_line = np.array(ml.summary(ml.solve())["fairlead_tension"])
+    s = net.summary(net.solve())
+    assert s["fairlead_ends"] == [[0, 1]]
+    T_net = np.array(s["fairlead_tension"][0])
+    assert np.ptp(T_line) > 0.1 * T_line.mean()  # the surge works the line (measured 11 % of the mean)
+    assert np.max(np.abs(T_net - T_line)) < 1e-9 * T_line.max()  # measured 1.1e-11
+
+
+#: A suspended bridle in water: a raised anchor, a free bridle point with a body (mass, volume,
+#: drag, added mass), two legs to the vessel's two points, which surge.
+BRIDLE_POINTS = [{"position": [0.0, 0.0, 30.0], "fixed": True},
+                 {"position": [370.0, 0.0, 150.0], "mass": 2000.0, "volume": 0.5, "CdA": 1.0, "Ca": 0.5},
+                 {"position": [400.0, 20.0, 200.0], "vessel": True}, {"position": [400.0, -20.0, 200.0], "vessel": True}]
+BRIDLE_LINES = [{"ends": [0, 1], "length": 420.0, "EA": 5e8, "mass_per_length": 60.0, "diameter": 0.1, "BA": 1e5},
+                {"ends": [1, 2], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4},
+                {"ends": [1, 3], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4}]
+
+
+def test_a_surging_bridle_in_water_balances_the_vessels_work_with_what_it_dissipates():
+    """Over the last surge cycle the work of the two vessel points equals the energy the drag
+    (lines and bridle body) and the axial damping dissipate, plus the work on the lines'
+    added mass, plus the change of mechanical energy, each computed from the recorded states."""
+    from cosserat_strings.framework.core.hydrodynamics import AddedMass, MorisonDrag, PointDrag
+    from cosserat_strings.framework.core.internal_damping import AxialDamping
+
+    p = MooringNetwork(points=BRIDLE_POINTS, lines=BRIDLE_LINES, analysis="dynamic", n_points=20, dt=0.05, t_end=20.0,
+                       surge_amplitude=3.0, surge_period=10.0)
+    traj = p.solve()
+    model = traj.model
+    assert [type(g).__name__ for g in model.groups] == ["CosseratString"] * 3 + ["PointMass"]
+    assert traj.x[..., 2].min() > 0.0  # never on the seabed
+    vessel = [n for n, q in zip(p._layout()[0], p.point_list()) if q["vessel"]]
+    lossy = [ld for ld in model.loads if isinstance(ld, (MorisonDrag, AxialDamping, PointDrag))]
+    water = [ld for ld in model.loads if isinstance(ld, AddedMass)]
+    W, D, A, dE = cycle_energy_balance(traj, vessel, lossy, water, 10.0)
+    assert D > 0 and abs(W - D - A - dE) < 2e-4 * W  # measured 8e-5
+    assert abs(W - D) < 0.03 * W  # nearly a steady cycle (measured 1 %)
+    s = p.summary(traj)
+    assert s["fairlead_tension_max"][0] == pytest.approx(s["fairlead_tension_max"][1], rel=1e-9)  # symmetric legs
+
+
+def test_a_network_in_a_current_starts_at_rest_in_its_equilibrium():
+    """Still vessel, a current: the dynamic run starts in the static equilibrium under the
+    current's drag on the lines and the buoy at rest, and stays there."""
+    points = [dict(p) for p in BRIDLE_POINTS]
+    points[1] = {"position": [370.0, 0.0, 150.0], "mass": 1000.0, "volume": 3.0, "CdA": 2.0}  # a buoy
+    p = MooringNetwork(points=points, lines=BRIDLE_LINES, analysis="dynamic", n_points=12, dt=0.2, t_end=20.0,
+                       current=0.8)
+    traj = p.solve()
+    node = p._layout()[0][1]
+    still = p.with_settings(current=0.0).static_start(p.with_settings(current=0.0).build())
+    assert traj.x[0, node, 0] - still.x0[node, 0] > 0.05  # pushed downstream at the start
+    assert np.abs(traj.v).max() < 1e-6 and np.ptp(traj.x[:, node], axis=0).max() < 1e-6
+
+
+def test_a_dynamic_network_runs_from_the_command_line(capsys):
+    lines = json.dumps(BRIDLE_LINES)
+    points = json.dumps(BRIDLE_POINTS)
+    assert main(["run", "mooring-network", "--set", "analysis=dynamic", "--set", f"points={points}",
+                 "--set", f"lines={lines}", "--set", "n_points=10", "--set", "t_end=4", "--set", "dt=0.2",
+                 "--set", "surge_amplitude=2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["result"]["fairlead_tension"]) == 2 and out["result"]["fairlead_tension_max"][0] > 0

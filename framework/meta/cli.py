@@ -36,11 +36,17 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_value(text: str):
-    """A ``--set`` value: a Python literal, ``nan``/``inf`` as floats, else the bare word as a string."""
+    """A ``--set`` value: a Python literal or JSON (``true``, ``null``: lists of mappings as
+    either), ``nan``/``inf`` as floats, else the bare word as a string."""
     try:
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
         pass
+    if text[:1] in "[{":
+        try:
+            return json.loads(text)
+        except ValueError:
+            pass
     try:
         return float(text)  # nan, inf: kept as floats so that the finiteness check names them
     except ValueError:

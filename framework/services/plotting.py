@@ -208,13 +208,32 @@ def plot_result(result, directory, name, exact=None, summary=None) -> list:
     if dynamic:
         paths.append(save_panels(directory / f"{name}_energy.png", [energy_panel(result),
                                                                       angular_momentum_panel(result)]))
-        histories = {k: v for k, v in (summary or {}).items()
-                     if k != "t" and isinstance(v, list) and len(v) == len(result.t) and len(v) > 1}
-        if histories:
-            panels = [Panel([Curve(result.t, np.asarray(v, dtype=float), k.replace("_", " "), "-")], "time t",
-                            k.replace("_", " "), f"{k.replace('_', ' ')} against time") for k, v in histories.items()]
+        panels = []
+        for k, series in _histories(summary or {}, len(result.t)).items():
+            label = k.replace("_", " ")
+            curves = [Curve(result.t, np.asarray(v, dtype=float), label if len(series) == 1 else f"{label} [{i}]", "-")
+                      for i, v in enumerate(series)]
+            panels.append(Panel(curves, "time t", label, f"{label} against time"))
+        if panels:
             paths.append(save_panels(directory / f"{name}_histories.png", panels))
     return paths
+
+
+def _histories(summary, n_records) -> dict:
+    """The entries of ``summary`` with a number per recorded time, each as a list of series:
+    one series, or several (a list of them, one per line end, say)."""
+    out = {}
+    if n_records < 2:
+        return out
+    for k, v in summary.items():
+        if k == "t" or not isinstance(v, list) or not v:
+            continue
+        if len(v) == n_records and all(isinstance(e, (int, float)) for e in v):
+            out[k] = [v]
+        elif all(isinstance(row, list) and len(row) == n_records and all(isinstance(e, (int, float)) for e in row)
+                 for row in v):
+            out[k] = v
+    return out
 
 
 def energy_panel(result) -> Panel:
