@@ -233,3 +233,32 @@ def test_a_dynamic_network_runs_from_the_command_line(capsys):
                  "--set", "surge_amplitude=2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["result"]["fairlead_tension"]) == 2 and out["result"]["fairlead_tension_max"][0] > 0
+
+
+def _first_harmonic(t, T, period, after):
+    """Mean, amplitude and phase (degrees) of ``T`` at the surge frequency, fitted over ``t >= after``."""
+    keep = t >= after
+    w = 2 * np.pi / period
+    basis = np.vstack([np.ones(keep.sum()), np.cos(w * t[keep]), np.sin(w * t[keep])]).T
+    c = np.linalg.lstsq(basis, T[keep], rcond=None)[0]
+    return c[0], np.hypot(c[1], c[2]), np.degrees(np.arctan2(c[2], c[1]))
+
+
+def test_a_surging_bridle_against_moordyn():
+    """The suspended bridle under 3 m of surge, MoorDyn on the same network (its segments ours,
+    RK2 at 2e-4 s, started from our static start without its own relaxation): the vessel-end
+    tension's mean, first-harmonic amplitude and phase after the ramp agree to within MoorDyn's
+    lumped-mass discretisation error (its mean closes on ours at first order: 1.1, 0.56, 0.31 %
+    at N = 20, 40, 80, while ours moves by 1e-4)."""
+    pytest.importorskip("moordyn", reason="moordyn is not installed (pip install '.[peers]')")
+    from cosserat_strings.problems.reports.moordyn_peer import run_moordyn_network
+
+    p = MooringNetwork(points=BRIDLE_POINTS, lines=BRIDLE_LINES, analysis="dynamic", n_points=40, dt=0.05, t_end=40.0,
+                       surge_amplitude=3.0, surge_period=10.0)
+    s = p.summary(p.solve())
+    t_md, T_md, _ = run_moordyn_network(p, dt=2e-4, record_dt=0.01)
+    ours = _first_harmonic(np.array(s["t"]), np.array(s["fairlead_tension"][0]), 10.0, 20.0)
+    peer = _first_harmonic(t_md, T_md[:, 0], 10.0, 20.0)
+    assert abs(peer[0] / ours[0] - 1) < 0.01  # measured 0.56 %
+    assert abs(peer[1] / ours[1] - 1) < 0.03  # measured 1.9 %
+    assert abs(peer[2] - ours[2]) < 2.0  # measured 1.2 degrees

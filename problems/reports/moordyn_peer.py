@@ -44,6 +44,27 @@ def _silenced():
             os.close(fd)
 
 
+@contextlib.contextmanager
+def _system(text: str):
+    """MoorDyn's system for the input file ``text``, created in a temporary working directory
+    (MoorDyn writes its output files there), silenced, and closed after."""
+    import moordyn
+
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp, _silenced():
+        os.chdir(tmp)
+        try:
+            path = Path(tmp) / "system.dat"
+            path.write_text(text)
+            system = moordyn.Create(str(path))
+            try:
+                yield moordyn, system
+            finally:
+                moordyn.Close(system)
+        finally:
+            os.chdir(here)
+
+
 def _input_file(title, types, points, lines, dt, scene, scene_depth, static_relaxation=True) -> str:
     """A MoorDyn v2 input file: ``types``, ``points`` and ``lines`` are the rows of their
     tables; ``scene`` (a problem) gives kbot, cbot, rho_water and g, ``scene_depth`` is the
@@ -115,8 +136,6 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
     the problem's ``dt``; see :data:`FINE_COUPLING`) over ``problem.t_end``. Returns ``(t,
     fairlead_tension, anchor_tension, wall_time_s)``, the wall time of the time stepping
     alone (not the input or the static start)."""
-    import moordyn
-
     if problem.current:
         raise ValueError("the MoorDyn peer here covers still water (current = 0)")
     record_dt = problem.dt if record_dt is None else record_dt
@@ -127,12 +146,7 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
         joints = [(x0[k, 0], x0[k, -1]) for k in nodes]
     motion = problem.motion_of_fairlead()
     fair0 = problem._ends()[-1]
-    here = os.getcwd()
-    with tempfile.TemporaryDirectory() as tmp, _silenced():
-        os.chdir(tmp)  # MoorDyn writes its output files into the working directory
-        path = Path(tmp) / "line.dat"
-        path.write_text(moordyn_input(problem, dt, joints))
-        system = moordyn.Create(str(path))
+    with _system(moordyn_input(problem, dt, joints)) as (moordyn, system):
         moordyn.Init(system, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
         line, top = moordyn.GetLine(system, 1), moordyn.GetLine(system, len(problem.segment_list()))
         n = moordyn.GetLineN(top)
@@ -149,8 +163,6 @@ def run_moordyn(problem, dt: float = 1e-4, record_dt: float | None = None):
             moordyn.Step(system, pos.tolist(), vel.tolist(), float(times[k - 1]), float(record_dt))
             fair[k], anchor[k] = _tension(moordyn, top, n), _tension(moordyn, line, 0)
         wall = time.perf_counter() - start
-        moordyn.Close(system)
-        os.chdir(here)
     return times, fair, anchor, wall
 
 
@@ -205,16 +217,9 @@ def run_moordyn_spread(problem, dt: float = 5e-4, record_dt: float = 0.1, height
     the held buoy at ``height`` (see :func:`spread_input`; no static relaxation:
     ``Init_NoIC``). Returns ``(t, buoy_position (n, 3) in the problem's coordinates,
     wall_time_s)``, the wall time of the time stepping alone."""
-    import moordyn
-
     if problem.current:
         raise ValueError("the MoorDyn peer here covers still water (current = 0)")
-    here = os.getcwd()
-    with tempfile.TemporaryDirectory() as tmp, _silenced():
-        os.chdir(tmp)
-        path = Path(tmp) / "spread.dat"
-        path.write_text(spread_input(problem, dt, height))
-        system = moordyn.Create(str(path))
+    with _system(spread_input(problem, dt, height)) as (moordyn, system):
         moordyn.Init_NoIC(system, [], [])
         buoy = moordyn.GetPoint(system, 4)
         times = np.arange(0.0, problem.t_end + 0.5 * record_dt, record_dt)
@@ -225,7 +230,66 @@ def run_moordyn_spread(problem, dt: float = 5e-4, record_dt: float = 0.1, height
             moordyn.Step(system, [], [], float(times[k - 1]), float(record_dt))
             pos[k] = moordyn.GetPointPos(buoy)
         wall = time.perf_counter() - start
-        moordyn.Close(system)
-        os.chdir(here)
     pos[:, 2] += problem.depth
     return times, pos, wall
+
+
+def network_input(problem, dt: float, start) -> str:
+    """MoorDyn's v2 input file for a dynamic
+    :class:`~cosserat_strings.problems.mooring_network.MooringNetwork`: each line its own line
+    type, each point Fixed (an anchor), Coupled (a vessel point) or Free (its body: mass,
+    volume, CdA, Ca; a point given only a net weight has none here), the free points started
+    at ``start`` (positions, one per point); MoorDyn's z is measured from the water surface,
+    put at the highest point."""
+    points, lines = problem.point_list(), problem.line_list()
+    surface = max(float(p["position"][2]) for p in points)
+    types = [f"type{k + 1}  {line['diameter']!r}  {line['mass']!r}  {line['EA']!r}  {line['BA']!r}  0  "
+             f"{line['Cdn']!r}  {line['Can']!r}  {line['Cdt']!r}  {line['Cat']!r}" for k, line in enumerate(lines)]
+    rows = []
+    for i, (p, r) in enumerate(zip(points, start)):
+        kind = "Coupled" if p["vessel"] else "Fixed" if p["fixed"] else "Free"
+        rows.append(f"{i + 1}  {kind}  {float(r[0])!r}  {float(r[1])!r}  {float(r[2]) - surface!r}  {p['mass']!r}  "
+                    f"{p['volume']!r}  {p['CdA']!r}  {p['Ca']!r}")
+    line_rows = [f"{k + 1}  type{k + 1}  {line['ends'][0] + 1}  {line['ends'][1] + 1}  {line['length']!r}  "
+                 f"{line['n_elems']}  -" for k, line in enumerate(lines)]
+    return _input_file("mooring-network, analysis=dynamic", types, rows, line_rows, dt, problem, surface,
+                       static_relaxation=False)
+
+
+def run_moordyn_network(problem, dt: float = 5e-4, record_dt: float | None = None):
+    """MoorDyn on a dynamic network (still water), the free points started where this project's
+    static start has them and each line on MoorDyn's own catenary between its ends (no static
+    relaxation: ``Init_NoIC``), the vessel's points driven by the problem's own motion, handed
+    over every ``record_dt`` (default the problem's ``dt``). Returns ``(t, tensions (n, k),
+    wall_time_s)``: the tension at each vessel end of :meth:`MooringNetwork.fairlead_ends`."""
+    if problem.current:
+        raise ValueError("the MoorDyn peer here covers still water (current = 0)")
+    record_dt = problem.dt if record_dt is None else record_dt
+    model = problem.build()
+    x0 = problem.static_start(model).x0
+    point_node, _ = problem._layout()
+    start = [x0[n] for n in point_node]
+    vessel = [i for i, p in enumerate(problem.point_list()) if p["vessel"]]
+    motions = [problem._vessel_motion(problem.point_list()[i]["position"]) for i in vessel]
+    ends = problem.fairlead_ends()
+    surface = max(float(p["position"][2]) for p in problem.point_list())
+
+    def coupled(t):
+        states = [m.state(t) for m in motions]
+        pos = [float(c) for x, _, _ in states for c in x - np.array([0.0, 0.0, surface])]
+        vel = [float(c) for _, v, _ in states for c in v]
+        return pos, vel
+
+    with _system(network_input(problem, dt, start)) as (moordyn, system):
+        moordyn.Init_NoIC(system, *coupled(0.0))
+        handles = [moordyn.GetLine(system, k + 1) for k, _ in ends]
+        nodes = [0 if e == 0 else moordyn.GetLineN(h) for h, (_, e) in zip(handles, ends)]
+        times = np.arange(0.0, problem.t_end + 0.5 * record_dt, record_dt)
+        T = np.empty((times.size, len(ends)))
+        T[0] = [_tension(moordyn, h, n) for h, n in zip(handles, nodes)]
+        begin = time.perf_counter()
+        for k in range(1, times.size):
+            moordyn.Step(system, *coupled(times[k]), float(times[k - 1]), float(record_dt))
+            T[k] = [_tension(moordyn, h, n) for h, n in zip(handles, nodes)]
+        wall = time.perf_counter() - begin
+    return times, T, wall
