@@ -32,7 +32,10 @@ positions are the root of their force balances, three per point, where each line
 on its ends is the closed-form elastic catenary in its vertical plane
 (:func:`~cosserat_strings.problems.mooring_line.elastic_catenary`: with seabed contact
 and friction where its lower end rests on the seabed, fully suspended otherwise), solved
-by a damped Newton iteration from the given starts. MoorPy's quasi-static ``System``
+by a damped Newton iteration from the given starts. It does not cover a free point that
+rests on the seabed (its contact is not in the balance), a line that reaches the seabed
+from a raised end, or a vertical line; there it raises, and the finite elements start from
+the given starts. MoorPy's quasi-static ``System``
 makes the same model. By default (``start=catenary``) the finite elements start from it, as
 mooring codes start their statics from catenaries; their equilibrium does not depend on it
 (``start=given`` finds the same, more slowly).
@@ -523,7 +526,8 @@ class MooringNetwork(Problem, Refinable, Dynamic):
             q = _damped_newton(balance, q, 1e-7 * longest)
             if q is None:
                 raise SolverError("the free points' balance of closed-form catenaries did not solve from the given "
-                                  "starts")
+                                  "starts (not covered by the closed form: a free point resting on the seabed, a "
+                                  "line reaching the seabed from a raised end, a vertical line)")
         pos = placed(q)
         tensions, grounded = [], []
         for line in lines:

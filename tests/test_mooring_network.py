@@ -262,3 +262,16 @@ def test_a_surging_bridle_against_moordyn():
     assert abs(peer[0] / ours[0] - 1) < 0.01  # measured 0.56 %
     assert abs(peer[1] / ours[1] - 1) < 0.03  # measured 1.9 %
     assert abs(peer[2] - ours[2]) < 2.0  # measured 1.2 degrees
+
+
+def test_the_closed_form_says_what_it_does_not_cover():
+    """A free joint that would rest on the seabed is outside the closed-form balance: it says
+    so, rather than returning a wrong answer."""
+    from cosserat_strings.framework.core.errors import SolverError
+
+    points = [{"position": [0.0, 0.0, 0.0], "fixed": True}, {"position": [100.0, 0.0, 0.0]},
+              {"position": [400.0, 0.0, 200.0], "fixed": True}]
+    lines = [{"ends": [0, 1], "length": 100.0, "EA": 5e8, "w": 1000.0},
+             {"ends": [1, 2], "length": 400.0, "EA": 4e7, "w": 50.0}]
+    with pytest.raises(SolverError, match="resting on the seabed"):
+        MooringNetwork(points=points, lines=lines).exact()
