@@ -36,8 +36,8 @@ from ..framework.core.loads import Seabed
 from ..framework.core.validation import attrs_validator, integer, positive, real
 from ..framework.meta.problem import Problem, Refinable
 from ..materials.laws import Linear
-from .mooring_line import (SMOOTHING, _equal_chords, elastic_catenary, grounded_length, inextensible_profile,
-                           segmented_catenary, segmented_profile)
+from .mooring_line import (_equal_chords, elastic_catenary, grounded_length, inextensible_profile, segmented_catenary,
+                           segmented_profile, static_seabed)
 
 
 @attrs.frozen
@@ -128,14 +128,6 @@ class MooringBridle(Problem, Refinable):
                 CosseratString(legs, P=self.leg_EA, rho0=self.leg_w / 9.81, alpha=self.alpha, material=law,
                                D=self.leg_length / M)]
 
-    def _seabed(self, w, length, friction, group):
-        """As :meth:`MooringLine._seabed`: a penalty surface the penetration under the line's own
-        weight above the seabed, so that a grounded line rests at the seabed's height."""
-        k = self.seabed_stiffness * w / length
-        e = SMOOTHING * w / k
-        return Seabed(z=Seabed.resting_depth(k, e, w), stiffness=k, friction=friction, direction=(1.0, 0.0, 0.0),
-                      smoothing=e, level=0.0, groups=[group])
-
     def arc_lengths(self) -> np.ndarray:
         """Each node's unstretched arc length from the anchor (along the main line, then a leg)."""
         N, M = self.n_points, self.legs()
@@ -155,7 +147,8 @@ class MooringBridle(Problem, Refinable):
         for k, F in enumerate(self.fairlead_positions()):
             X[self.node(k, np.arange(1, M + 1))] = X[N] + np.outer(np.arange(1, M + 1) / M, F - X[N])
         loads = [BodyForce([0.0, 0.0, -self.w], groups=[0]), BodyForce([0.0, 0.0, -self.leg_w], groups=[1]),
-                 self._seabed(self.w, self.length, self.CB, 0), self._seabed(self.leg_w, self.leg_length, 0.0, 1)]
+                 static_seabed(self.w, self.length, self.seabed_stiffness, self.CB, (1.0, 0.0, 0.0), groups=[0]),
+                 static_seabed(self.leg_w, self.leg_length, self.seabed_stiffness, 0.0, (1.0, 0.0, 0.0), groups=[1])]
         if self.bridle_weight:
             loads.append(NodalForce([self.bridle], [0.0, 0.0, -self.bridle_weight]))
         return Model(X, self._groups(), constraints=[Fixed([0] + self.fairleads())], loads=loads,

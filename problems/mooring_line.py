@@ -341,18 +341,12 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=self.ramp_time())
 
     def _seabed(self):
-        """The penalty surface sits the penetration under the line's own weight, ``w / k``, above
-        the seabed, so that a grounded line rests at the seabed's height (and the anchor, on it,
-        carries its share of the seabed's reaction like every other grounded node); the
-        penalty's error is then confined to the touchdown."""
+        """The static seabed under the line (:func:`static_seabed`), for the heaviest segment
+        (segments of other weights rest within ``w / k`` of it)."""
         d = np.zeros(self.dim)
         d[0] = 1.0
-        w = max(seg["w"] for seg in self.segment_list())  # segments of other weights rest within w / k of it
-        k = self.seabed_stiffness * w / self.length
-        e = SMOOTHING * w / k
-        floor = -self.seabed_height()
-        return Seabed(z=floor + Seabed.resting_depth(k, e, w), stiffness=k, friction=self.friction(),
-                      direction=d, smoothing=e, level=floor)
+        w = max(seg["w"] for seg in self.segment_list())
+        return static_seabed(w, self.length, self.seabed_stiffness, self.friction(), d, floor=-self.seabed_height())
 
     def n_elems(self) -> int:
         """Elements from the anchor to the fairlead (``n_points``, or the segments' together)."""
@@ -576,6 +570,19 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         out = {k: abs(summary[k] - exact[k]) / scale for k in ("fAH", "fAV", "fBH", "fBV")}
         out["LBot"] = abs(summary["LBot"] - exact["LBot"]) / self.length
         return out
+
+
+def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None):
+    """The seabed of a static line of wet weight ``w`` per length and ``length``: a penalty of
+    stiffness ``stiffness w / length`` whose surface sits the penetration under the line's own
+    weight above the seabed at ``floor``, so that a grounded line rests at the seabed's height
+    (and an anchor on it carries its share of the seabed's reaction like every other grounded
+    node); the penalty's error is then confined to the touchdown. ``friction`` is MoorPy's
+    ``CB``, fully mobilised against ``direction`` (anchor towards fairlead)."""
+    k = stiffness * w / length
+    e = SMOOTHING * w / k
+    return Seabed(z=floor + Seabed.resting_depth(k, e, w), stiffness=k, friction=friction, direction=direction,
+                  smoothing=e, level=floor, groups=groups)
 
 
 def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None):

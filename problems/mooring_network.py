@@ -60,8 +60,8 @@ from ..framework.meta.problem import Dynamic, Problem, Refinable
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .base import dt_field, integrator_field
-from .mooring_line import (SMOOTHING, _equal_chords, _mappings, elastic_catenary, grounded_length, inextensible_profile,
-                           loads_in_water, point_bodies, solve_stiff_lines)
+from .mooring_line import (_equal_chords, _mappings, elastic_catenary, grounded_length, inextensible_profile,
+                           loads_in_water, point_bodies, solve_stiff_lines, static_seabed)
 
 POINT_KEYS = ("position", "fixed", "weight", "vessel", "mass", "volume", "CdA", "Ca")
 LINE_KEYS = ("ends", "length", "EA", "w", "n_points", "CB", "mass_per_length", "diameter", "BA", "Cdn", "Cdt", "Can",
@@ -209,19 +209,19 @@ class MooringNetwork(Problem, Refinable, Dynamic):
     quantities = ("positions",)
 
     def __attrs_post_init__(self):
-        n = len(self.points)
+        points, lines = self.point_list(), self.line_list()
+        n = len(points)
         used = np.zeros(n, dtype=int)
-        for k, line in enumerate(self.line_list()):
+        for k, line in enumerate(lines):
             i, j = line["ends"]
             if max(i, j) >= n or i == j:
                 raise InputError(f"lines[{k}].ends", [i, j], f"two different points of the {n} given (0 .. {n - 1})")
-            a, b = self.point_list()[i]["position"], self.point_list()[j]["position"]
-            if np.linalg.norm(b - a) > 1.5 * line["length"] and self.point_list()[i]["fixed"] \
-                    and self.point_list()[j]["fixed"]:
+            a, b = points[i]["position"], points[j]["position"]
+            if np.linalg.norm(b - a) > 1.5 * line["length"] and points[i]["fixed"] and points[j]["fixed"]:
                 raise InputError(f"lines[{k}].length", line["length"], "a line that reaches between its fixed "
                                  f"ends ({np.linalg.norm(b - a):.6g} apart) without a stretch over 50 %")
             used[[i, j]] += 1
-        for i, point in enumerate(self.point_list()):
+        for i, point in enumerate(points):
             if used[i] == 0:
                 raise InputError(f"points[{i}]", self.points[i], "a point that some line ends at")
             if point["fixed"] and (point["weight"] or point["mass"]):
@@ -229,11 +229,11 @@ class MooringNetwork(Problem, Refinable, Dynamic):
                 raise InputError(f"points[{i}].{key}", point[key], "0 on a fixed point (its support carries it)")
             if "weight" in dict(self.points[i]) and "mass" in dict(self.points[i]):
                 raise InputError(f"points[{i}].weight", point["weight"], "a weight or a mass, not both")
-        for k, line in enumerate(self.line_list()):
+        for k, line in enumerate(lines):
             if line["w"] <= 0.0:
                 raise InputError(f"lines[{k}].mass_per_length", line["mass_per_length"],
                                  "a line heavier than the water it displaces")
-        if all(not p["fixed"] for p in self.point_list()):
+        if all(not p["fixed"] for p in points):
             raise InputError("points", "no fixed point", "at least one fixed point (an anchor)")
 
     # -- the scene ------------------------------------------------------------------------------
@@ -289,20 +289,28 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         new[order] = np.arange(count)
         return new[:n_points], [new[nodes] for nodes in line_nodes]
 
-    def _line_start(self, a, b, line):
-        """A line's start from point ``a`` to point ``b``: its inextensible catenary in its vertical
-        plane (from its lower end; resting on the seabed where it reaches it), nodes at equal
-        chords just longer than the elements; shape (n_elems + 1, 3), from ``a``."""
+    @staticmethod
+    def _plane(a, b):
+        """A line's vertical plane between points ``a`` and ``b``: whether ``b`` is the lower end,
+        the lower and the upper end, their horizontal distance ``h`` and the unit horizontal
+        direction from the lower to the upper (3-vector; ``+x`` for a vertical line)."""
         flip = b[2] < a[2]
         low, high = (b, a) if flip else (a, b)
         span = high[:2] - low[:2]
         h = float(np.hypot(*span))
-        e = span / h if h > 0.0 else np.array([1.0, 0.0])
+        e = np.append(span / h, 0.0) if h > 0.0 else np.array([1.0, 0.0, 0.0])
+        return flip, low, high, h, e
+
+    def _line_start(self, a, b, line):
+        """A line's start from point ``a`` to point ``b``: its inextensible catenary in its vertical
+        plane (from its lower end; resting on the seabed where it reaches it), nodes at equal
+        chords just longer than the elements; shape (n_elems + 1, 3), from ``a``."""
+        flip, low, high, h, e = self._plane(a, b)
         xs, zs = inextensible_profile(max(h, 1e-9 * line["length"]), high[2] - low[2],
                                       line["length"] * (1.0 + 1e-4), -low[2])
         qx, qz, _ = _equal_chords(xs, zs, line["n_elems"])
         pts = np.empty((line["n_elems"] + 1, 3))
-        pts[:, :2] = low[:2] + np.outer(qx, e)
+        pts[:, :2] = low[:2] + np.outer(qx, e[:2])
         pts[:, 2] = low[2] + qz
         pts[0], pts[-1] = low, high
         return pts[::-1] if flip else pts
@@ -340,18 +348,13 @@ class MooringNetwork(Problem, Refinable, Dynamic):
             groups.append(CosseratString(np.stack([nodes[:-1], nodes[1:]], axis=1), P=line["EA"],
                                          rho0=line["mass"] if dynamic else line["w"] / 9.81, alpha=self.alpha,
                                          material=law, D=line["length"] / line["n_elems"]))
-            low, high = (b, a) if b[2] < a[2] else (a, b)
-            direction = np.append(high[:2] - low[:2], 0.0)
-            if np.linalg.norm(direction) == 0.0:
-                direction = np.array([1.0, 0.0, 0.0])
+            direction = self._plane(a, b)[4]  # friction: against the way from the lower end to the upper
             loads.append(BodyForce([0.0, 0.0, -line["w"]], groups=[k]))
             if dynamic:
                 loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow)
-                continue
-            stiffness = self.seabed_stiffness * line["w"] / line["length"]
-            smooth = SMOOTHING * line["w"] / stiffness
-            loads.append(Seabed(z=Seabed.resting_depth(stiffness, smooth, line["w"]), stiffness=stiffness,
-                                friction=line["CB"], direction=direction, smoothing=smooth, level=0.0, groups=[k]))
+            else:
+                loads.append(static_seabed(line["w"], line["length"], self.seabed_stiffness, line["CB"], direction,
+                                           groups=[k]))
         bodies = []
         for i, point in enumerate(points):
             node = int(point_node[i])
@@ -473,13 +476,9 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         its vertical plane: the forces it exerts on ``a`` and on ``b``, the tensions at its ends
         (``a``, ``b``) and its grounded length. Its lower end rests on the seabed (friction ``CB``)
         or hangs free above it (the line then must not reach the seabed)."""
-        flip = b[2] < a[2]
-        low, high = (b, a) if flip else (a, b)
-        span = high[:2] - low[:2]
-        h = float(np.hypot(*span))
+        flip, low, high, h, e = self._plane(a, b)
         if h <= 1e-12 * line["length"]:
             raise ConvergenceError("a vertical line: not covered by the closed-form catenary")
-        e = np.append(span / h, 0.0)
         on_seabed = low[2] <= ON_SEABED * line["length"]
         sol = elastic_catenary(h, high[2] - low[2], line["length"], line["EA"], line["w"],
                                line["CB"] if on_seabed else -low[2])

@@ -79,7 +79,7 @@ def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
     f = np.zeros_like(x)
     nf = free.size
     whole = nf == x.shape[0]  # every node free (a free ring): flat loops, solved in place in acc
-    rhs = acc if whole else np.empty((nf, dim))
+    rhs = np.empty((0 if whole else nf, dim))
     z = np.empty((mass[2].size, dim))
     x_start = np.empty_like(x)
     xs, vs, accs, fs, fes = x.ravel(), v.ravel(), acc.ravel(), f.ravel(), f_ext.ravel()
@@ -360,8 +360,9 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     (:func:`~cosserat_strings.framework.core.compiled.add_step_system`) and factorises it
     without pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`).
 
-    ``system = (parts, eq, layout, f_const, free)``: per string group ``(record,
-    connectivity, loads)`` (a tuple of one type: the groups carry the same kinds of loads),
+    ``system = (parts, eq, layout, f_const, free)``: per group ``(record, connectivity, loads)``
+    (a string group's compiled force, or ``NoForce`` for a point group; each group its own
+    kinds of loads: the parts are unrolled),
     the dof numbering, the band layout, the constant loads' force (n_dofs,) and the free dofs. ``fixed`` lists the constrained dofs; ``prescribed = (xp, vp, ap,
     M_fp)`` their values at the end of each step, (n_steps, n_fixed), and the mass coupling
     ``M_fp`` (n_free, n_fixed) of their accelerations to the free dofs. ``mass = (M, cM)``:
