@@ -56,8 +56,8 @@ def _string_element(x, data, e, fe, Ke):
     d = (component(x, j, 0, dim) - component(x, i, 0, dim), component(x, j, 1, dim) - component(x, i, 1, dim),
          component(x, j, 2, dim) - component(x, i, 2, dim))
     l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-    if not l2 > 0.0:
-        return False
+    ok = l2 > 0.0
+    l2 = l2 if ok else 1.0  # one return only: see jit's note on early returns
     length = np.sqrt(l2)
     g, dg = compiled_laws.law(data.law, data.slack, length * data.inv_D[e])
     geo = data.P[e] * g / length
@@ -77,7 +77,7 @@ def _string_element(x, data, e, fe, Ke):
             Ke[dim + p, q] = -kd
         fe[1, p] = geo * d[p]
         fe[0, p] = -fe[1, p]
-    return True
+    return ok
 
 
 @jit.jit

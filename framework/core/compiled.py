@@ -124,14 +124,18 @@ def add_element_tangent(x, data, conn, eq, layout, f, K, scale):
     after the band, in the order of the sorted keys ``r n + c``). ``eq`` numbers the free
     dofs (-1 for constrained ones). Returns the first element outside its domain, or -1.
     """
+    nd = conn.shape[1] * x.shape[1]
+    return _tangent_pass(x, data, conn, eq, layout, f, K, scale, np.empty((conn.shape[1], x.shape[1])),
+                         np.empty((nd, nd)), np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64))
+
+
+@jit.jit(refcounts=False)
+def _tangent_pass(x, data, conn, eq, layout, f, K, scale, fe, Ke, dofs, free):
+    """The element loop of :func:`add_element_tangent`, in the work arrays ``fe``, ``Ke``,
+    ``dofs`` and ``free`` (no reference counts: the element's kernel is inlined here)."""
     kind, n, u, keys = layout
     n_e, n_n = conn.shape
     dim = x.shape[1]
-    nd = n_n * dim
-    fe = np.empty((n_n, dim))
-    Ke = np.empty((nd, nd))
-    dofs = np.empty(nd, dtype=np.int64)
-    free = np.empty(nd, dtype=np.int64)
     band = (2 * u + 1) * n
     top = scale[0]
     for e in range(n_e):
@@ -195,20 +199,28 @@ def add_step_system(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, 
     ``loads`` is a tuple of compiled load records on the group's elements (see
     :func:`load_element`). Returns the first element outside its domain, or -1.
     """
+    n_n, dim = conn.shape[1], x.shape[1]
+    nd = n_n * dim
+    if K.size == 0:
+        bad = element_force(x, data, f_int.reshape(x.shape))
+        if bad >= 0:
+            return bad
+    return _step_system_pass(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, K,
+                             np.empty((n_n, dim)), np.empty((n_n, dim)), np.zeros((nd, nd)), np.empty((8, dim, dim)),
+                             np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64))
+
+
+@jit.jit(refcounts=False)
+def _step_system_pass(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, K, fe, fl, Ke, work, dofs, free):
+    """The element loop of :func:`add_step_system`, in the work arrays ``fe``, ``fl``, ``Ke``,
+    ``work``, ``dofs`` and ``free`` (no reference counts: the kernels are inlined here)."""
     kind, n, u, keys = layout
     w, kv, ka = coef
     n_e, n_n = conn.shape
     dim = x.shape[1]
     nd = n_n * dim
     want = K.size > 0
-    fe, fl = np.empty((n_n, dim)), np.empty((n_n, dim))
-    Ke, work = np.zeros((nd, nd)), np.empty((8, dim, dim))
-    dofs, free = np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64)
     band = (2 * u + 1) * n
-    if not want:
-        bad = element_force(x, data, f_int.reshape(x.shape))
-        if bad >= 0:
-            return bad
     for e in range(n_e):
         if want:
             if not element_matrix(x, data, e, fe, Ke):

@@ -52,16 +52,23 @@ def available() -> bool:
     return numba is not None and not os.environ.get("COSSERAT_NO_JIT")
 
 
-def jit(fn=None, *, inline: bool = False):
+def jit(fn=None, *, inline: bool = False, refcounts: bool = True):
     """``numba.njit(cache=True)`` of ``fn``, or ``fn`` itself when numba is missing (callers check
     :func:`available` before they choose the compiled route).
 
     ``@jit(inline=True)`` inlines a small function into its callers at numba's level
     (``inline="always"``): a law or one element's kernel called per element. Measured: a
     law called through one more function level cost 60 ns an element, inlined 1 ns.
+
+    ``@jit(refcounts=False)`` compiles ``fn`` without numba's reference counts (it must
+    allocate nothing; views are fine): for the loops that run inlined plug-in kernels per
+    element. An inlined kernel that takes arrays and returns early leaves counts on those
+    arrays in the loop that numba's pruning does not remove, each an atomic call: measured,
+    the string element's matrix cost 52 ns with them and 20 ns without.
     """
     if fn is None:
-        return lambda f: jit(f, inline=inline)
+        return lambda f: jit(f, inline=inline, refcounts=refcounts)
     if numba is None:
         return fn
-    return numba.njit(cache=True, nogil=True, inline="always" if inline else "never")(fn)
+    flags = {} if refcounts else {"_nrt": False}
+    return numba.njit(cache=True, nogil=True, inline="always" if inline else "never", **flags)(fn)
