@@ -139,7 +139,7 @@ def test_compiled_band_cholesky_matches_lapack(w, rng):
         ab[w - k, max(k, 0): n + min(k, 0)] = np.diag(A, k)
     before = ab.copy()
     cb, inv = np.empty((w + 1, n)), np.empty(n)
-    first, lo, hi = band_cholesky_factor(ab, w, cb, inv)
+    first, lo, hi = band_cholesky_factor(ab, w, cb, inv, np.zeros((n, 0)))
     assert first == -1 and np.array_equal(ab, before)  # the matrix is left as it was
     ref, info = lapack.dpbtrf(ab[w:], lower=1)
     assert info == 0
@@ -152,7 +152,41 @@ def test_compiled_band_cholesky_matches_lapack(w, rng):
         np.testing.assert_allclose(A @ f.solve(b), b, atol=1e-10)
     not_definite = ab.copy()
     not_definite[w, 17] = -1.0
-    assert band_cholesky_factor(not_definite, w, cb, inv)[0] == 17
+    assert band_cholesky_factor(not_definite, w, cb, inv, np.zeros((n, 0)))[0] == 17
+
+
+@needs_numba
+@pytest.mark.parametrize("columns", [None, 1, 3])
+def test_factorize_solve_substitutes_forward_while_it_factorises(columns, rng):
+    """The Newton step's factor-and-solve against the dense solve, for a band given whole
+    and by its lower half alone (the rows above hold garbage, never read), and the factor
+    it returns solving a second right-hand side; a band that is not definite falls back
+    to LU with the same answer."""
+    from cosserat_strings.framework.core.linalg import BandedMatrix, factorize_solve
+
+    n, w = 300, 5
+    off = [rng.normal(size=n - k) for k in range(1, w + 1)]
+    A = 4 * (2 * w + 1) * np.eye(n) + sum(np.diag(d, k) + np.diag(d, -k) for k, d in enumerate(off, 1))
+    ab = np.zeros((2 * w + 1, n))
+    for k in range(-w, w + 1):
+        ab[w - k, max(k, 0): n + min(k, 0)] = np.diag(A, k)
+    shape = (n,) if columns is None else (n, columns)
+    b, b2 = rng.normal(size=shape), rng.normal(size=shape)
+    garbage = ab.copy()
+    garbage[:w] = np.nan
+    for M in (BandedMatrix(ab, w, symmetric=True), BandedMatrix(garbage, w, symmetric=True, lower=True)):
+        fac, y = factorize_solve(M, b)
+        assert fac.kind == "banded-cholesky" and y.shape == b.shape
+        np.testing.assert_allclose(y, np.linalg.solve(A, b), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fac.solve(b2), np.linalg.solve(A, b2), rtol=1e-12, atol=1e-12)
+    indefinite = A.copy()
+    indefinite[17, 17] = -3.0
+    lower = ab.copy()
+    lower[w, 17] = -3.0
+    lower[:w] = np.nan
+    fac, y = factorize_solve(BandedMatrix(lower, w, symmetric=True, lower=True), b)
+    assert fac.kind == "banded-lu"
+    np.testing.assert_allclose(y, np.linalg.solve(indefinite, b), rtol=1e-10, atol=1e-10)
 
 
 def test_triple_jump_weights_and_stability():

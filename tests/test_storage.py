@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from cosserat_strings.framework import Assembler, AverageAcceleration, StaticSolver
+from cosserat_strings.elements import CosseratString
+from cosserat_strings.framework import Assembler, AverageAcceleration, Fixed, Model, StaticSolver, chain_connectivity
 from cosserat_strings.problems import RotatingCircle, RotatingStraight
 
 STORAGES = ["dense", "banded", "sparse"]
@@ -63,3 +64,29 @@ def test_same_dynamic_answer(storage):
     ref = AverageAcceleration(model, dt=p.dt, t_end=p.t_end, storage="dense").solve()
     run = AverageAcceleration(model, dt=p.dt, t_end=p.t_end, storage=storage).solve()
     np.testing.assert_allclose(run.x, ref.x, rtol=1e-12, atol=1e-14)
+
+
+def test_the_lower_half_of_a_symmetric_band_gives_the_whole_tangent():
+    """``internal_force_and_stiffness(x, lower=True)`` forms only the diagonal and the rows
+    below it in band storage; as a matrix it is the whole tangent (the rows above, filled
+    with garbage here, are never read but rebuilt when needed), and a Newton step through
+    it is the dense solve of the whole tangent."""
+    from cosserat_strings.framework.core.linalg import factorize_solve
+
+    n = 120
+    X = np.zeros((n + 1, 3))
+    X[:, 0] = np.linspace(0.0, 1.0, n + 1)
+    group = CosseratString(chain_connectivity(n + 1), P=1.0, rho0=1.0, alpha=1.0, material="quadratic")
+    model = Model(X, [group], constraints=[Fixed([0])])
+    asm = model.assembler()
+    assert asm.storage == "banded"
+    s = np.linspace(0.0, 1.0, n + 1)
+    x = 1.1 * X + 0.01 * np.stack([np.zeros_like(s), np.sin(3 * s), np.cos(2 * s)], axis=1)
+    whole = asm.csr(asm.internal_force_and_stiffness(x).stiffness.copy()).toarray()
+    K = asm.internal_force_and_stiffness(x, lower=True).stiffness
+    K[:asm.bandwidth * model.n_free] = np.nan
+    A = asm.as_matrix(K, lower=True)
+    r = np.sin(np.arange(model.n_free))
+    _, y = factorize_solve(A, r)
+    np.testing.assert_allclose(y, np.linalg.solve(whole, r), rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(A.toarray(), whole)  # the upper half rebuilt from the lower

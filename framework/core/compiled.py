@@ -108,7 +108,7 @@ def _scatter_entries(layout, band, free, Ke, K, bound):
             if j >= nd:
                 break
             c = free[j]
-            if c >= 0:
+            if c >= 0 and (kind != 3 or r >= c):
                 K[_entry(kind, n, u, keys, band, r, c)] += Ke[i, j]
 
 
@@ -121,7 +121,8 @@ def add_element_tangent(x, data, conn, eq, layout, f, K, scale):
 
     ``layout = (kind, n, u, corner_keys)``: ``kind`` 0 dense (``K[r n + c]``), 1 banded
     (``K[(u + r - c) n + c]``), 2 band plus corners (the entries with ``|r - c| > n // 2``
-    after the band, in the order of the sorted keys ``r n + c``). ``eq`` numbers the free
+    after the band, in the order of the sorted keys ``r n + c``), 3 banded, the entries
+    with ``r >= c`` alone (a symmetric tangent's lower half). ``eq`` numbers the free
     dofs (-1 for constrained ones). Returns the first element outside its domain, or -1.
     """
     nd = conn.shape[1] * x.shape[1]

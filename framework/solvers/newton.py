@@ -8,7 +8,7 @@ import attrs
 import numpy as np
 
 from ..core.errors import DomainError
-from ..core.linalg import SingularMatrixError, add_to_diagonal, diagonal, factorize
+from ..core.linalg import SingularMatrixError, add_to_diagonal, diagonal, factorize, factorize_solve
 from ..core.validation import attrs_validator, integer, positive, real
 
 
@@ -125,7 +125,8 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
             J = jac(x)
             n_jev += 1
             try:
-                fac = factorize(J)
+                fac, dx = factorize_solve(J, r)
+                dx = -dx
             except SingularMatrixError:
                 n_reg += 1
                 mu = opts.regularization * max(float(np.abs(diagonal(J)).max()), 1e-300)
@@ -135,9 +136,11 @@ def newton(fun: Callable, jac: Callable, x0: np.ndarray, options: NewtonOptions 
                     n_factor += 1
                     fac = None
                     return result(False, it, "singular tangent (even regularised)")
+                dx = -fac.solve(r)
             n_factor += 1
             fresh = True
-        dx = -fac.solve(r)
+        else:
+            dx = -fac.solve(r)
         n_solve += 1
         if not np.isfinite(dx.sum()):
             if not fresh:

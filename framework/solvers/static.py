@@ -83,9 +83,10 @@ class StaticSolver(Solver):
 
         def jac(q):
             x = m.expand(q, xp)
-            K = asm.internal_force_and_stiffness(x).stiffness
             Kext = asm.external_tangent(x, self.t)
-            return asm.as_matrix(K if Kext is None else K - lam * Kext)
+            if Kext is None:  # the stiffness alone: its factor reads the lower half of the band
+                return asm.as_matrix(asm.internal_force_and_stiffness(x, lower=True).stiffness, lower=True)
+            return asm.as_matrix(asm.internal_force_and_stiffness(x).stiffness - lam * Kext)
 
         return fun, jac, cache
 

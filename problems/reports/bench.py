@@ -43,7 +43,7 @@ import scipy.sparse.linalg
 from ...elements import CosseratString
 from ...framework import Fixed, Model, NodalForce, chain_connectivity, create_integrator
 from ...framework.core.errors import SolverError
-from ...framework.core.linalg import factorize
+from ...framework.core.linalg import factorize, factorize_solve
 from ...framework.meta.semidiscrete import solve_with_scipy
 from ...framework.meta.studies.stability_map import exact_critical_step
 from ...materials import Quadratic
@@ -71,10 +71,11 @@ def tensioned_chain(n_points: int):
 
 
 def newton_iteration(model, x, asm):
-    """One Newton iteration with the framework: residual, tangent, factorise, solve."""
-    f, K, _ = asm.internal_force_and_stiffness(x)
+    """One Newton iteration with the framework as the static solver takes it (a load without
+    a tangent: the band's lower half alone is assembled): residual, tangent, factorise, solve."""
+    f, K, _ = asm.internal_force_and_stiffness(x, lower=True)
     r = model.free_part(f - asm.external_force(x, 0.0))
-    return factorize(asm.as_matrix(K)).solve(r)
+    return factorize_solve(asm.as_matrix(K, lower=True), r)[1]
 
 
 def baseline_iteration(model, x):
@@ -304,7 +305,7 @@ def ring_newton_case(repeats, log, n_points=100_000):
     def ours():
         f, K, _ = asm.internal_force_and_stiffness(x)
         K += cM  # the assembler's buffer, overwritten by its next call
-        return factorize(asm.as_matrix(K)).solve(model.free_part(f))
+        return factorize_solve(asm.as_matrix(K), model.free_part(f))[1]
 
     def baseline():
         f_e, K_e = g.force_and_stiffness(x)
