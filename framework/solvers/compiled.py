@@ -47,13 +47,16 @@ def _predict(x, v, acc, acc_prev, dt, beta, gamma):
 
 @jit.jit(inline=True)
 def _record(rec, row, due, x, v, acc):
-    """Copy the state into row ``row`` of ``rec`` where ``due`` (and room is left); the next row."""
-    if not due or row >= rec.shape[0]:
-        return row
-    rec[row, 0] = x
-    rec[row, 1] = v
-    rec[row, 2] = acc
-    return row + 1
+    """Copy the state into row ``row`` of ``rec`` where ``due`` (and room is left); the next row.
+    (Loops, not slices: a slice assignment allocates where it cannot rule out overlap.)"""
+    if due and row < rec.shape[0]:
+        for i in range(x.shape[0]):
+            for q in range(x.shape[1]):
+                rec[row, 0, i, q] = x[i, q]
+                rec[row, 1, i, q] = v[i, q]
+                rec[row, 2, i, q] = acc[i, q]
+        row += 1
+    return row
 
 
 @jit.jit
@@ -72,21 +75,30 @@ def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
     Returns 0, or the step (from 1) at which a state left an element's domain or an element
     reversed (:func:`element_reversed`).
     """
+    x = state[0]
+    nf, dim = free.size, x.shape[1]
+    rhs = np.empty((0 if nf == x.shape[0] else nf, dim))
+    return _composition_loop(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec,
+                             np.zeros_like(x), rhs, np.empty((mass[2].size, dim)), np.empty_like(x))
+
+
+@jit.jit(refcounts=False)
+def _composition_loop(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec, f, rhs, z, x_start):
+    """The steps of :func:`composition_run`, in the work arrays ``f``, ``rhs``, ``z`` and
+    ``x_start`` (no reference counts: the calls in a stage are a few hundred nanoseconds)."""
     x, v, acc = state
     dt_full, n_steps, every, offset, last = steps
     row = 0
     dim = x.shape[1]
-    f = np.zeros_like(x)
     nf = free.size
     whole = nf == x.shape[0]  # every node free (a free ring): flat loops, solved in place in acc
-    rhs = np.empty((0 if whole else nf, dim))
-    z = np.empty((mass[2].size, dim))
-    x_start = np.empty_like(x)
-    xs, vs, accs, fs, fes = x.ravel(), v.ravel(), acc.ravel(), f.ravel(), f_ext.ravel()
+    xs, vs, accs, fs, fes = x.reshape(x.size), v.reshape(v.size), acc.reshape(acc.size), f.reshape(f.size), f_ext.reshape(f_ext.size)
+    x0s = x_start.reshape(x_start.size)
     m = drifts.size
     for s in range(1, n_steps + 1):
         dt = last if s == n_steps else dt_full
-        x_start[:] = x
+        for i in range(xs.size):  # (a slice assignment would allocate: it checks for overlap)
+            x0s[i] = xs[i]
         for stage in range(m):
             hb, ha = kicks[stage] * dt, drifts[stage] * dt
             if whole:
