@@ -235,6 +235,27 @@ def test_cyclic_banded_solves_ring_matrices(alpha, n_points, rng):
         assert factorize(A).kind == "cyclic-banded-cholesky"
 
 
+@needs_numba
+@pytest.mark.parametrize("n_points", [8, 22, 60])
+def test_dense_cyclic_factor_in_one_compiled_call_matches_the_general_route(n_points, rng):
+    """A small ring's dense scalar mass is factorised as band plus corners in one compiled call;
+    the same matrix given sparse takes the general route (numpy), the reference: the same
+    band, corner columns and solve. A matrix without the pattern falls back as before."""
+    p = RotatingCircle(n_points=n_points, alpha=2.0)
+    asm = p.build().assembler()
+    Ms = asm.csr(asm.mass()).toarray()[::3, ::3]
+    b = rng.normal(size=(n_points, 3))
+    fast, general = factorize_cyclic(Ms, symmetric=True), factorize_cyclic(scipy.sparse.csr_matrix(Ms), symmetric=True)
+    assert fast.kind == general.kind == "cyclic-banded-cholesky"
+    np.testing.assert_array_equal(fast.cols, general.cols)
+    np.testing.assert_allclose(fast.band.cholesky_band, general.band.cholesky_band, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(fast.solve(b), np.linalg.solve(Ms, b), rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(fast.solve(b), general.solve(b), rtol=1e-13, atol=1e-14)
+    full = Ms + 0.1 * np.ones_like(Ms)  # no band structure: both routes decide alike
+    kind = factorize_cyclic(scipy.sparse.csr_matrix(full), symmetric=True).kind
+    assert factorize_cyclic(full, symmetric=True).kind == kind == ("dense-lu" if n_points > 8 else "cyclic-banded-cholesky")
+
+
 def test_cyclic_banded_is_not_taken_without_band_structure(rng):
     A = scipy.sparse.random(300, 300, density=0.05, random_state=1) + 300 * scipy.sparse.identity(300)
     assert factorize_cyclic(A, fallback=False) is None

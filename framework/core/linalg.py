@@ -205,6 +205,75 @@ def _cholesky_column(cb, j, m, r, bound):
 
 
 @jit.jit
+def dense_cyclic_factor(A, most_cols, most_u):
+    """:func:`factorize_cyclic` of a small dense symmetric ``A`` in one compiled call: the band
+    half-width ``u`` (the largest ``|i - j|`` up to ``n/2`` of an entry), the columns ``cols``
+    holding entries farther out (the corners), the Cholesky factor ``(cb, inv)`` of the band
+    part, ``Y = B^-1 W`` with the rows ``spans`` where its columns are nonzero, and
+    ``S = (I + Z^T Y)^-1``. The first value is 0, or 1 where the pattern is not worth it
+    (``n < 8``, more than ``most_cols`` corner columns, ``u > most_u``) or the band part is not
+    definite, or ``I + Z^T Y`` is singular: the caller then takes the general route, which
+    says which. The Python route of :func:`factorize_cyclic` is the reference."""
+    n = A.shape[0]
+    half = n // 2
+    u, corner = 0, np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for j in range(n):
+            if A[i, j] != 0.0:
+                if abs(i - j) <= half:
+                    u = max(u, abs(i - j))
+                else:
+                    corner[j] = True
+    cols = np.flatnonzero(corner)
+    r = cols.size
+    cb, inv = np.empty((u + 1, n)), np.empty(n)
+    Y, S, spans = np.zeros((n, r)), np.zeros((r, r)), np.zeros((r, 2), dtype=np.intp)
+    if n < 8 or r > most_cols or u > most_u:
+        return 1, cb, inv, cols, Y, S, spans
+    ab = np.zeros((2 * u + 1, n))
+    for j in range(n):
+        for k in range(min(u, n - 1 - j) + 1):
+            ab[u + k, j] = A[j + k, j]
+    first, lo, hi = band_cholesky_factor(ab, u, cb, inv, np.zeros((n, 0)))
+    if first >= 0 or not (np.isfinite(hi) and lo > 64 * 2.220446049250313e-16 * hi):
+        return 1, cb, inv, cols, Y, S, spans
+    for q in range(r):  # W = A[:, cols] - B[:, cols]: the corner entries of each column
+        spans[q, 0], spans[q, 1] = n, 0
+        for i in range(n):
+            if abs(i - cols[q]) > half and A[i, cols[q]] != 0.0:
+                Y[i, q] = A[i, cols[q]]
+                spans[q, 0], spans[q, 1] = min(spans[q, 0], i), i + 1
+    band_cholesky_solve_decaying(cb, inv, Y, spans)
+    for i in range(r):  # S = (I + Y[cols])^-1 by Gauss-Jordan with partial pivoting
+        S[i, i] = 1.0
+    C = np.empty((r, r))
+    for i in range(r):
+        for j in range(r):
+            C[i, j] = Y[cols[i], j] + (1.0 if i == j else 0.0)
+    for j in range(r):
+        p = j
+        for i in range(j + 1, r):
+            if abs(C[i, j]) > abs(C[p, j]):
+                p = i
+        if not abs(C[p, j]) > 0.0:
+            return 1, cb, inv, cols, Y, S, spans
+        for k in range(r):
+            C[j, k], C[p, k] = C[p, k], C[j, k]
+            S[j, k], S[p, k] = S[p, k], S[j, k]
+        d = 1.0 / C[j, j]
+        for k in range(r):
+            C[j, k] *= d
+            S[j, k] *= d
+        for i in range(r):
+            if i != j and C[i, j] != 0.0:
+                c = C[i, j]
+                for k in range(r):
+                    C[i, k] -= c * C[j, k]
+                    S[i, k] -= c * S[j, k]
+    return 0, cb, inv, cols, Y, S, spans
+
+
+@jit.jit
 def band_lu_factor(ab, u, lu, tiny):
     """``A = L U`` without pivoting for a band matrix in LAPACK general band storage ``ab``
     (``ab[u + i - j, j] = A[i, j]``, ``u`` sub- and super-diagonals), written into ``lu`` of the
@@ -491,11 +560,7 @@ class Factorization:
                 if info == 0:
                     _check_pivots(cb[0] ** 2, "banded Cholesky")
             if info == 0:
-                self.kind = "banded-cholesky"
-                self.cholesky_band = cb  # L in LAPACK lower band storage, for compiled solvers
-                self.cholesky_inv = inv  # 1 / cb[0]
-                self._compiled = (*_empty_lu(), _band_only(cb, inv))
-                self._solve = self._band_solver(cb, inv) if compiled else (lambda b: lapack.dpbtrs(cb, b, lower=1)[0])
+                self._cholesky(cb, inv, compiled)
                 return
         # general band LU: LAPACK wants u extra rows on top for the fill-in
         n = A.shape[0]
@@ -507,6 +572,22 @@ class Factorization:
         _check_pivots(lub[2 * u], "banded LU")
         self.kind = "banded-lu"
         self._solve = lambda b: lapack.dgbtrs(lub, u, u, b, piv)[0]
+
+    def _cholesky(self, cb, inv, compiled=True):
+        self.kind = "banded-cholesky"
+        self.cholesky_band = cb  # L in LAPACK lower band storage, for compiled solvers
+        self.cholesky_inv = inv  # 1 / cb[0]
+        self._compiled = (*_empty_lu(), _band_only(cb, inv))
+        self._solve = self._band_solver(cb, inv) if compiled else (lambda b: lapack.dpbtrs(cb, b, lower=1)[0])
+
+    @classmethod
+    def from_cholesky_band(cls, cb, inv) -> "Factorization":
+        """The factorisation of a band matrix by its Cholesky factor, already computed
+        (``cb`` in LAPACK lower band storage, ``inv = 1 / cb[0]``)."""
+        self = cls.__new__(cls)
+        self.n, self._rhs, self.first_solution = cb.shape[1], None, None
+        self._cholesky(cb, inv)
+        return self
 
     @staticmethod
     def _band_solver(cb, inv):
@@ -617,6 +698,12 @@ def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
         if isinstance(A, CyclicBandedMatrix):
             return _woodbury(band, A.corner_rows, A.corner_cols, A.corner_vals)
         return _woodbury(band, *(np.zeros(0, dtype=np.intp),) * 2, np.zeros(0))
+    n = A.shape[0]
+    if isinstance(A, np.ndarray) and symmetric is True and jit.available() and A.ndim == 2 and n >= 8:
+        bad, cb, inv, cols, Y, S, spans = dense_cyclic_factor(np.ascontiguousarray(A, dtype=float),
+                                                              max(8, n // 16), max(8, n // 8))
+        if not bad:  # one compiled call (the steps below cost some 25 numpy calls: 56 us at n = 22)
+            return CyclicBanded(Factorization.from_cholesky_band(cb, inv), cols, Y, S, spans)
     if isinstance(A, np.ndarray):
         rows, cols_all = np.nonzero(A)
         vals = A[rows, cols_all]
@@ -624,7 +711,6 @@ def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
         coo = scipy.sparse.coo_matrix(A)
         keep = coo.data != 0
         rows, cols_all, vals = coo.row[keep], coo.col[keep], coo.data[keep]
-    n = A.shape[0]
     off = np.abs(rows - cols_all)
     near = off <= n // 2
     u = int(off[near].max(initial=0))
