@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import math
+
 import numpy as np
 
 from . import registry
@@ -73,8 +75,10 @@ class ElementGroup:
         except (TypeError, ValueError):
             raise InputError(name, value, expected) from None
         scalar = arr.ndim == 0
-        if scalar:
-            arr = np.full(n, float(arr))
+        if scalar:  # one value checked once
+            if not (math.isfinite(float(arr)) and ok(arr)):
+                raise InputError(name, float(arr), expected)
+            return np.full(n, float(arr))
         if arr.shape != (n,):
             raise InputError(name, f"array of shape {arr.shape}", f"a scalar or an array of shape ({n},)")
         bad = np.flatnonzero(~(np.isfinite(arr) & ok(arr)))

@@ -127,6 +127,11 @@ class Model:
         return other
 
     def _number_dofs(self):
+        if not self.constraints:  # every dof free, numbered as it stands
+            self.fixed = np.zeros(0, np.intp)
+            self.free, self.eq = np.arange(self.n_dofs, dtype=np.intp), np.arange(self.n_dofs, dtype=np.intp)
+            self.n_free = self.n_dofs
+            return
         parts = [np.asarray(c.dofs(self), dtype=np.intp) for c in self.constraints]
         fixed = np.concatenate(parts) if parts else np.zeros(0, np.intp)
         if len(np.unique(fixed)) != len(fixed):
