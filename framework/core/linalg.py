@@ -235,7 +235,7 @@ def dense_cyclic_factor(A, most_cols, most_u):
         for k in range(min(u, n - 1 - j) + 1):
             ab[u + k, j] = A[j + k, j]
     first, lo, hi = band_cholesky_factor(ab, u, cb, inv, np.zeros((n, 0)))
-    if first >= 0 or not (np.isfinite(hi) and lo > 64 * 2.220446049250313e-16 * hi):
+    if first >= 0 or not (np.isfinite(hi) and lo > 64 * _EPS * hi):  # as Factorization does
         return 1, cb, inv, cols, Y, S, spans
     for q in range(r):  # W = A[:, cols] - B[:, cols]: the corner entries of each column
         spans[q, 0], spans[q, 1] = n, 0
