@@ -81,6 +81,26 @@ def _string_element(x, data, e, fe, Ke):
 
 
 @jit.jit
+def _string_energy(x, data, D, out):
+    """``psi_I = D_I P_I integral_1^{a_I} g*`` of every state of ``x (rows, n_nodes, dim)`` into
+    ``out (rows, n_elems)``, compiled (:meth:`CosseratString.energy`'s numpy body is the
+    reference); the first flat index ``row n_elems + element`` whose director vanished, or -1."""
+    rows, dim, n = x.shape[0], x.shape[2], data.c0.size
+    for r in range(rows):
+        for e in range(n):
+            i, j = data.c0[e], data.c1[e]
+            l2 = 0.0
+            for k in range(dim):
+                d = x[r, j, k] - x[r, i, k]
+                l2 += d * d
+            if not l2 > 0.0:
+                return r * n + e
+            a = np.sqrt(l2) * data.inv_D[e]
+            out[r, e] = D[e] * data.P[e] * compiled_laws.energy(data.law, data.slack, a)
+    return -1
+
+
+@jit.jit
 def _string_reversed(x0, x1, data):
     """:meth:`CosseratString.reversed_element`, compiled."""
     dim = x0.shape[1]
@@ -382,7 +402,17 @@ class CosseratString(ElementGroup):
         return K.reshape(self.n_elems, 2 * self.dim, 2 * self.dim)
 
     def energy(self, x):
-        """``psi_I = D_I P integral_1^{a_I} g*`` (consistent with eqn 13), shape (..., n_elems)."""
+        """``psi_I = D_I P integral_1^{a_I} g*`` (consistent with eqn 13), shape (..., n_elems).
+        Many states at once (``x`` of shape (rows, n_nodes, dim), the recorded states of a run)
+        take the compiled kernel where the law has one (:func:`_string_energy`); this numpy
+        body is its reference."""
+        data = self._compiled_data() if x.ndim == 3 and x.shape[0] >= 4 else None
+        if data is not None:
+            out = np.empty((x.shape[0], self.n_elems))
+            bad = _string_energy(np.ascontiguousarray(x, dtype=float), data, self.D, out)
+            if bad >= 0:
+                raise DomainError("stretch a <= 0 (the director vanished), eqn (1c)", element=int(bad % self.n_elems))
+            return out
         return self.D * self.P * self.material.energy(self.stretch(x))
 
     def distributed_load(self, b, t=0.0):

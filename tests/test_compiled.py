@@ -268,6 +268,31 @@ def test_cyclic_banded_is_not_taken_without_band_structure(rng):
 
 
 @needs_numba
+@pytest.mark.parametrize("material", ["quadratic", "linear", "logarithmic", "slack-quadratic", "slack-linear"])
+def test_compiled_energy_of_many_states_matches_numpy(material, rng):
+    """The strain energy of a batch of states (the recorded states of a run) is compiled; the
+    numpy body, taken one state at a time, is the reference. Slack laws see stretches on both
+    sides of 1; a vanished director names its element."""
+    from cosserat_strings.framework.core.errors import DomainError
+
+    p = RotatingStraight(n_points=30, material=material)
+    g = p.build().groups[0]
+    X = p.build().X
+    xb = X * rng.uniform(0.9, 1.2, size=(12, 1, 1)) + 1e-3 * rng.normal(size=(12,) + X.shape)
+    batch = g.energy(xb)
+    one_by_one = np.stack([g.energy(x) for x in xb])
+    assert batch.shape == (12, g.n_elems)
+    # near a = 1 the closed forms cancel terms of size D P: that is their round-off
+    np.testing.assert_allclose(batch, one_by_one, rtol=1e-13, atol=1e-15 * float(np.max(g.D * g.P)))
+    if material.startswith("slack"):
+        assert np.any(one_by_one == 0.0) and np.any(one_by_one > 0.0)
+    xb[5, 8] = xb[5, 7]
+    with pytest.raises(DomainError) as info:
+        g.energy(xb)
+    assert info.value.element == 7
+
+
+@needs_numba
 @pytest.mark.parametrize("material", ["quadratic", "linear", "logarithmic", "slack-quadratic"])
 def test_compiled_tangent_kernel_matches_numpy(monkeypatch, material, rng):
     """Large groups take the compiled force and tangent; the numpy body is the reference."""

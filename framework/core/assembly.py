@@ -481,10 +481,12 @@ class Assembler:
         kinetic = 0.5 * np.einsum("ri,ri->r", V, P)
         P = P.reshape(rows, n, dim)
         linear = P.sum(axis=1)
+        S = np.matmul(xf.transpose(0, 2, 1), P)  # sum_I x_I (x) (M v)_I: its skew part is the angular momentum
         angular = np.zeros((rows, 3))
-        for k in ((2,) if dim == 2 else (0, 1, 2)):  # x_I x (M v)_I, component by component
-            i, j = (k + 1) % 3, (k + 2) % 3
-            angular[:, k] = np.einsum("rn,rn->r", xf[..., i], P[..., j]) - np.einsum("rn,rn->r", xf[..., j], P[..., i])
+        if dim == 2:
+            angular[:, 2] = S[:, 0, 1] - S[:, 1, 0]
+        else:
+            angular[:] = S[:, [1, 2, 0], [2, 0, 1]] - S[:, [2, 0, 1], [1, 2, 0]]
         return {"strain_energy": strain.reshape(batch), "kinetic_energy": kinetic.reshape(batch),
                 "potential_energy": self.potential_energy(xf).reshape(batch),
                 "linear_momentum": linear.reshape(batch + (dim,)), "angular_momentum": angular.reshape(batch + (3,))}
