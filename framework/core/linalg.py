@@ -556,9 +556,9 @@ class Factorization:
                     raise SingularMatrixError("vanishing pivot in banded Cholesky")
             else:
                 cb, info = lapack.dpbtrf(ab[u:], lower=1)
-                inv = 1.0 / cb[0]
-                if info == 0:
+                if info == 0:  # (a failed factor's pivots may be zero: no 1 / 0 taken of them)
                     _check_pivots(cb[0] ** 2, "banded Cholesky")
+                    inv = 1.0 / cb[0]
             if info == 0:
                 self._cholesky(cb, inv, compiled)
                 return
