@@ -498,8 +498,7 @@ class Factorization:
         n = A.shape[0]
         self.n = n
         self._compiled = None
-        self._rhs = rhs  # solved along with the factorisation where the kind allows (factorize_solve)
-        self.first_solution = None
+        self.first_solution = None  # A^-1 rhs, where the kind solves it along (factorize_solve)
         if n == 0:
             self.kind = "empty"
             self._solve = lambda b: np.zeros_like(b)
@@ -510,7 +509,7 @@ class Factorization:
             parts = cyclic.compiled()
             self._compiled = None if parts is None else (*_empty_lu(), parts)
         elif isinstance(A, BandedMatrix):
-            self._banded(A)
+            self._banded(A, rhs)
         elif scipy.sparse.issparse(A) and n > DENSE_MAX:
             self._sparse(A)
         else:
@@ -539,19 +538,19 @@ class Factorization:
         _check_pivots(lu.U.diagonal(), "sparse LU")
         self._solve = lu.solve
 
-    def _banded(self, A):
+    def _banded(self, A, rhs=None):
         u, ab = A.u, A.ab
         if A.symmetric:
             compiled = jit.available() and u <= COMPILED_BAND_MAX
             if compiled:
                 cb, inv = _recycled.empty((u + 1, ab.shape[1])), np.empty(ab.shape[1])
-                y = (np.zeros((ab.shape[1], 0)) if self._rhs is None
-                     else np.array(self._rhs, dtype=float, order="C").reshape(ab.shape[1], -1))
+                y = (np.zeros((ab.shape[1], 0)) if rhs is None
+                     else np.array(rhs, dtype=float, order="C").reshape(ab.shape[1], -1))
                 first, lo, hi = band_cholesky_factor(np.ascontiguousarray(ab, dtype=float), u, cb, inv, y)
                 info = first + 1
                 if info == 0 and y.shape[1]:
                     band_cholesky_back(cb, inv, y)
-                    self.first_solution = y.reshape(np.shape(self._rhs))
+                    self.first_solution = y.reshape(np.shape(rhs))
                 if info == 0 and not (np.isfinite(hi) and lo > 64 * _EPS * hi):
                     raise SingularMatrixError("vanishing pivot in banded Cholesky")
             else:
@@ -585,7 +584,7 @@ class Factorization:
         """The factorisation of a band matrix by its Cholesky factor, already computed
         (``cb`` in LAPACK lower band storage, ``inv = 1 / cb[0]``)."""
         self = cls.__new__(cls)
-        self.n, self._rhs, self.first_solution = cb.shape[1], None, None
+        self.n, self.first_solution = cb.shape[1], None
         self._cholesky(cb, inv)
         return self
 
@@ -640,7 +639,7 @@ def factorize_solve(A, b):
     twice (measured on a 10^6-point chain: factor and solve 140 -> 118 ms, 9 % of its Newton
     iteration)."""
     fac = Factorization(A, rhs=b)
-    y, fac._rhs, fac.first_solution = fac.first_solution, None, None
+    y, fac.first_solution = fac.first_solution, None
     return fac, (fac.solve(b) if y is None else y)
 
 
@@ -699,9 +698,9 @@ def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
             return _woodbury(band, A.corner_rows, A.corner_cols, A.corner_vals)
         return _woodbury(band, *(np.zeros(0, dtype=np.intp),) * 2, np.zeros(0))
     n = A.shape[0]
-    if isinstance(A, np.ndarray) and symmetric is True and jit.available() and A.ndim == 2 and n >= 8:
-        bad, cb, inv, cols, Y, S, spans = dense_cyclic_factor(np.ascontiguousarray(A, dtype=float),
-                                                              max(8, n // 16), max(8, n // 8))
+    most_cols, most_u = max(8, n // 16), max(8, n // 8)  # where band plus corners pays
+    if isinstance(A, np.ndarray) and symmetric is True and jit.available():
+        bad, cb, inv, cols, Y, S, spans = dense_cyclic_factor(np.ascontiguousarray(A, dtype=float), most_cols, most_u)
         if not bad:  # one compiled call (the steps below cost some 25 numpy calls: 56 us at n = 22)
             return CyclicBanded(Factorization.from_cholesky_band(cb, inv), cols, Y, S, spans)
     if isinstance(A, np.ndarray):
@@ -716,7 +715,7 @@ def factorize_cyclic(A, symmetric: bool | None = True, fallback: bool = True):
     u = int(off[near].max(initial=0))
     corner = ~near
     cols = np.unique(cols_all[corner])
-    if n < 8 or cols.size > max(8, n // 16) or u > max(8, n // 8):
+    if n < 8 or cols.size > most_cols or u > most_u:
         return factorize(A) if fallback else None
     ab = np.zeros((2 * u + 1, n))
     ab[u + rows[near] - cols_all[near], cols_all[near]] = vals[near]
