@@ -19,8 +19,9 @@ from ..materials import compiled as compiled_laws
 from ..materials.base import Material
 
 
-#: What the compiled kernels need of a string group (and the law's code in materials.compiled).
-StringData = collections.namedtuple("StringData", ["c0", "c1", "inv_D", "P", "law", "slack"])
+#: What the compiled kernels need of a string group; ``law`` is the law's record
+#: (:class:`~cosserat_strings.materials.compiled.CompiledLaw`), of one type for every law.
+StringData = collections.namedtuple("StringData", ["c0", "c1", "inv_D", "P", "law"])
 
 
 @jit.jit
@@ -37,7 +38,7 @@ def _string_force(x, data, out):
         if not l2 > 0.0:
             return e  # the director vanished (eqn 1c): the caller names the element
         length = np.sqrt(l2)
-        s = data.P[e] * compiled_laws.law(data.law, data.slack, length * data.inv_D[e])[0] / length
+        s = data.P[e] * compiled_laws.law(data.law, length * data.inv_D[e])[0] / length
         for k in range(dim):
             f = s * (x[j, k] - x[i, k])
             out[i, k] -= f
@@ -59,7 +60,7 @@ def _string_element(x, data, e, fe, Ke):
     ok = l2 > 0.0
     l2 = l2 if ok else 1.0  # one return only: see jit's note on early returns
     length = np.sqrt(l2)
-    g, dg = compiled_laws.law(data.law, data.slack, length * data.inv_D[e])
+    g, dg = compiled_laws.law(data.law, length * data.inv_D[e])
     geo = data.P[e] * g / length
     axial = (data.P[e] * dg * data.inv_D[e] - geo) / l2
     for p in range(3):  # a constant trip count: unrolled
@@ -96,7 +97,7 @@ def _string_energy(x, data, D, out):
             if not l2 > 0.0:
                 return r * n + e
             a = np.sqrt(l2) * data.inv_D[e]
-            out[r, e] = D[e] * data.P[e] * compiled_laws.energy(data.law, data.slack, a)
+            out[r, e] = D[e] * data.P[e] * compiled_laws.energy(data.law, a)
     return -1
 
 
@@ -308,7 +309,7 @@ class CosseratString(ElementGroup):
         law = self.material.compiled()
         if law is None:
             return None
-        return StringData(self._c0, self._c1, self._inv_D, self.P, int(law[0]), bool(law[1]))
+        return StringData(self._c0, self._c1, self._inv_D, self.P, law)
 
     def stiffness_scale(self):
         return float(np.max(self.P))
@@ -432,6 +433,20 @@ class CosseratString(ElementGroup):
         return [f"{bad.size} of {self.n_elems} elements in compression (min tension {T.min():.4g} at "
                 f"element {int(np.argmin(T))}): a string cannot carry compression, so this equilibrium "
                 "is spurious (e.g. an inverted arch)"]
+
+    def unstable_response(self, x):
+        """The first recorded state where the law decreases, ``dg*/da < 0`` (the tension falls as
+        the string stretches: a negative axial stiffness), at the stretches the run reached."""
+        a = self.stretch(x).reshape(len(x), self.n_elems)
+        with np.errstate(all="ignore"):
+            dg = np.asarray(self.material.response(a.ravel())[1], dtype=float).reshape(a.shape)
+        bad = np.argwhere(dg < 0)
+        if not bad.size:
+            return None
+        row, e = (int(k) for k in bad[0])
+        return row, e, (f"the law g*(a) decreases at the stretch a = {a[row, e]:.6g} (dg*/da = {dg[row, e]:.4g}): "
+                        "the tension falls as the string stretches, a negative stiffness with no stable motion; "
+                        "give a law whose g* does not decrease over the stretches the run reaches")
 
     def cell_data(self, x):
         d, length, a, e = self._kinematics(x)

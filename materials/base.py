@@ -12,6 +12,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
+from . import compiled
+
 
 @attrs.frozen
 class Material:
@@ -43,11 +45,27 @@ class Material:
         """Energy per unit ``P`` and reference length: ``integral_1^a g*(s) ds``, shape (n_elems,)."""
         raise NotImplementedError
 
-    def compiled(self):
-        """``(code, slack)`` of this law in :func:`materials.compiled.law` for compiled element
-        kernels, or None (then the elements keep their numpy route). :meth:`response` is the
-        reference."""
+    def scalar_law(self):
+        """This law in plain scalar arithmetic, for the compiled kernels: a function
+        ``g(a)`` of one float, or a tuple ``(g, dg)`` or ``(g, dg, energy)`` of such functions
+        (closures over the law's fields), or None (the default: no compiled form). Without
+        ``dg`` the slope is taken by complex step, without ``energy`` by quadrature of ``g``.
+        """
         return None
+
+    def compiled(self):
+        """This law's :class:`~cosserat_strings.materials.compiled.CompiledLaw` record for the
+        compiled kernels, or None (then the elements keep their numpy route and the run says
+        so once). The default compiles :meth:`scalar_law`; :meth:`response` is the reference
+        the compiled functions are checked against where they are made."""
+        return compiled.memo(self, self._compile)
+
+    def _compile(self):
+        funcs = self.scalar_law()
+        if funcs is None:
+            compiled.numpy_route(type(self).__name__, "it defines no scalar_law()")
+            return None
+        return compiled.compile_checked(self, type(self).__name__, *(funcs if isinstance(funcs, tuple) else (funcs,)))
 
     def __call__(self, a):
         return self.response(np.asarray(a, dtype=float))[0]

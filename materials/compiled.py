@@ -1,36 +1,271 @@
-"""The closed-form laws, compiled (numba), for compiled element kernels.
+"""Every law, compiled (numba), for compiled element kernels: one record type for all.
 
-``law(code, slack, a) -> (g*(a), dg*/da)`` and ``energy(code, slack, a) -> integral_1^a g*``;
-each law's :meth:`Material.compiled` returns its ``(code, slack)``. The numpy
-:meth:`Material.response` and :meth:`Material.energy` of each law are the reference the
-tests hold these against.
+A law reaches the kernels as a :class:`CompiledLaw` record, whatever made it:
+
+- a closed form (linear, quadratic, logarithmic) by its ``code``, evaluated inline;
+- a table (:class:`~cosserat_strings.materials.tabulated.Tabulated`) by its PCHIP pieces,
+  the breakpoints and the cubic and quartic (energy) coefficients, evaluated here;
+- any other law (``from_callable``, ``expr:TEXT``, a :class:`Material` subclass that gives
+  :meth:`~cosserat_strings.materials.base.Material.scalar_law`, a law registered by another
+  package) by three compiled scalar functions ``g(a)``, ``dg(a)``, ``energy(a)``, passed as
+  first-class function values of one type (:func:`compile_scalar_law`).
+
+Because the record's type is the same for every law, each kernel is compiled once for all
+laws and served from numba's disk cache; a law of functions costs the compile of its own
+three small functions. ``slack`` makes any law carry no compression.
+
+``law(rec, a) -> (g*(a), dg*/da)`` and ``energy(rec, a) -> integral_1^a g*``. Each law's
+numpy :meth:`Material.response` and :meth:`Material.energy` are the reference; the
+compiled functions of a callable are checked against them where they are made.
 """
 from __future__ import annotations
+
+import collections
+import warnings
+import weakref
 
 import numpy as np
 
 from ..framework.core import jit
 
-LINEAR, QUADRATIC, LOGARITHMIC = 0, 1, 2
+LINEAR, QUADRATIC, LOGARITHMIC, TABLE, FUNCTION = 0, 1, 2, 3, 4
+
+#: What a compiled kernel needs of a law: its kind (``code``), ``slack``, a table's PCHIP
+#: pieces (``knots (m+1,)``, ``coef (4, m)``, ``anti (5, m)``, ``ends``: g and slope at both
+#: ends, the primitive at the last knot and at a = 1) and a law's three scalar functions.
+CompiledLaw = collections.namedtuple(
+    "CompiledLaw", ["code", "slack", "knots", "coef", "anti", "ends", "g", "dg", "energy"])
+
+_COMPLEX_STEP = 1e-30
+_GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(20)
+
+
+class NotCompilable(Exception):
+    """A law that numba cannot compile; the message says why."""
 
 
 @jit.jit(inline=True)
-def law(code, slack, a):
-    if slack and a < 1.0:
+def _piece(knots, a):
+    """The piece ``k`` of ``knots`` that holds ``a`` (clamped to the table)."""
+    k = np.searchsorted(knots, a, side="right") - 1
+    return min(max(k, 0), knots.size - 2)
+
+
+@jit.jit(inline=True)
+def _table(rec, a):
+    knots, ends = rec.knots, rec.ends
+    if a < knots[0]:
+        return ends[0] + ends[2] * (a - knots[0]), ends[2]
+    if a > knots[-1]:
+        return ends[1] + ends[3] * (a - knots[-1]), ends[3]
+    k = _piece(knots, a)
+    t = a - knots[k]
+    c = rec.coef
+    g = ((c[0, k] * t + c[1, k]) * t + c[2, k]) * t + c[3, k]
+    dg = (3.0 * c[0, k] * t + 2.0 * c[1, k]) * t + c[2, k]
+    return g, dg
+
+
+@jit.jit(inline=True)
+def _table_primitive(rec, a):
+    knots, ends = rec.knots, rec.ends
+    if a < knots[0]:
+        lo = a - knots[0]
+        return ends[0] * lo + 0.5 * ends[2] * lo * lo
+    if a > knots[-1]:
+        hi = a - knots[-1]
+        return ends[4] + ends[1] * hi + 0.5 * ends[3] * hi * hi
+    k = _piece(knots, a)
+    t = a - knots[k]
+    c = rec.anti
+    return (((c[0, k] * t + c[1, k]) * t + c[2, k]) * t + c[3, k]) * t + c[4, k]
+
+
+@jit.jit(inline=True)
+def law(rec, a):
+    if rec.slack and a < 1.0:
         return 0.0, 0.0
+    code = rec.code
     if code == LINEAR:
         return a - 1.0, 1.0
     if code == QUADRATIC:
         return 0.5 * (a * a - 1.0), a
-    return np.log(a), 1.0 / a
+    if code == LOGARITHMIC:
+        return np.log(a), 1.0 / a
+    if code == TABLE:
+        return _table(rec, a)
+    return rec.g(a), rec.dg(a)
 
 
 @jit.jit(inline=True)
-def energy(code, slack, a):
-    if slack and a < 1.0:
+def energy(rec, a):
+    if rec.slack and a < 1.0:
         return 0.0
+    code = rec.code
     if code == LINEAR:
         return 0.5 * (a - 1.0) ** 2
     if code == QUADRATIC:
         return (a**3 - 3.0 * a + 2.0) / 6.0
-    return a * np.log(a) - a + 1.0
+    if code == LOGARITHMIC:
+        return a * np.log(a) - a + 1.0
+    if code == TABLE:
+        return _table_primitive(rec, a) - rec.ends[5]
+    return rec.energy(a)
+
+
+def _scalar_signature():
+    import numba
+
+    return numba.float64(numba.float64)
+
+
+if jit.available():
+    import numba
+
+    @numba.cfunc(_scalar_signature(), cache=True)
+    def _unused(a):  # the function slots of a law that has none: never called
+        return np.nan
+
+    _NONE = (np.zeros(2), np.zeros((4, 1)), np.zeros((5, 1)), np.zeros(6))
+
+
+def closed_form(code: int) -> CompiledLaw | None:
+    """The record of a closed-form law (None without numba)."""
+    if not jit.available():
+        return None
+    return CompiledLaw(code, False, *_NONE, _unused, _unused, _unused)
+
+
+def table(knots, coef, anti, ends) -> CompiledLaw | None:
+    """The record of a PCHIP table: ``coef (4, m)`` and ``anti (5, m)`` in local powers
+    ``(a - knots[k])^p``, highest first (scipy's ``PPoly.c``)."""
+    if not jit.available():
+        return None
+    c = np.ascontiguousarray
+    return CompiledLaw(TABLE, False, c(knots, dtype=float), c(coef, dtype=float), c(anti, dtype=float),
+                       c(ends, dtype=float), _unused, _unused, _unused)
+
+
+def compile_scalar_law(g, dg=None, energy_fn=None, slope="complex-step") -> CompiledLaw:
+    """The record of a law given as scalar Python functions (numba compiles them).
+
+    ``dg`` missing: the slope by complex step (``slope="complex-step"``) or by central
+    difference, as the numpy route takes it; ``energy_fn`` missing: 20-point Gauss-Legendre
+    quadrature of ``g`` from 1 to ``a``. Raises :class:`NotCompilable` naming numba's reason.
+    """
+    import numba
+
+    sig = _scalar_signature()
+    try:
+        gj = numba.njit(g)
+        gj.compile(sig)
+        if dg is not None:
+            dgj = numba.njit(dg)
+            dgj.compile(sig)
+
+            def slope_fn(a):
+                return dgj(a)
+        elif slope == "complex-step" and _takes_complex(gj):
+            def slope_fn(a):
+                return gj(complex(a, _COMPLEX_STEP)).imag / _COMPLEX_STEP
+        else:  # as the numpy route's central difference
+            def slope_fn(a):
+                h = 1e-6 * max(abs(a), 1.0)
+                return (gj(a + h) - gj(a - h)) / (2.0 * h)
+        if energy_fn is not None:
+            ej = numba.njit(energy_fn)
+            ej.compile(sig)
+
+            def energy_of(a):
+                return ej(a)
+        else:
+            nodes, weights = _GAUSS_T, _GAUSS_W
+
+            def energy_of(a):
+                half = 0.5 * (a - 1.0)
+                s = 0.0
+                for k in range(nodes.size):
+                    s += weights[k] * gj(1.0 + half * (nodes[k] + 1.0))
+                return half * s
+
+        def value(a):
+            return gj(a)
+
+        funcs = [numba.cfunc(sig)(f) for f in (value, slope_fn, energy_of)]
+    except Exception as exc:  # noqa: BLE001 - numba's typing and lowering errors have no common base
+        first = str(exc).strip().splitlines()
+        raise NotCompilable(first[0] if first else type(exc).__name__) from None
+    return CompiledLaw(FUNCTION, False, *_NONE, *funcs)
+
+
+def compile_checked(material, label, g, dg=None, energy_fn=None, slope="complex-step"):
+    """:func:`compile_scalar_law`, held to ``material``'s numpy law (:func:`check_against`);
+    a complex step that numba's complex arithmetic spoils (a power of a negative base by
+    ``exp(log)``) gives way to the central difference. None, said once, where no compiled
+    form agrees or numba cannot compile the functions."""
+    try:
+        try:
+            rec = compile_scalar_law(g, dg, energy_fn, slope)
+            check_against(rec, material)
+        except NotCompilable:
+            if dg is not None or slope != "complex-step":
+                raise
+            rec = compile_scalar_law(g, None, energy_fn, "central-difference")
+            check_against(rec, material)
+    except NotCompilable as exc:
+        numpy_route(label, str(exc))
+        return None
+    return rec
+
+
+def _takes_complex(gj) -> bool:
+    import numba
+
+    try:
+        gj.compile(numba.complex128(numba.complex128))
+    except Exception:  # noqa: BLE001 - no complex arithmetic in the law: the central difference
+        return False
+    return True
+
+
+def check_against(rec: CompiledLaw, material, stretches=(0.6, 0.9, 1.0, 1.1, 1.4, 2.0)) -> None:
+    """Raise :class:`NotCompilable` where the compiled law differs from the numpy one
+    (``material.response``, ``material.energy``) beyond round-off at a few stretches."""
+    a = np.asarray(stretches, dtype=float)
+    g, dg = material.response(a)
+    e = material.energy(a)
+    got = np.array([[rec.g(s), rec.dg(s), rec.energy(s)] for s in a]).T
+    for name, ref, val in zip(("g", "dg/da", "energy"), (g, dg, e), got):
+        ref = np.asarray(ref, dtype=float) * np.ones_like(a)
+        ok = np.isfinite(ref)
+        if np.any(np.abs(val[ok] - ref[ok]) > 1e-8 * np.maximum(np.abs(ref[ok]), 1.0)):
+            k = int(np.flatnonzero(ok & (np.abs(val - ref) > 1e-8 * np.maximum(np.abs(ref), 1.0)))[0])
+            raise NotCompilable(f"its compiled {name} at a = {a[k]:g} is {val[k]:.12g}, numpy's {ref[k]:.12g}")
+
+
+_memo: dict[int, tuple] = {}
+
+
+def memo(material, make):
+    """``make()``, the record of ``material``, made once per instance (None without numba)."""
+    if not jit.available():
+        return None
+    key = id(material)
+    hit = _memo.get(key)
+    if hit is not None and hit[0]() is material:
+        return hit[1]
+    rec = make()
+    _memo[key] = (weakref.ref(material, lambda _, key=key: _memo.pop(key, None)), rec)
+    return rec
+
+
+_said = set()
+
+
+def numpy_route(label: str, reason: str) -> None:
+    """Say once per law that its runs take the numpy route, and why."""
+    if label in _said:
+        return
+    _said.add(label)
+    warnings.warn(f"the law {label} has no compiled form ({reason}); its runs take the numpy route, "
+                  "which is correct but slower", RuntimeWarning, stacklevel=3)

@@ -7,6 +7,7 @@ import attrs
 import numpy as np
 
 from ..framework.core.errors import InputError
+from . import compiled
 from .base import Material
 
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(20)
@@ -82,6 +83,9 @@ class FromCallable(Material):
         else:
             dg = np.imag(self.g(a + 1j * _COMPLEX_STEP)) / _COMPLEX_STEP * np.ones_like(a)
         return self._g(a), dg
+
+    def _compile(self):
+        return compiled.compile_checked(self, self.label, self.g, self.dg, self.energy_fn, self.slope)
 
     def energy(self, a):
         a = np.asarray(a, dtype=float)

@@ -4,7 +4,6 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from ..framework.core import jit
 from . import compiled
 from .base import Material
 
@@ -20,7 +19,7 @@ class Quadratic(Material):
         return 0.5 * (a * a - 1.0), np.asarray(a, dtype=float).copy()
 
     def compiled(self):
-        return (compiled.QUADRATIC, False) if jit.available() else None
+        return compiled.closed_form(compiled.QUADRATIC)
 
     def energy(self, a):
         return (a**3 - 3.0 * a + 2.0) / 6.0
@@ -37,7 +36,7 @@ class Linear(Material):
         return a - 1.0, np.ones_like(a, dtype=float)
 
     def compiled(self):
-        return (compiled.LINEAR, False) if jit.available() else None
+        return compiled.closed_form(compiled.LINEAR)
 
     def energy(self, a):
         return 0.5 * (a - 1.0) ** 2
@@ -54,7 +53,7 @@ class Logarithmic(Material):
         return np.log(a), 1.0 / a
 
     def compiled(self):
-        return (compiled.LOGARITHMIC, False) if jit.available() else None
+        return compiled.closed_form(compiled.LOGARITHMIC)
 
     def energy(self, a):
         return a * np.log(a) - a + 1.0

@@ -9,6 +9,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from ..framework.core.errors import InputError
+from . import compiled
 from .base import Material
 
 
@@ -61,8 +62,14 @@ class Tabulated(Material):
         object.__setattr__(self, "_spline", PchipInterpolator(s, g, extrapolate=False))
 
     @classmethod
-    def from_csv(cls, path) -> "Tabulated":
-        """Read a CSV with a header row ``stretch,force`` (or ``stretch,g``)."""
+    def from_csv(cls, path, P: float = 1.0) -> "Tabulated":
+        """Read a CSV with a header row ``stretch,force`` or ``stretch,g``.
+
+        The one rule for what the second column means: ``force`` is a tension (a force), and the
+        law is ``g = force / P`` with ``P`` the string's stiffness scale (a problem's ``P``, which
+        it passes here), so that ``T = P g`` gives the table's tensions back; ``g`` is the
+        dimensionless law itself, taken as it is whatever ``P``.
+        """
         path = Path(path)
         try:
             with path.open(newline="", encoding="utf-8") as fh:
@@ -88,7 +95,9 @@ class Tabulated(Material):
         data = np.array(data, dtype=float).reshape(-1, 2)
         if data.ndim != 2 or len(data) < 2:
             raise InputError("path", str(path), "at least two data rows")
-        return cls(data[:, 0], data[:, 1])
+        if not (np.isfinite(P) and P > 0):
+            raise InputError("P", P, "a stiffness scale P > 0 to read a 'stretch,force' table as g = force / P")
+        return cls(data[:, 0], data[:, 1] / (P if header[1] == "force" else 1.0))
 
     def _ends(self):
         s, g = self.stretch, self.g
@@ -103,6 +112,15 @@ class Tabulated(Material):
                      np.where(a > s1, g1 + d1 * (a - s1), self._spline(inside)))
         dg = np.where(a < s0, d0, np.where(a > s1, d1, self._spline.derivative()(inside)))
         return g, dg
+
+    def compiled(self):
+        return compiled.memo(self, self._compile)
+
+    def _compile(self):
+        s0, s1, g0, g1, d0, d1 = self._ends()
+        anti = self._spline.antiderivative()
+        ends = [g0, g1, d0, d1, float(anti(s1)), float(self._primitive(np.float64(1.0)))]
+        return compiled.table(self._spline.x, self._spline.c, anti.c, ends)
 
     def _primitive(self, a):
         s0, s1, g0, g1, d0, d1 = self._ends()

@@ -35,7 +35,7 @@ class TensionOnly(Material):
 
     def compiled(self):
         inner = self.law.compiled()
-        return None if inner is None else (inner[0], True)
+        return None if inner is None else inner._replace(slack=True)
 
 
 def tension_only(law: Material) -> TensionOnly:

@@ -21,7 +21,7 @@ def _material(instance, attribute, value):
     if isinstance(value, Material):
         return
     if isinstance(value, str) and value.lower().endswith(".csv"):
-        Tabulated.from_csv(value)  # a tabulated law: read now, so that a bad file is bad input
+        Tabulated.from_csv(value, instance.P)  # read now, so that a bad file is bad input
         return
     if is_expression(value):
         expression_law(value)  # parsed now: a bad expression is bad input
@@ -106,8 +106,8 @@ class StringProblem(PlanarScene, Problem):
         "length": "natural (unstretched) length L0 of the string",
         "P": "stiffness scale of the law T = P g*(a): a force",
         "rho0": "mass per unit natural length",
-        "material": "the law g*(a): a registered name (cosserat list), a CSV file 'stretch,force' of a "
-                    "tabulated law, or expr:TEXT, an expression in a (numbers, + - * / **, exp, log, sqrt, ...)",
+        "material": "the law g*(a): a registered name (cosserat list), a CSV file 'stretch,force' (tensions; "
+                    "g = force / P) or 'stretch,g' (the law itself) of a tabulated law, or expr:TEXT, an expression in a (numbers, + - * / **, exp, log, sqrt, ...)",
         "dim": "space dimension: 3, or 2 for a scene that lies in a plane (chosen for you unless set)",
     }
 
@@ -116,7 +116,7 @@ class StringProblem(PlanarScene, Problem):
         if isinstance(self.material, Material):
             return self.material
         if self.material.lower().endswith(".csv"):
-            return Tabulated.from_csv(self.material)
+            return Tabulated.from_csv(self.material, self.P)  # g = force / P
         if is_expression(self.material):
             return expression_law(self.material)
         return registry.materials.get(self.material)()

@@ -113,7 +113,7 @@ def test_expression_law_against_hand_values():
     np.testing.assert_allclose(dg, [1 + 15 * 0.01, 1.0, 1 + 15 * 0.04], rtol=1e-12)
     np.testing.assert_allclose(law.energy(np.array([1.2])), [0.02 + 5 * 0.2**4 / 4], rtol=1e-12)
     smooth = expression_law("expr:log(a) + sqrt(a) - 1")
-    assert smooth.slope == "complex-step"
+    assert smooth.slope == "given"  # differentiated from its tree
     np.testing.assert_allclose(smooth.response(np.array([1.5]))[1], [1 / 1.5 + 0.5 / math.sqrt(1.5)], rtol=1e-12)
 
 

@@ -229,6 +229,13 @@ class ElementGroup:
         """Physical warnings about a converged state (empty when it is sound)."""
         return []
 
+    def unstable_response(self, x: np.ndarray):
+        """Where the constitutive response is unstable in any of the states ``x (rows, n_nodes, dim)``
+        (a stiffness that is negative: no stable motion exists there), as ``(row, element, reason)``
+        of the first such state, or None (the default: the group has no such check). Time
+        integrators ask it of the recorded states."""
+        return None
+
     def cell_data(self, x: np.ndarray) -> dict[str, np.ndarray]:
         """Per-element fields for output, each with the element axis first."""
         return {}
