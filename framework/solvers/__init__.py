@@ -11,12 +11,12 @@ from __future__ import annotations
 from ..core import registry
 from ..core.errors import InputError
 from .adaptive import AdaptiveNewmark
-from .composition import BlanesMoan4, Composition, Suzuki4, Yoshida4, Yoshida6
+from .composition import BlanesMoan4, CentralDifference, Composition, Suzuki4, Yoshida4, Yoshida6
 from .base import Recorder, Solver, TimeIntegrator
 from .critical_step import critical_time_step, element_frequency_bound
 from .energy_momentum import EnergyMomentum
-from .newmark import (AverageAcceleration, CentralDifference, HHTAlpha, LinearAcceleration, Newmark,
-                      NewmarkPreset, NewmarkScheme, StepMemory)
+from .newmark import (AverageAcceleration, HHTAlpha, LinearAcceleration, Newmark, NewmarkPreset, NewmarkScheme,
+                      StepMemory)
 from .newton import NewtonOptions, NewtonResult, newton
 from .relaxation import dynamic_relaxation
 from .static import StaticSolver

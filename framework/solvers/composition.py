@@ -183,7 +183,8 @@ class Composition(TimeIntegrator):
         if failed:
             self.t = (first + failed) * dt
             raise DomainError("a state left an element's domain, or an element reversed within the step "
-                              "(a director through zero length, stretch a = 0, eqn 1c)", step=first + failed)
+                              f"(a director through zero length, stretch a = 0, eqn 1c){self._hint()}",
+                              step=first + failed)
         self.counters.n_fev += self.stages * n_steps  # as the numpy route counts them
         self.counters.n_solve += self.stages * n_steps
         steps = (first // every + 1 + np.arange(rows)) * every
@@ -200,6 +201,18 @@ class _Isotropic:
 
     def solve(self, b):
         return self.scalar.solve(b.reshape(-1, self.dim)).reshape(-1)
+
+
+class CentralDifference(Composition):
+    """Explicit central difference, Newmark's beta = 0, gamma = 1/2: stable for dt <= 2/omega_max,
+    second order. Its recurrence is the velocity-Verlet step (one kick-drift-kick, one force
+    evaluation a step), so it is the composition of a single Verlet step and runs on the same
+    compiled loop as the higher-order splittings."""
+
+    name = "central-difference"
+    description = "explicit, stable for dt <= 2/omega_max, second order"
+    order = 2
+    weights = (1.0,)
 
 
 class Yoshida4(Composition):

@@ -455,15 +455,6 @@ class LinearAcceleration(NewmarkPreset):
     preset = NewmarkScheme("linear-acceleration", 1.0 / 6.0, 0.5)
 
 
-class CentralDifference(NewmarkPreset):
-    """Explicit central difference (beta = 0): stable for dt <= 2/omega_max, second order."""
-
-    name = "central-difference"
-    description = "explicit, stable for dt <= 2/omega_max, second order"
-    explicit = True
-    preset = NewmarkScheme("central-difference", 0.0, 0.5)
-
-
 class HHTAlpha(Newmark):
     """Hilber-Hughes-Taylor: implicit, second order, numerical damping of high frequencies.
 

@@ -13,7 +13,8 @@ import numpy as np
 
 from ..core.errors import ConvergenceError
 from .critical_step import critical_time_step
-from .newmark import AverageAcceleration, CentralDifference
+from .composition import CentralDifference
+from .newmark import AverageAcceleration
 from .newton import NewtonOptions
 from .static import StaticSolver
 

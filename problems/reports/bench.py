@@ -23,6 +23,11 @@ Cases (medians over repeats; the machine is shared and noisy):
 - ``ring-reduced-N2048``: the symmetry-reduced ring (``representation="reduced"``) at
   N = 2048, 1001 records, against its three-variable ODE (35a, b) alone.
 - ``ring-tol-1e-4``: ``tol=1e-4`` on the default ring against the level it chooses, alone.
+- ``step-N8-<integrator>`` (asked for as ``step-N8-integrators``): every registered
+  integrator's step on the N = 8 ring, against the peer's Verlet step
+  (:func:`integrator_step_cases`).
+- ``law-<expression|table|callable>-<explicit|implicit>``: the ring with the linear law given
+  each way a user gives a law, against the built-in ``linear`` law it equals (:func:`law_cases`).
 - ``catenary-N1000``: the catenary problem solved against a minimal banded Newton from a
   tensioned parabola (:func:`.peers.catenary_newton`).
 """
@@ -291,6 +296,68 @@ def step_cases(repeats, log, t_end=5.0):
     return cases
 
 
+def integrator_step_cases(repeats, log, budget_s=0.15):
+    """``step-N8-<integrator>``: wall time per step (marginal: set-up excluded) of every registered
+    integrator on the N = 8 ring (alpha 2; dt 1e-3 for the implicit ones, a quarter of the default
+    0.9 of the stable step for the explicit ones, so that enough steps fit in a horizon over which
+    the ring stays stable), against the numpy velocity-Verlet peer's step. Each is timed over
+    about ``budget_s`` of stepping, from a first short run."""
+    from ...framework.core import registry
+
+    peer_step = _marginal_step(lambda t: len(peers.verlet_ring(8, t)[0]) - 1, 20.0, repeats)
+    ring = RotatingCircle(n_points=8, t_end=0.2, record_every=10**6, **WP_RING)
+    cases = []
+    for name in registry.integrators.names():
+        cls = registry.integrators.get(name)
+        p = ring.with_settings(integrator=name, dt=None if cls.explicit else 1e-3, t_end=20.0 if cls.explicit else 0.2)
+        first = p.solve()  # warm-up (compiled kernels); its pace sets the horizon
+        if cls.explicit:  # a step's cost does not depend on its length: a quarter of it, for a long enough
+            p = p.with_settings(dt=0.25 * first.dt)  # count of steps within a horizon the ring stays stable over
+        per = first.wall_time_s / max(1, first.counters.n_steps)
+        horizon = max(50.0 * p.time_step(), min(200.0, budget_s / max(per, 1e-9) * p.time_step()))
+        per_step = _marginal_step(lambda t, p=p: p.with_settings(t_end=t).solve().counters.n_steps, horizon,
+                                  repeats)
+        cases.append(dict(name=f"step-N8-{name}", n_points=8, integrator=name, dt=p.time_step(), wall_time_s=per_step,
+                          us_per_step=per_step * 1e6, us_per_point_per_iteration=None,
+                          baseline="numpy-verlet-peer-step", baseline_us_per_step=peer_step * 1e6,
+                          ratio_to_baseline=per_step / peer_step))
+        log(f"  step-N8-{name}: {per_step * 1e6:.2f} us/step (dt {p.time_step():.3g}), the peer's Verlet step "
+            f"{peer_step * 1e6:.2f} us; ratio {per_step / peer_step:.3f}")
+    return cases
+
+
+def law_cases(repeats, log, n_points=22, t_end=20.0):
+    """``law-<kind>-<explicit|implicit>``: the paper's ring (``WP_RING``, N = 22, T = 20) with the
+    linear law given as an expression, a CSV table and a Python callable, each against the same
+    run with the built-in ``linear`` law it equals (``problem.solve()`` end to end), by the
+    compiled composition (yoshida-4) and by average acceleration (dt = 0.01)."""
+    import tempfile
+
+    from ...materials import from_callable
+
+    cases = []
+    with tempfile.TemporaryDirectory() as folder:
+        table = f"{folder}/linear.csv"
+        with open(table, "w", encoding="utf-8") as fh:
+            fh.write("stretch,force\n" + "".join(f"{s!r},{s - 1.0!r}\n" for s in (0.5, 1.0, 1.5, 2.0, 3.0)))
+        laws = {"expression": "expr:a - 1", "table": table, "callable": from_callable(lambda a: a - 1.0)}
+        for kind, integrator, dt in (("explicit", "yoshida-4", None), ("implicit", "average-acceleration", 0.01)):
+            ring = RotatingCircle(n_points=n_points, t_end=t_end, integrator=integrator, dt=dt,
+                                  **WP_RING)
+            ring.solve()  # warm-up (compiled kernels)
+            base = _median_time(ring.solve, repeats)
+            for name, law in laws.items():
+                p = ring.with_settings(material=law)
+                p.solve()  # warm-up: the law's own compiled functions
+                wall = _median_time(p.solve, repeats)
+                cases.append(dict(name=f"law-{name}-{kind}", n_points=n_points, integrator=integrator,
+                                  wall_time_s=wall, us_per_point_per_iteration=None, baseline="builtin-linear-law",
+                                  baseline_wall_time_s=base, ratio_to_baseline=wall / base))
+                log(f"  law-{name}-{kind}: {integrator} {wall * 1e3:.1f} ms, the built-in linear law "
+                    f"{base * 1e3:.1f} ms; ratio {wall / base:.2f}")
+    return cases
+
+
 def ring_newton_case(repeats, log, n_points=100_000):
     """One Newton iteration on a closed 3-D ring, against COO + splu of the same step."""
     model = RotatingCircle(n_points=n_points, alpha=1.0).build()
@@ -534,7 +601,9 @@ def sweep_cases(log, n_cases=64):
 
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
          "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
-         "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40", "spread-mooring-dynamic-N20")
+         "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40", "spread-mooring-dynamic-N20",
+         "law-expression-explicit", "law-table-explicit", "law-callable-explicit", "law-expression-implicit",
+         "law-table-implicit", "law-callable-implicit", "step-N8-integrators")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -569,6 +638,10 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
             out["cases"] += ring_work_precision(target, min(repeats, 3), log)
     if wanted("step-N8-implicit") or wanted("step-N8-explicit"):
         out["cases"] += [c for c in step_cases(repeats, log) if wanted(c["name"])]
+    if wanted("step-N8-integrators"):
+        out["cases"] += integrator_step_cases(min(repeats, 3), log)
+    if any(wanted(f"law-{k}-{m}") for k in ("expression", "table", "callable") for m in ("explicit", "implicit")):
+        out["cases"] += [c for c in law_cases(min(repeats, 5), log) if wanted(c["name"])]
     if wanted("ring-newton-N100000"):
         out["cases"] += ring_newton_case(min(repeats, 3), log)
     if wanted("ring-reduced-N2048"):
