@@ -50,6 +50,9 @@ class PointMass(ElementGroup):
     def mass(self):
         return (self.m + self.added_mass)[:, None, None] * np.eye(self.dim)
 
+    def cell_data(self, x):
+        return {"mass": np.asarray(self.m, dtype=float) * np.ones(self.n_elems)}
+
     def weight(self, g, shape):
         """``m g`` at each point: its added mass is inertia only."""
         return np.broadcast_to(self.m[:, None, None] * np.asarray(g, dtype=float), (self.n_elems, 1, self.dim)).copy()

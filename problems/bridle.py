@@ -46,6 +46,9 @@ class MooringBridle(Problem, Refinable):
 
     name = "mooring-bridle"
     description = "a mooring line split at a free bridle point into two legs to two fairleads (a line network)"
+    #: The unit of each result key (SI).
+    units = {"LBot": "m", "bridle_x": "m", "bridle_y": "m", "bridle_z": "m", "fAH": "N", "fAV": "N",
+             "fairlead_force": "N", "fairlead_tension": "N", "main_tension": "N", "seabed_reaction": "N"}
 
     x: float = attrs.field(default=400.0, validator=attrs_validator(positive))
     z: float = attrs.field(default=200.0, validator=attrs_validator(positive))

@@ -30,16 +30,32 @@ STRATEGIES = ("auto", "newton", "load-stepping", "dynamic-relaxation", "tensione
 
 
 def _stretch_of_tension(law, tau):
-    """Invert ``g*(a) = tau`` (tau = T / P > 0) by safeguarded Newton, elementwise."""
+    """Invert ``g*(a) = tau`` (tau = T / P) elementwise for a non-decreasing law: Newton's
+    step where it stays inside a bracket ``[lo, hi]`` that holds the root, bisection elsewhere
+    (so a law whose slope vanishes or blows up, such as ln a, cannot throw it out); ``inf``
+    where no representable stretch carries the tension."""
     tau = np.asarray(tau, dtype=float)
-    a = 1.0 + tau
-    for _ in range(100):
-        g, dg = law.response(a)
-        step = (g - tau) / np.where(dg > 0, dg, 1.0)
-        a_new = np.maximum(a - step, 0.5 * a)
-        if np.max(np.abs(a_new - a)) <= 1e-15 * np.max(a):
-            return a_new
-        a = a_new
+    with np.errstate(all="ignore"):
+        lo = np.full(tau.shape, 1e-12)
+        hi = np.maximum(1.0 + np.abs(tau), 2.0)
+        for _ in range(64):  # widen the bracket until g*(hi) >= tau
+            short = law.response(hi)[0] < tau
+            if not short.any():
+                break
+            hi = np.where(short, 2.0 * hi, hi)
+        if np.any(law.response(lo)[0] > tau):
+            raise ConvergenceError("could not invert the material law g*(a) = T/P: the law stays above the tension")
+        beyond = law.response(hi)[0] < tau  # no representable stretch carries it: infinite
+        a = np.clip(1.0 + tau, lo, hi)
+        for _ in range(200):
+            g, dg = law.response(a)
+            r = g - tau
+            lo, hi = np.where(r < 0, a, lo), np.where(r > 0, a, hi)
+            newton = a - r / dg
+            a_new = np.where(np.isfinite(newton) & (newton > lo) & (newton < hi), newton, 0.5 * (lo + hi))
+            if np.max(np.abs(a_new - a)) <= 1e-15 * np.max(a) or not np.any(r):
+                return np.where(beyond, np.inf, a_new)
+            a = a_new
     raise ConvergenceError("could not invert the material law g*(a) = T/P")
 
 
@@ -60,14 +76,19 @@ def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
         sq = half * (_GT + 1.0)
         T = np.sqrt(H**2 + (V - w * sq) ** 2)
         a = _stretch_of_tension(law, T / P)
-        x = (half[:, 0]) * ((a * H / T) @ _GW)
-        z = -(half[:, 0]) * ((a * (V - w * sq) / T) @ _GW)  # the string descends from the support
+        with np.errstate(invalid="ignore", over="ignore"):  # an infinite stretch: an infinite reach
+            x = (half[:, 0]) * ((a * H / T) @ _GW)
+            z = -(half[:, 0]) * ((a * (V - w * sq) / T) @ _GW)  # the string descends from the support
         return x, z
 
     def miss(log_h):
         return profile(math.exp(log_h), np.array([length]))[0][0] - span
 
     lo, hi = math.log(w * length * 1e-6), math.log(w * length * 1e6 + P * 10)
+    for _ in range(40):  # a law that softens (ln a) cannot carry the largest tensions: come down
+        if math.isfinite(miss(hi)) or hi <= lo:
+            break
+        hi -= math.log(10.0)
     if miss(hi) < 0:
         raise InputError("span", span, "a span the string can reach")
     H = math.exp(brentq(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=400))
@@ -83,6 +104,9 @@ class Catenary(StringProblem, Refinable, Studyable):
 
     name = "catenary"
     description = "string hanging between two supports under gravity (Irvine); slack-start strategies"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"sag": "length", "horizontal_tension": "force", "support_tension": "force", "tension": "force",
+             "x": "length", "z": "length", "xi": "length"}
 
     span: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     length: float = attrs.field(default=1.2, validator=attrs_validator(positive))

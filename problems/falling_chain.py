@@ -34,6 +34,8 @@ class FallingChain(DynamicStringProblem, Refinable):
 
     name = "falling-chain"
     description = "folded chain released with one end fixed (Calkin & March); the whip"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"t": "time", "fall": "length", "tip_speed": "length/time"}
 
     material: object = material_field("linear")
     P: float = attrs.field(default=2000.0, validator=attrs_validator(positive))

@@ -131,6 +131,12 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
 
     name = "mooring-line"
     description = "mooring line from anchor to fairlead with seabed contact and friction (MoorPy's catenary case)"
+    #: The unit of each result key (SI).
+    units = {"fAH": "N", "fAV": "N", "fBH": "N", "fBV": "N", "LBot": "m", "seabed_reaction": "N",
+             "seabed_penetration": "m", "xi": "m", "x": "m", "z": "m", "tension": "N", "t": "s",
+             "fairlead_tension": "N", "anchor_tension": "N", "fairlead_tension_max": "N",
+             "fairlead_tension_min": "N", "anchor_tension_max": "N", "anchor_tension_min": "N",
+             "fairlead_tension_static": "N", "after_ramp_s": "s"}
 
     x: float = attrs.field(default=400.0, validator=attrs_validator(positive))
     z: float = attrs.field(default=200.0, validator=attrs_validator(real))

@@ -143,6 +143,11 @@ class MooringNetwork(Problem, Refinable, Dynamic):
     name = "mooring-network"
     description = ("mooring lines joined at fixed and free points (MoorPy's and MoorDyn's line networks): statics, "
                    "or dynamics in water with the vessel's points moving")
+    #: The unit of each result key (SI).
+    units = {"positions": "m", "end_tensions": "N", "LBot": "m", "fixed_forces": "N", "seabed_reaction": "N",
+             "t": "s", "fairlead_ends": "1 (line, end) pairs", "fairlead_tension": "N",
+             "fairlead_tension_max": "N", "fairlead_tension_min": "N", "free_points": "1 (point indices)",
+             "paths": "m", "after_ramp_s": "s"}
 
     points: tuple = attrs.field(factory=_bridle_points, converter=lambda v: _points("points", v),
                                 validator=attrs_validator(_points))

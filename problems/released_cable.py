@@ -26,6 +26,9 @@ class ReleasedCable(DynamicStringProblem):
 
     name = "released-cable"
     description = "cable released from its static equilibrium under a new load (sways about the new one)"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"t": "time", "sag": "length", "initial_sag": "length", "mean_sag": "length",
+             "total_energy": "force*length"}
 
     span: float = attrs.field(default=1.0, validator=attrs_validator(positive))
     length: float = attrs.field(default=1.2, validator=attrs_validator(positive))

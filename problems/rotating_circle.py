@@ -62,6 +62,10 @@ class RotatingCircle(DynamicStringProblem, Refinable, Studyable):
 
     name = "rotating-circle"
     description = "closed ring spinning and breathing (Appendix B); 3-D Newmark dynamics"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"t": "time", "stretch": "1", "stretch_spread": "1", "angle": "rad",
+             "angular_momentum": "mass*length^2/time", "strain_energy": "force*length",
+             "kinetic_energy": "force*length"}
 
     n_points: int = attrs.field(default=8, validator=attrs_validator(integer, low=3))
     stretch0: float = attrs.field(default=1.5, validator=attrs_validator(positive))

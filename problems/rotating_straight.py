@@ -8,6 +8,7 @@ it from the 3-D equations with the centrifugal load of the alpha mass matrix.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import attrs
 import numpy as np
@@ -131,6 +132,9 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
 
     name = "rotating-straight"
     description = "straight string spinning about a fixed end (Appendix C); static, co-rotating frame"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"tip_displacement": "length", "root_tension": "force", "xi": "length", "displacement": "length",
+             "tension": "force", "stretch": "1"}
 
     n_points: int = attrs.field(default=10, validator=attrs_validator(integer, low=1))
     gamma: float = attrs.field(default=10.0, validator=attrs_validator(real, low=0.0))
@@ -185,6 +189,9 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
     def study_refinements(self) -> list:
         return [{"n_points": n} for n in (1, 2, 4, 8, 16, 32, 64, 128)]
 
+    #: The most load steps the default stepping takes (gamma <= 200); ``load_steps`` overrides it.
+    MAX_LOAD_STEPS: ClassVar[int] = 20_000
+
     @property
     def omega(self) -> float:
         """Spin rate from eqn (40)."""
@@ -203,6 +210,10 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
         # Stepping in omega^2 keeps the first step below the first axial resonance of the
         # unstretched string ((pi/2)^2 in gamma^2), past which Newton may find a folded branch.
         steps = self.load_steps or max(1, math.ceil(self.gamma**2 / 2.0))
+        if not self.load_steps and steps > self.MAX_LOAD_STEPS:
+            raise InputError("gamma", self.gamma, f"gamma <= {math.sqrt(2.0 * self.MAX_LOAD_STEPS):.0f}: this one takes "
+                             f"{steps:.3g} load steps (gamma^2 / 2, each below the first axial resonance, a Newton "
+                             "solve each); or set load_steps to take fewer")
         solver = StaticSolver(model, load_steps=steps, newton=NewtonOptions(rtol=1e-12), strategy="load-stepping")
         result = solver.solve(callbacks)
         d = np.diff(result.x, axis=0)

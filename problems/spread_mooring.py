@@ -62,6 +62,9 @@ class SpreadMooring(Problem, Dynamic):
 
     name = "spread-mooring"
     description = "three mooring lines at 120 deg meeting at a free buoy, in a current (statics, then dynamics)"
+    #: The unit of each result key (SI).
+    units = {"t": "s", "buoy_x": "m", "buoy_y": "m", "buoy_z": "m", "buoy_tension": "N", "anchor_tension": "N",
+             "buoy_x_final": "m", "buoy_z_final": "m", "buoy_speed_final": "m/s"}
 
     radius: float = attrs.field(default=400.0, validator=attrs_validator(positive))
     depth: float = attrs.field(default=200.0, validator=attrs_validator(positive))

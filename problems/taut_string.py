@@ -30,6 +30,9 @@ class TautString(DynamicStringProblem, Refinable, Studyable):
 
     name = "taut-string"
     description = "pre-stretched string between fixed supports: natural frequencies and vibration"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"t": "time", "midpoint_displacement": "length", "frequencies": "rad/time",
+             "first_frequency": "rad/time", "total_energy": "force*length"}
 
     material: object = material_field("linear")
     n_points: int = attrs.field(default=16, validator=attrs_validator(integer, low=2))

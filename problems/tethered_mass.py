@@ -30,6 +30,8 @@ class TetheredMass(DynamicStringProblem, Refinable):
 
     name = "tethered-mass"
     description = "point mass swinging on an elastic string under gravity (elastic pendulum)"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"t": "time", "tip_x": "length", "tip_z": "length", "angle": "rad", "total_energy": "force*length"}
 
     material: object = material_field("linear")
     P: float = attrs.field(default=200.0, validator=attrs_validator(positive))

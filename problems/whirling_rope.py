@@ -38,6 +38,9 @@ class WhirlingRope(StringProblem, Refinable, Studyable):
 
     name = "whirling-rope"
     description = "skipping rope: both ends on the spin axis, steady whirling (solve_bvp reference)"
+    #: The unit of each result key (any consistent units: the dimension).
+    units = {"midspan_radius": "length", "midspan_tension": "force", "max_radius": "length",
+             "support_tension": "force", "loops": "1", "xi": "length", "radius": "length", "tension": "force"}
 
     material: object = material_field("linear")
     P: float = attrs.field(default=50.0, validator=attrs_validator(positive))

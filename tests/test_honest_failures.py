@@ -70,9 +70,11 @@ def test_a_run_that_cannot_fit_in_memory_is_refused_before_it_starts(capsys):
     assert "GiB" in one_line(capsys.readouterr().err)
     assert main(["run", "catenary", "--set", "n_points=1000000000"]) == 2
     capsys.readouterr()
-    # the estimate grows with the points and the recorded states; small runs pass
+    # the estimate grows with the points and the recorded states, up to the recorder's bound
+    # (64 MB of states: a longer run thins its records); small runs pass
     small, long = RotatingCircle(n_points=100, dt=1e-3), RotatingCircle(n_points=100, dt=1e-5)
-    assert memory_estimate(long) > 50 * memory_estimate(small)
+    assert memory_estimate(long) > 5 * memory_estimate(small)
+    assert memory_estimate(RotatingCircle(n_points=100, dt=1e-7)) == memory_estimate(long)
     check_memory(small)
     with pytest.raises(Exception, match="fits in memory"):
         check_memory(Catenary(n_points=10**6), available=10**8)

@@ -175,9 +175,11 @@ def test_energy_plot_total_includes_the_potential_of_gravity():
     p = TetheredMass()
     result = p.solve()
     panel = energy_panel(result)
-    total = next(c for c in panel.curves if c.label == "total").y
-    np.testing.assert_allclose(total, p.summary(result)["total_energy"], rtol=1e-12)
-    assert np.ptp(total) < 1e-4 * np.abs(total).max()
+    total = next(c for c in panel.curves if c.label.startswith("total")).y
+    # the JSON's total, less the potential's start (a constant: it would flatten the curves)
+    np.testing.assert_allclose(total, np.asarray(p.summary(result)["total_energy"]) - result.potential_energy[0],
+                               rtol=1e-12, atol=1e-12 * np.abs(result.potential_energy).max())
+    assert np.ptp(total) < 1e-4 * result.kinetic_energy.max()
     assert np.ptp(result.strain_energy + result.kinetic_energy) > 0.1  # without the potential it swings
 
 

@@ -49,6 +49,10 @@ class Model:
         X = finite_array("X", X, ndim=2)
         if X.shape[1] not in (2, 3) or X.shape[0] < 1:
             raise InputError("X", f"array of shape {X.shape}", "shape (n_nodes, dim) with dim 2 or 3")
+        if np.abs(X).max() > 1e150:  # squared lengths and their forces would overflow
+            raise InputError("X", f"a coordinate of {np.abs(X).max():.3g}", "coordinates within 1e150 in size, where "
+                             "lengths squared stay finite in double precision: set the scene's lengths (length, span, "
+                             "depth, ...) to values of a sensible unit")
         self.X = X
         self.n_nodes, self.dim = X.shape
         self.n_dofs = self.n_nodes * self.dim

@@ -27,9 +27,18 @@ def real(name: str, value, *, low=None, high=None, low_open=False, high_open=Fal
     return value
 
 
+#: The range of a positive scale (a length, a stiffness, a step): the product of two stays finite
+#: and nonzero in double precision, so no force or energy built from them overflows.
+SCALE_RANGE = (1e-150, 1e150)
+
+
 def positive(name: str, value) -> float:
-    """A finite real number > 0."""
-    return real(name, value, low=0.0, low_open=True)
+    """A finite real number > 0, within :data:`SCALE_RANGE`."""
+    value = real(name, value, low=0.0, low_open=True)
+    if not SCALE_RANGE[0] <= value <= SCALE_RANGE[1]:
+        raise InputError(name, value, f"a number > 0 between {SCALE_RANGE[0]:g} and {SCALE_RANGE[1]:g} (products of "
+                         "such scales must stay finite in double precision): a value in a sensible unit")
+    return value
 
 
 def integer(name: str, value, *, low=None, high=None) -> int:

@@ -76,6 +76,9 @@ def load_problem(spec: str):
             raise InputError("problem", spec, "an existing file path/to/file.py:ClassName")
         module_spec = importlib.util.spec_from_file_location(file.stem, file)
         module = importlib.util.module_from_spec(module_spec)
+        folder = str(file.resolve().parent)
+        if folder not in sys.path:  # its neighbours import as they do under `python file.py`
+            sys.path.insert(0, folder)
         try:
             module_spec.loader.exec_module(module)
         except Exception as exc:  # noqa: BLE001 - user code: report, don't crash
@@ -83,6 +86,9 @@ def load_problem(spec: str):
         cls = getattr(module, cls_name, None)
         if not (isinstance(cls, type) and issubclass(cls, Problem)):
             raise InputError("problem", spec, f"a Problem subclass named {cls_name} in {path}")
+        gaps = cls.contract_gaps()
+        if gaps:
+            raise InputError("problem", spec, f"a whole problem class: {cls_name} lacks " + "; ".join(gaps))
         return cls
     return registry.problems.get(spec)
 
@@ -112,6 +118,12 @@ def _finite(obj, where="result"):
     elif isinstance(obj, list):
         for v in obj:
             _finite(v, where)
+
+
+def units_of(problem, record) -> dict:
+    """``{key: unit}`` of every key of the record's ``result`` (the problem's
+    :attr:`~cosserat_strings.framework.meta.problem.Problem.units`)."""
+    return {k: problem.unit_of(k) for k in record["result"]}
 
 
 def run_problem(problem, callbacks=(), model=None, t0: float = 0.0):
@@ -144,6 +156,7 @@ def run_problem(problem, callbacks=(), model=None, t0: float = 0.0):
         "solver": jsonable(problem.solver_summary(result)),
         "notes": notes,
     }
+    record["units"] = units_of(problem, record)
     if isinstance(result, Trajectory):  # the step actually used: the record reruns as it ran
         record["params"]["dt"] = float(result.dt)
     if t0:
@@ -157,6 +170,11 @@ def run_problem(problem, callbacks=(), model=None, t0: float = 0.0):
 
 def _print_human(record, out=None):
     w = (out or sys.stdout).write
+    units = record.get("units", {})
+
+    def unit(key):
+        u = units.get(key, "")
+        return "" if u in ("", "1", "not given") else f" {u}"
     w(f"{record['problem']}: " + ", ".join(f"{k}={v}" for k, v in record["params"].items()) + "\n")
     exact = record["exact"] or {}
     times = record["result"].get("t")
@@ -166,16 +184,16 @@ def _print_human(record, out=None):
             continue
         if isinstance(value, (int, float)):
             tail = f"   exact {ref:.10g}" if isinstance(ref, (int, float)) and not isinstance(ref, bool) else ""
-            w(f"  {key:<24s} {value:.10g}{tail}\n")
+            w(f"  {key:<24s} {value:.10g}{unit(key)}{tail}\n")
         elif _numbers(value) and key != "t":  # a history or a profile: its last value and range
             at = f" at t={times[-1]:.6g}" if _numbers(times) and len(times) == len(value) else " (last)"
             tail = f"   exact {ref[-1]:.10g}" if _numbers(ref) and len(ref) == len(value) else ""
-            w(f"  {key:<24s} {value[-1]:.10g}{at}{tail}   range [{min(value):.6g}, {max(value):.6g}]\n")
+            w(f"  {key:<24s} {value[-1]:.10g}{unit(key)}{at}{tail}   range [{min(value):.6g}, {max(value):.6g}]\n")
     for key, value in (record["error"] or {}).items():
         w(f"  error {key:<18s} {value:.3e}\n")
     s = record["solver"]
-    for flag in s.get("flags", []):
-        w(f"  WARNING: {flag}\n")
+    for flag in s.get("flags", []):  # on stderr, as the exit status 4 that goes with them
+        print(f"cosserat: WARNING: {flag}", file=sys.stderr)
     w(f"  solved in {s['wall_time_s']:.3f} s: {s['n_steps']} steps, {s['newton_iterations']} Newton iterations\n")
 
 
@@ -198,18 +216,38 @@ def cmd_list(args):
     return 0
 
 
+def _as_run(cls, name, default) -> dict:
+    """``{"as_run": value}`` where the run decides a parameter itself: ``dt=None`` (the problem's
+    own step) and ``dim`` (2 where the default scene lies in a plane); else empty."""
+    if name not in ("dt", "dim"):
+        return {}
+    try:
+        problem = cls()
+        if name == "dt" and default is None and runs_in_time(problem):
+            return {"as_run": float(problem.time_step())}
+        if name == "dim":
+            planar, _, note = problem.planar_variant()
+            return {"as_run": int(planar.params()["dim"])} if note else {}
+    except (InputError, SolverError, TypeError, ValueError):  # a default that cannot run: nothing to add
+        return {}
+    return {}
+
+
 def cmd_describe(args):
     """Every parameter of a problem: type, default, what is valid, what it means."""
     cls = load_problem(args.problem)
     params = cls.parameters()
+    for p in params:  # what a default that is decided at run time comes to, for the defaults
+        p.update(_as_run(cls, p["name"], p["default"]))
     if args.json:
         print(json.dumps({"problem": args.problem, "description": registry.describe(cls),
-                          "parameters": jsonable(params)}, allow_nan=False))
+                          "parameters": jsonable(params), "units": cls.all_units()}, allow_nan=False))
         return 0
     print(f"{args.problem}: {registry.describe(cls)}")
     print("parameters (cosserat run PROBLEM --set NAME=VALUE):")
     for p in params:
-        print(f"  {p['name']} = {p['default']!r}   [{p['type']}; {p['valid']}]")
+        as_run = f"   (runs as {p['as_run']!r} with these defaults)" if "as_run" in p else ""
+        print(f"  {p['name']} = {p['default']!r}   [{p['type']}; {p['valid']}]{as_run}")
         if p["meaning"]:
             print(f"      {p['meaning']}")
     extra = []
@@ -219,6 +257,11 @@ def cmd_describe(args):
         extra.append("graded=True (with tol=: refine a graded mesh)")
     for line in extra:
         print(f"  {line}")
+    units = cls.all_units()
+    if units:
+        print("results (unit):")
+        for key, u in units.items():
+            print(f"  {key}   [{u}]")
     return 0
 
 
@@ -239,6 +282,7 @@ def run_to_tolerance(problem, tol, knob_open, graded=False, executor=None) -> di
                       "levels": jsonable(out.levels)},
         "solver": jsonable({**p.solver_summary(result), "wall_time_s": out.wall_time_s}),
     }
+    record["units"] = units_of(p, record)
     if knob_open and problem.knob is not None and len(problem.quantities) > 1:
         record["tolerance"]["per_quantity"] = jsonable(per_quantity(problem, tol, graded=graded))
     _finite(record)
@@ -502,14 +546,26 @@ def cmd_sweep(args):
         if bar is not None:
             bar.close()
         close()
+    c = summary["status_counts"]
+    failed = sum(c[k] for k in ("2", "3", "4"))
     if args.json:
         print(json.dumps(summary, allow_nan=False))
     elif not args.quiet:
-        c = summary["status_counts"]
         print(f"{summary['cases']} cases: {summary['ran']} run, {summary['skipped']} already recorded; "
               f"status 0: {c['0']}, 2: {c['2']}, 3: {c['3']}, 4: {c['4']}; {summary['wall_time_s']:.2f} s")
         print(f"wrote {summary['csv']} and {summary['jsonl']}" + (f" and {summary['figure']}" if args.plot else ""))
-    return 0
+    if failed and not args.json:
+        print(f"cosserat sweep: {failed} of {summary['cases']} cases failed (their messages are in "
+              f"{summary['csv']})", file=sys.stderr)
+    return sweep_status(c)
+
+
+def sweep_status(counts) -> int:
+    """The exit status of a sweep: 0 when a case succeeded (or there were none); when none did, the
+    status most of its cases ended with (2 bad input, 3 solver failure, 4 a flagged state)."""
+    if counts["0"] or not any(counts[k] for k in ("2", "3", "4")):
+        return 0
+    return int(max(("3", "2", "4"), key=lambda k: counts[k]))
 
 
 def cmd_study(args):
@@ -644,6 +700,8 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         return args.func(args)
     except InputError as exc:
+        if args is None:  # the command line itself could not be parsed: --json still gets its object
+            args = argparse.Namespace(json="--json" in argv)
         return _fail(args, 2, f"error: {exc}", exc, parameter=exc.param)
     except SolverError as exc:
         return _fail(args, 3, f"solver failed: {exc}", exc)

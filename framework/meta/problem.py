@@ -23,6 +23,7 @@ missing:
 """
 from __future__ import annotations
 
+import inspect
 import math
 from typing import ClassVar
 
@@ -32,6 +33,7 @@ import numpy as np
 from ..core import registry
 from ..core.errors import InputError
 from ..services.results import StaticResult
+from ..solvers.base import TimeIntegrator
 
 
 @attrs.frozen
@@ -45,6 +47,26 @@ class Problem:
         super().__init_subclass__(**kwargs)
         if cls.__dict__.get("name"):
             registry.problems.register(cls.name, cls)
+
+    @classmethod
+    def contract_gaps(cls) -> list[str]:
+        """What this class lacks of the problem contract, each item saying what to add (empty
+        where it is whole): a ``name``, ``build()``, ``solve(model=None, callbacks=())`` and
+        ``summary(result)``. The command line checks it when it loads a class."""
+        gaps = []
+        if not cls.name:
+            gaps.append("a class attribute name = 'my-problem' (the name of its runs and output files)")
+        for method, what in (("build", "build(self) returning the Model"),
+                             ("solve", "solve(self, model=None, callbacks=()) returning a result"),
+                             ("summary", "summary(self, result) returning a dict of numbers")):
+            if getattr(cls, method) is getattr(Problem, method):
+                gaps.append(f"a method {what}")
+        if cls.solve is not Problem.solve:
+            try:
+                inspect.signature(cls.solve).bind(None, None, callbacks=())
+            except TypeError:
+                gaps.append(f"solve(self, model=None, callbacks=()) instead of solve{inspect.signature(cls.solve)}")
+        return gaps
 
     # -- to be provided by subclasses ------------------------------------------------
     def build(self):
@@ -85,7 +107,29 @@ class Problem:
     #: default and valid range of :meth:`parameters` come from the attrs fields themselves.
     meanings: ClassVar[dict[str, str]] = {}
 
+    #: The unit of each result key of :meth:`summary`, merged along the
+    #: class hierarchy like :attr:`meanings`: ``"m"``, ``"N"``, ``"s"`` for a problem in SI units;
+    #: a problem in any consistent units names the dimension (``"length"``, ``"force"``,
+    #: ``"time"``, ``"force*length"`` for an energy); ``"1"`` where the quantity has none.
+    units: ClassVar[dict[str, str]] = {}
+
     # -- generic --------------------------------------------------------------------------
+    @classmethod
+    def all_units(cls) -> dict:
+        """Every declared result unit, the class's own over its bases'."""
+        out = {}
+        for klass in reversed(cls.__mro__):
+            out.update(klass.__dict__.get("units", {}))
+        return out
+
+    @classmethod
+    def unit_of(cls, key: str) -> str:
+        """The unit of result key ``key`` (:attr:`units`), or ``"not given"``."""
+        for klass in cls.__mro__:
+            if key in klass.__dict__.get("units", {}):
+                return klass.__dict__["units"][key]
+        return "not given"
+
     @classmethod
     def fields(cls) -> list[str]:
         return [f.name for f in attrs.fields(cls)]
@@ -209,6 +253,8 @@ class Dynamic(Capability):
     """Integrated in time by a registered integrator."""
 
     required_fields = ("integrator", "dt", "t_end", "record_every", "force")
+    #: What a ``--restart`` may change of the saved run's parameters: how far and how often.
+    RESTART_FREE: ClassVar[frozenset] = frozenset({"t_end", "dt", "record_every", "force"})
 
     def in_time(self) -> bool:
         """Whether this instance runs in time (a problem with a static and a dynamic analysis
@@ -243,6 +289,12 @@ class Dynamic(Capability):
                              "in time (a prescribed motion or a time-dependent load cannot be shifted in time)")
         if not state.t < self.t_end:
             raise InputError("t_end", self.t_end, f"a time after the saved state's t = {state.t:.6g}")
+        mine = jsonable(self.params())
+        for key, saved in state.params.items():  # the physics is the saved run's; only its span may change
+            if key in self.RESTART_FREE or key not in mine or mine[key] == saved:
+                continue
+            raise InputError(key, mine[key], f"{saved!r}, as in the run whose state is restarted (a restart "
+                             f"continues that run: only {', '.join(sorted(self.RESTART_FREE))} may differ)")
         dt = self.dt if self.dt is not None else state.params.get("dt") or self.time_step(model)
         rest = self.with_settings(t_end=self.t_end - state.t, dt=dt)  # the saved run's step
         return rest, model.with_state(x0=state.x, v0=state.v, a0=state.acc, resume=getattr(state, "memory", None))
@@ -301,7 +353,7 @@ def require(problem, capability: type, purpose: str) -> None:
     if not isinstance(problem, capability):
         raise InputError("problem", problem.name or type(problem).__name__,
                          f"a {capability.__name__.lower()} problem for {purpose} (it declares no {capability.__name__} "
-                         f"capability; see the README's problem contract)")
+                         f"capability; see docs/own-problems.md)")
     missing = [f for f in capability.required_fields if f not in problem.fields()]
     if missing:
         raise InputError("problem", problem.name or type(problem).__name__,
@@ -340,8 +392,11 @@ def memory_estimate(problem) -> int:
     need = BYTES_PER_POINT * n
     dt = params.get("dt") if runs_in_time(problem) else None
     if dt:
+        per_record = (n + 1) * int(params.get("dim", 3)) * 3 * 8
         records = math.ceil(problem.t_end / dt) // max(1, int(problem.record_every)) + 2
-        need += records * (n + 1) * int(params.get("dim", 3)) * 3 * 8 * 2  # the recorder and the result
+        # a long run thins its records to stay within the recorder's bound (max_records)
+        records = min(records, max(2, min(TimeIntegrator.MAX_RECORDS, TimeIntegrator.RECORD_BYTES // per_record)) + 2)
+        need += records * per_record * 2  # the recorder and the result
     return need
 
 

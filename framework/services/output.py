@@ -111,7 +111,11 @@ def _alive(pid: int) -> bool:
 
 
 def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
-    """The meshio mesh of one state: current positions as points, line (and vertex) cells.
+    """The meshio mesh of one state: current positions as points, line cells.
+
+    A group of one-node elements (point bodies) is point data instead, where there are lines:
+    ``point_body`` (its group index + 1 at its nodes, 0 elsewhere) and its ``cell_data`` fields
+    (a point mass's ``mass``) at its nodes. Alone in a model, it is vertex cells.
 
     Point data ``displacement``, ``velocity``, ``acceleration`` and the fields the loads
     offer (``seabed_force``, ``drag_force``); cell data from each group's ``cell_data`` (``stretch``,
@@ -120,24 +124,40 @@ def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
     group (its line type, where each line type is a group of its own).
     """
     contact = model.assembler().contact_forces(x, acc, t, v)
-    blocks, per_block = [], []
+    # Point bodies (one-node groups) are point data where lines are drawn: as cells they would
+    # carry zeros in every line field and pull its colour range down.
+    bodies = {i for i, g in enumerate(model.groups) if g.n_nodes_e == 1}
+    if len(bodies) == len(model.groups):
+        bodies = set()
+    blocks, per_block, cell_groups = [], [], []
+    point_fields = {}
     for index, (group, cf) in enumerate(zip(model.groups, contact)):
-        blocks.append((CELL_TYPES.get(group.n_nodes_e, "line"), group.conn))
         fields = {k: np.asarray(v) for k, v in group.cell_data(x).items()}
+        if index in bodies:
+            nodes = group.conn[:, 0]
+            body = point_fields.setdefault("point_body", np.zeros(len(x), dtype=np.int32))
+            body[nodes] = index + 1
+            for name, arr in fields.items():
+                field = point_fields.setdefault(name, np.zeros((len(x),) + arr.shape[1:]))
+                field[nodes] = arr
+            continue
+        blocks.append((CELL_TYPES.get(group.n_nodes_e, "line"), group.conn))
         fields["group"] = np.full(group.n_elems, index, dtype=np.int32)
         fields["contact_force_1"] = cf[:, 0]
         fields["contact_force_2"] = cf[:, -1]
         per_block.append(fields)
+        cell_groups.append(group)
     names = sorted({k for f in per_block for k in f})
     cell_data = {}
     for name in names:
         shapes = [f[name].shape[1:] for f in per_block if name in f]
         arrays = []
-        for group, fields in zip(model.groups, per_block):
+        for group, fields in zip(cell_groups, per_block):
             arr = fields.get(name, np.zeros((group.n_elems,) + shapes[0]))
             arrays.append(_as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr)
         cell_data[name] = arrays
     point_data = {"displacement": _as3d(x - model.X), "velocity": _as3d(v), "acceleration": _as3d(acc)}
+    point_data.update({k: _as3d(a) if a.ndim == 2 and a.shape[1] == 2 else a for k, a in point_fields.items()})
     for load in model.loads:  # fields a load offers per node (the seabed's force, ...)
         for name, arr in load.point_data(model, x, t, v).items():
             point_data[name] = _as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr
@@ -253,6 +273,38 @@ class VTUWriter(_SeriesWriter):
         write_pvd(self.pvd, self.entries)
 
 
+def portable_xdmf(root):
+    """A copy of meshio's XDMF tree that every ParaView XDMF reader opens: each frame a
+    ``Uniform`` grid holding its own Geometry and Topology (the same HDF5 data, in place of an
+    ``xi:include`` of a separate mesh grid, which the legacy reader shows as an extra block),
+    and a polyline or polyvertex topology that states its ``NodesPerElement`` (without it the
+    XDMF3 readers abort)."""
+    import copy
+
+    root = copy.deepcopy(root)
+    domain = root.find("Domain")
+    mesh = next((g for g in domain.findall("Grid") if g.get("Name") == "mesh"), None)
+    if mesh is None:
+        return root
+    for topology in mesh.iter("Topology"):
+        if topology.get("TopologyType") in ("Polyline", "Polyvertex") and topology.get("NodesPerElement") is None:
+            topology.set("NodesPerElement", topology.find("DataItem").get("Dimensions").split()[-1])
+    parts = [part for part in mesh if part.tag in ("Geometry", "Topology")]
+    for series in domain.findall("Grid"):
+        if series.get("GridType") != "Collection":
+            continue
+        for k, grid in enumerate(series.findall("Grid")):
+            grid.set("Name", f"frame{k}")
+            grid.set("GridType", "Uniform")
+            for include in [c for c in grid if c.tag.endswith("include")]:
+                at = list(grid).index(include)
+                grid.remove(include)
+                for j, part in enumerate(parts):
+                    grid.insert(at + j, copy.deepcopy(part))
+    domain.remove(mesh)
+    return root
+
+
 def h5py_available() -> bool:
     import importlib.util
 
@@ -325,7 +377,8 @@ class XDMFWriter(_SeriesWriter):
     def _write_listing(self, writer):
         import xml.etree.ElementTree as ET
 
-        write_atomically(self.path, lambda tmp: ET.ElementTree(writer.xdmf_file).write(tmp))
+        root = portable_xdmf(writer.xdmf_file)
+        write_atomically(self.path, lambda tmp: ET.ElementTree(root).write(tmp))
 
     def close(self, model, t, state):
         try:

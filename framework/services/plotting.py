@@ -85,10 +85,16 @@ def _projection(frames):
 
 def plot_shapes(path, model, frames, times, title, time_label="t", exact=None) -> Path:
     """String shapes at a few times, each element coloured by its tension; ``exact`` (a dict
-    with the profile ``x`` and ``z``, as the catenary's) is drawn over the last."""
+    with the profile ``x`` and ``z``, as the catenary's) is drawn over the last
+    (:func:`shape_figure`)."""
+    return save_figure(shape_figure(model, frames, times, title, time_label, exact), Path(path))
+
+
+def shape_figure(model, frames, times, title, time_label="t", exact=None):
+    """The figure of :func:`plot_shapes`: point bodies marked, and compression (a negative
+    tension, which a string cannot carry) named in the title."""
     from matplotlib.collections import LineCollection
 
-    path = Path(path)
     i, j = _projection(frames)
     axis_names = "xyz"
     fig, ax = plt.subplots(figsize=(6.4, 5.2))
@@ -104,6 +110,14 @@ def plot_shapes(path, model, frames, times, title, time_label="t", exact=None) -
         if len(frames) > 1:
             tip = x[-1]
             ax.annotate(f"{time_label}={t:.3g}", (tip[i], tip[j]), fontsize=7, color="0.3")
+    for g in model.groups:  # point bodies (clumps, buoys, a tethered mass) as markers at their last place
+        if g.n_nodes_e == 1:
+            nodes = g.conn[:, 0]
+            ax.plot(frames[-1][nodes, i], frames[-1][nodes, j], "o", ms=8, mfc="none", mec="crimson", mew=1.5,
+                    label=f"point bodies ({nodes.size})")
+            ax.legend(fontsize=8, loc="upper right")
+    if lo < 0:  # a string carries no compression: say so where the colours show it
+        title = f"{title}\ncompression: T down to {lo:.3g} (a string cannot carry it)"
     levels = []
     for load in getattr(model, "loads", ()):
         level = getattr(load, "seabed_level", None)
@@ -136,7 +150,7 @@ def plot_shapes(path, model, frames, times, title, time_label="t", exact=None) -
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, label="tension T = P g*(a) [force]")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
 def element_midpoints(model, group):
@@ -206,8 +220,7 @@ def plot_result(result, directory, name, exact=None, summary=None) -> list:
             Panel(tc, "material coordinate xi: natural arc length [length]", "tension T = P g*(a) [force]",
                   f"tension{when}")]))
     if dynamic:
-        paths.append(save_panels(directory / f"{name}_energy.png", [energy_panel(result),
-                                                                      angular_momentum_panel(result)]))
+        paths.append(save_panels(directory / f"{name}_energy.png", dynamic_panels(result)))
         panels = []
         for k, series in _histories(summary or {}, len(result.t)).items():
             label = k.replace("_", " ")
@@ -236,17 +249,30 @@ def _histories(summary, n_records) -> dict:
     return out
 
 
+def dynamic_panels(result) -> list:
+    """The energies, and the angular momentum where it is conserved: a model with no supports
+    and no loads (else they exert a moment, and its change is no failure)."""
+    panels = [energy_panel(result)]
+    if not result.model.constraints and not result.model.loads:
+        panels.append(angular_momentum_panel(result))
+    return panels
+
+
 def energy_panel(result) -> Panel:
     """Kinetic, strain and (where there are dead loads) potential energy, and their total: the
     quantity a conservative run keeps."""
     t = result.t
-    curves = [Curve(t, result.kinetic_energy, "kinetic", "-"), Curve(t, result.strain_energy, "strain", "-")]
-    if result.potential_energy is not None and np.any(result.potential_energy):
-        curves.append(Curve(t, result.potential_energy, "potential of the loads", "-"))
-    E = result.total_energy
-    curves.append(Curve(t, E, "total", "k-"))
-    drift = np.ptp(E) / max(float(np.abs(E).max()), 1e-300) if np.any(E) else 0.0
-    return Panel(curves, "time t", "energy [force x length]", f"energies (total drift {drift:.2e} relative)")
+    K, S = np.asarray(result.kinetic_energy), np.asarray(result.strain_energy)
+    curves = [Curve(t, K, "kinetic", "-"), Curve(t, S, "strain", "-")]
+    P = np.zeros_like(K) if result.potential_energy is None else np.asarray(result.potential_energy)
+    if np.any(P):  # from its start: a large constant (a line's weight far below) would flatten the rest
+        curves.append(Curve(t, P - P[0], "potential of the loads, from its start", "-"))
+    E = K + S + (P - P[0])
+    curves.append(Curve(t, E, "total" + (" (potential from its start)" if np.any(P) else ""), "k-"))
+    scale, of = (float(K.max()), "of the largest kinetic energy") if K.max() > 0 else (float(np.abs(E).max()),
+                                                                                          "relative")
+    drift = np.ptp(E) / scale if scale > 0 else 0.0
+    return Panel(curves, "time t", "energy [force x length]", f"energies (total drift {drift:.2e} {of})")
 
 
 def angular_momentum_panel(result) -> Panel:

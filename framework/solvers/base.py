@@ -316,6 +316,8 @@ class TimeIntegrator(Solver):
     #: long run's memory stays flat in its number of steps (and at most ``RECORD_BYTES``).
     MAX_RECORDS = 100_000
     RECORD_BYTES = 64 * 2**20
+    #: The most steps a run takes unless ``force=True``: past it a step is almost surely mistyped.
+    MAX_STEPS = 10**8
 
     def __init__(self, model, *, dt: float | None, t_end: float, record_every: int = 1, force: bool = False,
                  energy_growth: float | None = 0.1, max_records: int | None = None, **options):
@@ -325,8 +327,16 @@ class TimeIntegrator(Solver):
         if dt is None:
             if not self.is_explicit():
                 raise InputError("dt", dt, f"a time step > 0 for the implicit integrator {self.label()}")
-            dt = 0.9 * self.dt_crit
+            dt = min(0.9 * self.dt_crit, self.t_end)
         self.dt = positive("dt", dt)
+        steps = self.t_end / self.dt
+        if steps > self.MAX_STEPS and not force:
+            raise InputError("dt", self.dt, f"a step that reaches t_end = {self.t_end:.6g} in at most {self.MAX_STEPS:.0e} "
+                             f"steps (this one takes {steps:.3g}: hours to years of computing), or force=True to run "
+                             "anyway")
+        if self.dt > self.t_end * (1.0 + 1e-12):
+            raise InputError("dt", self.dt, f"a time step no longer than the run (t_end = {self.t_end:.6g}): one "
+                             f"step would be cut to {self.t_end:.6g} and the step asked for never taken")
         if self.is_explicit() and self.dt > self.dt_crit and not force:
             raise InputError("dt", self.dt, f"dt <= dt_crit = {self.dt_crit:.4g} for {self.label()} "
                              f"({self.stability_factor:.3g} x 2/omega_max of the linearised system at t = 0; dt/dt_crit = "
@@ -446,9 +456,14 @@ class TimeIntegrator(Solver):
         if self._E0 is None:
             self._E0 = self.asm.strain_energy(self.model.x0) + self.asm.kinetic_energy(self.model.v0)
         if E > self._E0 * (1.0 + self.energy_growth) + 1e-300:
+            self._check_recorded_response(np.array([self.t]), x[None])  # a law that decreases is the cause
             raise StabilityError(f"total energy grew from {self._E0:.6g} to {E:.6g} "
                                  f"({100 * (E / self._E0 - 1):.3g} %): the integration is unstable{self._hint()}",
                                  energy=E, initial_energy=self._E0)
+
+    def start(self) -> None:
+        super().start()
+        self._check_recorded_response(np.array([self.t]), self.x[None])  # a law unstable at the start
 
     def _hint(self) -> str:
         return (f" (dt = {self.dt:.4g}, dt_crit at t = 0 was {self.dt_crit:.4g})" if self.dt_crit
@@ -480,6 +495,18 @@ class TimeIntegrator(Solver):
                                  f"({100 * (E[k] / E[0] - 1):.3g} %): the integration is unstable{self._hint()}",
                                  time=float(t[k]), step=int(round(t[k] / self.dt)), energy=float(E[k]))
 
+    def _check_recorded_response(self, t, x):
+        """A run whose material response turned unstable at a recorded state (each group's
+        :meth:`~cosserat_strings.framework.core.element_group.ElementGroup.unstable_response`)
+        is a failure, at that state's time, with the group's reason."""
+        for group in self.model.groups:
+            found = group.unstable_response(x)
+            if found is not None:
+                row, element, reason = found
+                self.status = "failed"
+                raise DomainError(f"{reason} ({group.name})", time=float(t[row]),
+                                  step=int(round(t[row] / self.dt)), element=element)
+
     # -- record ---------------------------------------------------------------------------
     def _record(self):
         if self.step_index % self.record_every == 0 or self.done:
@@ -492,6 +519,7 @@ class TimeIntegrator(Solver):
         t, x, v, acc = self.recorder.arrays()
         diag = self.asm.diagnostics(x, v)  # all recorded states at once
         self._check_recorded_energy(t, diag)
+        self._check_recorded_response(t, x)
         return Trajectory(model=self.model, scheme=self.label(), dt=self.dt, t=t, x=x, v=v, acc=acc,
                           solver_state=self.solver_state(),
                           strain_energy=diag["strain_energy"], kinetic_energy=diag["kinetic_energy"],
