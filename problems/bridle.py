@@ -36,7 +36,7 @@ from ..framework.core.loads import Seabed
 from ..framework.core.validation import attrs_validator, integer, positive, real
 from ..framework.meta.problem import Problem, Refinable
 from ..materials.laws import Linear
-from .mooring_line import (_equal_chords, elastic_catenary, grounded_length, inextensible_profile, segmented_catenary,
+from .mooring_line import (equal_chords, elastic_catenary, grounded_length, inextensible_profile, segmented_catenary,
                            segmented_profile, static_seabed)
 
 
@@ -191,7 +191,7 @@ class MooringBridle(Problem, Refinable):
             span = F[:2] - P[:2]
             h = float(np.hypot(*span))
             xs, zs = inextensible_profile(h, F[2] - P[2], self.leg_length * (1.0 + 1e-4), -P[2])
-            qx, qz, _ = _equal_chords(xs, zs, M)
+            qx, qz, _ = equal_chords(xs, zs, M)
             nodes = self.node(k, np.arange(M + 1))
             x[nodes, :2] = P[:2] + np.outer(qx / h, span)
             x[nodes, 2] = P[2] + qz

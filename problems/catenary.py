@@ -29,7 +29,7 @@ _GT, _GW = np.polynomial.legendre.leggauss(160)
 STRATEGIES = ("auto", "newton", "load-stepping", "dynamic-relaxation", "tensioned-guess")
 
 
-def _stretch_of_tension(law, tau):
+def stretch_of_tension(law, tau):
     """Invert ``g*(a) = tau`` (tau = T / P) elementwise for a non-decreasing law: Newton's
     step where it stays inside a bracket ``[lo, hi]`` that holds the root, bisection elsewhere
     (so a law whose slope vanishes or blows up, such as ln a, cannot throw it out); ``inf``
@@ -75,7 +75,7 @@ def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
         half = 0.5 * upto[:, None]
         sq = half * (_GT + 1.0)
         T = np.sqrt(H**2 + (V - w * sq) ** 2)
-        a = _stretch_of_tension(law, T / P)
+        a = stretch_of_tension(law, T / P)
         with np.errstate(invalid="ignore", over="ignore"):  # an infinite stretch: an infinite reach
             x = (half[:, 0]) * ((a * H / T) @ _GW)
             z = -(half[:, 0]) * ((a * (V - w * sq) / T) @ _GW)  # the string descends from the support

@@ -55,7 +55,7 @@ SLIDING_SPEED = 0.01
 SEGMENT_KEYS = ("length", "EA", "w", "mass_per_length", "diameter", "n_points", "BA", "Cdn", "Cdt", "Can", "Cat")
 
 
-def _mappings(name, value, keys, example, check_value, blanks=False):
+def checked_mappings(name, value, keys, example, check_value, blanks=False):
     """A sequence of mappings, each with ``keys[0]`` and any of the other ``keys`` (``blanks``:
     entries may be None), every value checked by ``check_value(label, key, value)``; stored as
     a tuple of sorted ``(key, value)`` tuples, which it also takes back."""
@@ -93,7 +93,7 @@ def _segment_value(label, key, v):
 
 def _segments(name, value):
     """line segments, anchor first: mappings with a length and any of the line's properties"""
-    out = _mappings(name, value, SEGMENT_KEYS, "[{'length': 100, 'w': 1000}, ...]", _segment_value)
+    out = checked_mappings(name, value, SEGMENT_KEYS, "[{'length': 100, 'w': 1000}, ...]", _segment_value)
     if out is not None and len(out) < 1:
         raise InputError(name, value, "at least one segment")
     return out
@@ -105,7 +105,7 @@ JUNCTION_KEYS = ("mass", "volume", "CdA", "Ca")
 def _junctions(name, value):
     """points at the joints of the segments, anchor first: each None or a mapping with a mass
     and any of volume, CdA, Ca"""
-    return _mappings(name, value, JUNCTION_KEYS, "[None, {'mass': 5000, 'volume': 0.6}] (one entry per joint)",
+    return checked_mappings(name, value, JUNCTION_KEYS, "[None, {'mass': 5000, 'volume': 0.6}] (one entry per joint)",
                      lambda label, key, v: positive(label, v) if key == "mass" else real(label, v, low=0.0),
                      blanks=True)
 
@@ -452,7 +452,7 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
                 pass  # the line's own inextensible catenary
         stretch = 1.0 + min(1e-4, 0.5 * self.w * self.length / self.EA)
         xs, zs = inextensible_profile(self.x, self.z, self.length * stretch, floor)
-        px, pz, _ = _equal_chords(xs, zs, self.n_elems())
+        px, pz, _ = equal_chords(xs, zs, self.n_elems())
         guess = self._ends()
         guess[:, 0], guess[:, -1] = px, pz
         return guess
@@ -842,7 +842,7 @@ def inextensible_profile(XF, ZF, L, floor, samples=16001):
     return xs, np.maximum(zs, floor)
 
 
-def _equal_chords(xs, zs, n, sweeps=8):
+def equal_chords(xs, zs, n, sweeps=8):
     """``n + 1`` points on the polyline ``(xs, zs)`` from its first to its last point with equal
     chords between neighbours; returns their x, z and the sum of the chords. The arc between
     neighbours is rescaled by its arc-to-chord ratio a few times (each sweep is one

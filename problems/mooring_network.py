@@ -60,7 +60,7 @@ from ..framework.meta.problem import Dynamic, Problem, Refinable
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .base import dt_field, integrator_field
-from .mooring_line import (_equal_chords, _mappings, elastic_catenary, grounded_length, inextensible_profile,
+from .mooring_line import (checked_mappings, elastic_catenary, equal_chords, grounded_length, inextensible_profile,
                            loads_in_water, point_bodies, solve_stiff_lines, static_seabed)
 
 POINT_KEYS = ("position", "fixed", "weight", "vessel", "mass", "volume", "CdA", "Ca")
@@ -104,14 +104,14 @@ def _line_value(label, key, v):
 def _points(name, value):
     """the network's points: mappings with a position [x, y, z] and any of fixed, vessel, weight,
     mass, volume, CdA, Ca"""
-    out = _mappings(name, value, POINT_KEYS, "[{'position': [0, 0, 0], 'fixed': True}, ...]", _point_value)
+    out = checked_mappings(name, value, POINT_KEYS, "[{'position': [0, 0, 0], 'fixed': True}, ...]", _point_value)
     return None if out is None else tuple(tuple((k, tuple(v) if k == "position" else v) for k, v in p) for p in out)
 
 
 def _lines(name, value):
     """the network's lines: mappings with ends [i, j], length, EA, w (or mass_per_length) and any
     of n_points, CB, diameter, BA, Cdn, Cdt, Can, Cat"""
-    out = _mappings(name, value, LINE_KEYS, "[{'ends': [0, 1], 'length': 450, 'EA': 7.5e8, 'w': 200}, ...]",
+    out = checked_mappings(name, value, LINE_KEYS, "[{'ends': [0, 1], 'length': 450, 'EA': 7.5e8, 'w': 200}, ...]",
                     _line_value)
     if out is None:
         return None
@@ -313,7 +313,7 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         flip, low, high, h, e = self._plane(a, b)
         xs, zs = inextensible_profile(max(h, 1e-9 * line["length"]), high[2] - low[2],
                                       line["length"] * (1.0 + 1e-4), -low[2])
-        qx, qz, _ = _equal_chords(xs, zs, line["n_elems"])
+        qx, qz, _ = equal_chords(xs, zs, line["n_elems"])
         pts = np.empty((line["n_elems"] + 1, 3))
         pts[:, :2] = low[:2] + np.outer(qx, e[:2])
         pts[:, 2] = low[2] + qz

@@ -50,7 +50,7 @@ from ..framework.meta.problem import Dynamic, Problem
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .base import dt_field, integrator_field
-from .mooring_line import SMOOTHING_IN_WATER, _equal_chords, elastic_catenary, inextensible_profile
+from .mooring_line import SMOOTHING_IN_WATER, equal_chords, elastic_catenary, inextensible_profile
 
 #: The anchors' directions from the centre (degrees).
 HEADINGS = (0.0, 120.0, 240.0)
@@ -208,7 +208,7 @@ class SpreadMooring(Problem, Dynamic):
         N = self.n_points
         X = np.zeros((3 * N + 1, 3))
         xs, zs = inextensible_profile(self.radius, z_buoy, self.length * (1.0 + 1e-4), 0.0)
-        px, pz, _ = _equal_chords(xs, zs, N)
+        px, pz, _ = equal_chords(xs, zs, N)
         i = np.arange(N + 1)
         for k, heading in enumerate(np.radians(HEADINGS)):
             out = np.array([math.cos(heading), math.sin(heading)])

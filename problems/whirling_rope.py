@@ -29,7 +29,7 @@ from ..framework.core.validation import attrs_validator, integer, positive
 from ..framework.meta.problem import Refinable, Studyable
 
 from .base import StringProblem, material_field
-from .catenary import _stretch_of_tension
+from .catenary import stretch_of_tension
 
 
 @attrs.frozen
@@ -130,7 +130,7 @@ class WhirlingRope(StringProblem, Refinable, Studyable):
         def ode(s, y, p):
             H = p[0]
             T = np.sqrt(H**2 + y[2] ** 2)
-            a = _stretch_of_tension(law, T / P)
+            a = stretch_of_tension(law, T / P)
             return np.vstack([a * H / T, a * y[2] / T, -w2 * y[1]])
 
         def bc(ya, yb, p):

@@ -287,3 +287,20 @@ def test_the_shape_plot_marks_bodies_and_compression(tmp_path):
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def test_view_writes_a_ready_paraview_script(tmp_path, capsys):
+    assert run(capsys, "run", "catenary", "--vtu", "--out", tmp_path, "--quiet")[0] == 0
+    code, out, _ = run(capsys, "view", tmp_path, "--json")
+    record = json.loads(out)
+    script = tmp_path / "view.py"
+    assert code == 0 and record["script"] == str(script)
+    text = script.read_text()
+    compile(text, str(script), "exec")  # valid Python for pvpython
+    assert "'catenary.pvd'" in text and "ExtractSurface" in text and "Tube(" in text and '"tension"' in text
+    if shutil.which("pvpython"):
+        assert record["png"] and (tmp_path / "view.png").stat().st_size > 0
+    else:
+        assert record["png"] is None
+    code, _, err = run(capsys, "view", tmp_path / "nothing-here")
+    assert code == 2 and "a .pvd or .xdmf file" in err

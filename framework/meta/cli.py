@@ -16,7 +16,6 @@ import os
 import sys
 from pathlib import Path
 
-import attrs
 
 from ..core import registry
 from ..core.errors import InputError, SolverError
@@ -26,7 +25,9 @@ from ..services.output import (OutputError, OutputLock, VTUWriter, XDMFWriter, e
                                write_atomically)
 from ..services.progress import Progress
 from ..services.results import Trajectory
-from .problem import Dynamic, Graded, Problem, Refinable, check_memory, jsonable, require, runs_in_time
+from . import sweep as sweeps
+from .problem import Dynamic, Graded, Refinable, jsonable, require, runs_in_time
+from .runner import finite_record, load_problem, make_problem, run_problem, units_of
 from .tolerance import per_quantity, solve_to_tolerance
 
 
@@ -63,109 +64,6 @@ def parse_settings(pairs) -> dict:
             raise InputError("--set", pair, f"each key once ({key.strip()} is set twice)")
         out[key.strip()] = parse_value(value.strip())
     return out
-
-
-def load_problem(spec: str):
-    """A problem class from a registered name or ``path/to/file.py:ClassName``."""
-    if ":" in spec and spec.split(":", 1)[0].endswith(".py"):
-        import importlib.util
-
-        path, cls_name = spec.split(":", 1)
-        file = Path(path)
-        if not file.is_file():
-            raise InputError("problem", spec, "an existing file path/to/file.py:ClassName")
-        module_spec = importlib.util.spec_from_file_location(file.stem, file)
-        module = importlib.util.module_from_spec(module_spec)
-        folder = str(file.resolve().parent)
-        if folder not in sys.path:  # its neighbours import as they do under `python file.py`
-            sys.path.insert(0, folder)
-        try:
-            module_spec.loader.exec_module(module)
-        except Exception as exc:  # noqa: BLE001 - user code: report, don't crash
-            raise InputError("problem", spec, f"a file that imports cleanly ({type(exc).__name__}: {exc})") from None
-        cls = getattr(module, cls_name, None)
-        if not (isinstance(cls, type) and issubclass(cls, Problem)):
-            raise InputError("problem", spec, f"a Problem subclass named {cls_name} in {path}")
-        gaps = cls.contract_gaps()
-        if gaps:
-            raise InputError("problem", spec, f"a whole problem class: {cls_name} lacks " + "; ".join(gaps))
-        return cls
-    return registry.problems.get(spec)
-
-
-def make_problem(spec: str, settings: dict):
-    cls = load_problem(spec)
-    names = cls.fields()
-    for key, value in settings.items():
-        if key not in names:
-            raise InputError(key, value, f"a parameter of {spec}: one of {', '.join(names)}")
-    try:
-        problem = cls(**settings)
-    except InputError:
-        raise
-    except (TypeError, ValueError) as exc:
-        raise InputError("--set", settings, str(exc)) from None
-    check_memory(problem)
-    return problem
-
-
-def _finite(obj, where="result"):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        raise SolverError(f"non-finite value in {where}")
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            _finite(v, f"{where}.{k}")
-    elif isinstance(obj, list):
-        for v in obj:
-            _finite(v, where)
-
-
-def units_of(problem, record) -> dict:
-    """``{key: unit}`` of every key of the record's ``result`` (the problem's
-    :attr:`~cosserat_strings.framework.meta.problem.Problem.units`)."""
-    return {k: problem.unit_of(k) for k in record["result"]}
-
-
-def run_problem(problem, callbacks=(), model=None, t0: float = 0.0):
-    """Solve and assemble the JSON record of DESIGN.md; returns ``(record, result)``. A run
-    that continues another (``--restart``) starts at ``t0``: its times are shifted by it."""
-    result = problem.solve(model, callbacks=callbacks)
-    if t0 and isinstance(result, Trajectory):
-        result = attrs.evolve(result, t=result.t + t0)
-        problem = problem.with_settings(t_end=problem.t_end + t0)
-    summary = jsonable(problem.summary(result))
-    notes = []
-    try:
-        start = attrs.fields_dict(type(problem)).get("start")
-        if start is not None and problem.params()["start"] != start.default:
-            raise ValueError(f"the references are those of the problem's own start (start={start.default}), not of "
-                             f"start={problem.params()['start']}")
-        exact, reduced = (jsonable(r) for r in problem.references(result))
-    except (SolverError, ArithmeticError, RuntimeError, ValueError) as exc:
-        # the answer stands; only the check against the reference is lost
-        exact = reduced = None
-        notes.append(f"no reference to compare with: {exc}")
-    record = {
-        "problem": problem.name,
-        "params": jsonable(problem.params()),
-        "result": summary,
-        "exact": exact,
-        "reduced": reduced,
-        "error": jsonable(problem.errors(summary, exact, reduced)) if exact is not None or reduced is not None
-        else {},
-        "solver": jsonable(problem.solver_summary(result)),
-        "notes": notes,
-    }
-    record["units"] = units_of(problem, record)
-    if isinstance(result, Trajectory):  # the step actually used: the record reruns as it ran
-        record["params"]["dt"] = float(result.dt)
-    if t0:
-        record["solver"]["restarted_at"] = float(t0)
-    if isinstance(result, Trajectory) and result.accepted_dt is not None:
-        record["solver"]["accepted_dt"] = jsonable(result.accepted_dt)
-        record["solver"]["rejected_steps"] = [{"t": t, "dt": dt, "reason": why} for t, dt, why in result.rejected]
-    _finite(record)
-    return record, result
 
 
 def _print_human(record, out=None):
@@ -233,6 +131,20 @@ def _as_run(cls, name, default) -> dict:
     return {}
 
 
+def cmd_view(args):
+    """``cosserat view DIR``: the pvpython script of a ready view, and its picture where it can."""
+    from ..services import view
+
+    script = view.write_view_script(args.directory)
+    png = view.render(script)
+    if args.json:
+        print(json.dumps({"script": str(script), "png": None if png is None else str(png)}))
+    else:
+        print(f"wrote {script}" + (f" and rendered {png}" if png else " (pvpython view.py renders view.png; "
+                                   "pvpython is not installed here)"))
+    return 0
+
+
 def cmd_describe(args):
     """Every parameter of a problem: type, default, what is valid, what it means."""
     cls = load_problem(args.problem)
@@ -285,7 +197,7 @@ def run_to_tolerance(problem, tol, knob_open, graded=False, executor=None) -> di
     record["units"] = units_of(p, record)
     if knob_open and problem.knob is not None and len(problem.quantities) > 1:
         record["tolerance"]["per_quantity"] = jsonable(per_quantity(problem, tol, graded=graded))
-    _finite(record)
+    finite_record(record)
     return record
 
 
@@ -482,8 +394,6 @@ def _remote(args) -> bool:
 
 def _executor(args):
     """``(executor, close)`` for ``--workers`` / ``--scheduler``: None (run here) for one local worker."""
-    from . import sweep as sweeps
-
     if args.workers < 1:
         raise InputError("--workers", args.workers, "an integer >= 1")
     if args.workers > 1 or _remote(args):
@@ -506,8 +416,6 @@ def parse_grid(pairs) -> dict:
 
 
 def cmd_sweep(args):
-    from . import sweep as sweeps
-
     fixed = parse_settings(args.set)
     grids = parse_grid(args.grid)
     cls = load_problem(args.problem)
@@ -569,7 +477,7 @@ def sweep_status(counts) -> int:
 
 
 def cmd_study(args):
-    from .studies import convergence, stability, work_precision
+    from .studies import convergence, stability, work_precision  # matplotlib: only for a study
 
     problem = make_problem(args.problem, parse_settings(args.set))
     out = ensure_writable(Path(args.out) if args.out else Path("cosserat-out") / f"study-{args.kind}-{problem.name}")
@@ -586,7 +494,7 @@ def cmd_study(args):
     finally:
         close()
     record = jsonable({"study": args.kind, "problem": problem.name, "params": problem.params(), **summary})
-    _finite(record)
+    finite_record(record)
     if args.json:
         print(json.dumps(record, allow_nan=False))
     elif not args.quiet:
@@ -632,6 +540,11 @@ def build_parser():
                                                             "Dask cluster")
     run.add_argument("--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
+    view = sub.add_parser("view", help="a ready ParaView view of a written series: DIR/view.py (pvpython), "
+                                       "rendered to DIR/view.png where pvpython is installed")
+    view.add_argument("directory", help="the --out folder of a run written with --vtu or --xdmf")
+    view.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    view.set_defaults(func=cmd_view)
     paper = sub.add_parser("paper", help="reproduce the paper: Table 1, Figs 3-5, ring dynamics")
     paper.add_argument("--out", default="cosserat-out/paper", help="output directory (default %(default)s)")
     paper.add_argument("--quiet", action="store_true")

@@ -25,7 +25,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..core.errors import InputError
+from ..core.errors import InputError, SolverError
+from .runner import make_problem, run_problem
 
 #: The fields of every row of ``results.csv`` before the parameters and the results.
 COLUMNS = ("key", "status", "message", "wall_time_s")
@@ -97,9 +98,6 @@ def _pin_blas():
 def run_case(case: dict) -> dict:
     """Run one case (a plain dict) and return a plain record; a failure is a record too. The
     status is the command line's: 0 solved, 2 bad input, 3 a solver failure, 4 a flagged state."""
-    from .cli import make_problem, run_problem  # here: the command line imports this module
-    from ..core.errors import SolverError
-
     _pin_blas()
     start = time.perf_counter()
     out = {"key": case["key"], "problem": case["problem"], "params": case["params"]}

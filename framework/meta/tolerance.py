@@ -25,6 +25,7 @@ from ..core.errors import ConvergenceError, InputError
 from ..core.validation import positive
 from ..solvers import integrator_class
 from .problem import Dynamic, Graded, Refinable, relative_difference, require, runs_in_time
+from .sweep import map_cases, problem_case, rebuild
 
 
 @attrs.frozen
@@ -171,7 +172,6 @@ def _dynamic_levels(problem, keys, tol, n0, max_points, log):
 def summary_of_case(case) -> dict:
     """Solve one case (a problem, or :func:`~cosserat_strings.framework.meta.sweep.problem_case`'s
     dict on a worker) and return its summary."""
-    from .sweep import rebuild
 
     p = rebuild(case) if isinstance(case, dict) else case
     return p.summary(p.solve())
@@ -214,7 +214,6 @@ def solve_to_tolerance(problem, tol, *, keys=None, alpha="auto", n0=None, max_po
     if alpha not in ("auto", None):
         problem = problem.with_knob(float(alpha))
     if len(candidates) > 1:
-        from .sweep import map_cases, problem_case
 
         runs = []
         for a in candidates:  # compare on two cheap levels (a time-converged pair for dynamics)

@@ -18,8 +18,7 @@ from .energy_momentum import EnergyMomentum
 from .newmark import (AverageAcceleration, HHTAlpha, LinearAcceleration, Newmark, NewmarkPreset, NewmarkScheme,
                       StepMemory)
 from .newton import NewtonOptions, NewtonResult, newton
-from .relaxation import dynamic_relaxation
-from .static import StaticSolver
+from .static import StaticSolver, dynamic_relaxation
 
 __all__ = [
     "AdaptiveNewmark", "AverageAcceleration", "CentralDifference", "Composition", "EnergyMomentum", "HHTAlpha",

@@ -1,7 +1,9 @@
-"""Dynamic relaxation: damped pseudo-dynamics to rest, then a Newton polish.
+"""Dynamic relaxation: damped pseudo-dynamics to rest.
 
 It needs no definite tangent, so it succeeds from slack or compressed starts where
 Newton fails or finds a spurious branch: the string simply falls into its equilibrium.
+Each function returns the state it came to rest in (:class:`Relaxed`); the static solver
+polishes it by Newton (:func:`~cosserat_strings.framework.solvers.static.polish`).
 """
 from __future__ import annotations
 
@@ -12,21 +14,24 @@ import attrs
 import numpy as np
 
 from ..core.errors import ConvergenceError
-from .critical_step import critical_time_step
+from ..services.results import Counters
 from .composition import CentralDifference
+from .critical_step import critical_time_step
 from .newmark import AverageAcceleration
-from .newton import NewtonOptions
-from .static import StaticSolver
 
 
-def dynamic_relaxation(model, *, dt: float, damping: float, t_max: float, rest: float = 1e-6,
-                       newton: NewtonOptions | None = None, callbacks=()):
+@attrs.frozen
+class Relaxed:
+    """A state a relaxation came to rest in: positions ``x``, its counters and wall time."""
+
+    x: np.ndarray
+    counters: Counters
+    wall_time_s: float
+
+
+def damped_relaxation(model, *, dt: float, damping: float, t_max: float, rest: float = 1e-6) -> Relaxed:
     """Integrate ``M acc + c M v + f_int = f_ext`` (average acceleration) until the kinetic
-    energy has fallen below ``rest`` times its peak, then polish with Newton.
-
-    ``callbacks`` see the polish (the relaxation's pseudo-time is no physical history).
-    Returns the polished :class:`StaticResult` (``strategy = "dynamic-relaxation"``).
-    """
+    energy has fallen below ``rest`` times its peak; the state it came to rest in."""
     start = time.perf_counter()
     solver = AverageAcceleration(model, dt=dt, t_end=t_max, damping=damping, energy_growth=None,
                                  record_every=10**9)
@@ -43,22 +48,16 @@ def dynamic_relaxation(model, *, dt: float, damping: float, t_max: float, rest: 
     if not settled:
         raise ConvergenceError(f"dynamic relaxation did not come to rest by t = {t_max:g} "
                                f"(damping {damping:g}, dt {dt:g})", time=solver.t, step=solver.step_index)
-    polish = StaticSolver(model.with_state(x0=solver.x), load_steps=1, newton=newton, strategy="dynamic-relaxation")
-    result = polish.solve(callbacks)
-    return attrs.evolve(result, counters=solver.counters + result.counters,
-                        wall_time_s=time.perf_counter() - start, model=model)
+    return Relaxed(solver.x, solver.counters, time.perf_counter() - start)
 
 
-def kinetic_relaxation(model, *, max_steps: int = 200_000, rtol: float = 1e-4,
-                       newton: NewtonOptions | None = None, callbacks=()):
+def kinetic_relaxation(model, *, max_steps: int = 200_000, rtol: float = 1e-4) -> Relaxed:
     """Dynamic relaxation with kinetic damping (Barnes), which needs no parameters: undamped
     central-difference steps at 0.9 of the critical step, every velocity set to zero at each
     peak of the kinetic energy, until the out-of-balance force is below ``rtol`` of the
-    largest force; then a Newton polish. It finds the equilibrium a string falls into from
-    any start (slack, compressed, inside out), where Newton has no definite tangent.
-
-    Returns the polished :class:`StaticResult` (``strategy = "kinetic-relaxation"``).
-    """
+    largest force. It finds the equilibrium a string falls into from any start (slack,
+    compressed, inside out), where Newton has no definite tangent; the state it came to
+    rest in."""
     start = time.perf_counter()
     dt = 0.9 * critical_time_step(model)
     if not math.isfinite(dt):
@@ -83,7 +82,4 @@ def kinetic_relaxation(model, *, max_steps: int = 200_000, rtol: float = 1e-4,
     if not settled:
         raise ConvergenceError(f"kinetic relaxation did not settle in {max_steps} steps (dt {dt:.3g})",
                                time=solver.t, step=solver.step_index)
-    polish = StaticSolver(model.with_state(x0=solver.x), load_steps=1, newton=newton, strategy="kinetic-relaxation")
-    result = polish.solve(callbacks)
-    return attrs.evolve(result, counters=solver.counters + result.counters,
-                        wall_time_s=time.perf_counter() - start, model=model)
+    return Relaxed(solver.x, solver.counters, time.perf_counter() - start)

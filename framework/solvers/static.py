@@ -9,7 +9,8 @@ from ..core.linalg import positive_semidefinite
 from ..core.validation import integer, real
 from ..services.results import State, StaticResult
 from .base import Solver
-from .newton import newton
+from .newton import NewtonOptions, newton
+from .relaxation import Relaxed, damped_relaxation, kinetic_relaxation
 
 
 class StaticSolver(Solver):
@@ -155,8 +156,6 @@ class StaticSolver(Solver):
         (a steel cable: ``P`` up to 1e8 times its weight), relaxation of the model softened to
         ``STIFF`` times the load, then Newton with the stiffness raised tenfold at a time. The
         relaxation's step count grows as the square root of the stiffness over the load."""
-        from .relaxation import kinetic_relaxation
-
         m = self.model
         scales = [g.stiffness_scale() for g in m.groups if g.has_internal_force]
         load = float(np.abs(self.asm.external_force(m.x0, self.t)[m.free]).sum())
@@ -164,8 +163,9 @@ class StaticSolver(Solver):
         factor = self.STIFF * load / stiffness if stiffness and load > 0 else 1.0
         soft = m.with_stiffness(factor) if factor < 1.0 else None
         if soft is None:
-            return kinetic_relaxation(m, newton=self.newton_options, callbacks=callbacks), "kinetic relaxation"
-        relaxed = kinetic_relaxation(soft, newton=self.newton_options)
+            return (polish(m, kinetic_relaxation(m), "kinetic-relaxation", self.newton_options, callbacks),
+                    "kinetic relaxation")
+        relaxed = polish(soft, kinetic_relaxation(soft), "kinetic-relaxation", self.newton_options)
         result, stages = stiffness_continuation(m, relaxed.x, 10.0 * factor, self.newton_options, callbacks)
         return (attrs.evolve(result, counters=relaxed.counters + result.counters,
                              wall_time_s=relaxed.wall_time_s + result.wall_time_s),
@@ -239,6 +239,25 @@ class StaticSolver(Solver):
             linear_momentum=asm.linear_momentum(v), angular_momentum=asm.angular_momentum(x, v),
             counters=self.counters, wall_time_s=wall_time_s, flags=self.check_state(x),
             strategy=self.strategy)
+
+
+def polish(model, relaxed: Relaxed, strategy: str, newton: NewtonOptions | None = None, callbacks=()) -> StaticResult:
+    """The equilibrium by Newton from the state a relaxation came to rest in (one load step),
+    with the relaxation's counters and time added; ``callbacks`` see the polish alone (the
+    relaxation's pseudo-time is no physical history)."""
+    solver = StaticSolver(model.with_state(x0=relaxed.x), load_steps=1, newton=newton, strategy=strategy)
+    result = solver.solve(callbacks)
+    return attrs.evolve(result, counters=relaxed.counters + result.counters,
+                        wall_time_s=relaxed.wall_time_s + result.wall_time_s, model=model)
+
+
+def dynamic_relaxation(model, *, dt: float, damping: float, t_max: float, rest: float = 1e-6,
+                       newton: NewtonOptions | None = None, callbacks=()) -> StaticResult:
+    """Damped relaxation to rest (:func:`~cosserat_strings.framework.solvers.relaxation.damped_relaxation`:
+    average acceleration with ``c M v`` until the kinetic energy is below ``rest`` of its peak),
+    then a Newton polish (``strategy = "dynamic-relaxation"``)."""
+    relaxed = damped_relaxation(model, dt=dt, damping=damping, t_max=t_max, rest=rest)
+    return polish(model, relaxed, "dynamic-relaxation", newton, callbacks)
 
 
 def stiffness_continuation(model, x, factor, newton=None, callbacks=()):

@@ -16,6 +16,7 @@ from ...core.errors import InputError
 from ...services.plotting import save_figure
 from ..problem import Refinable, runs_in_time
 from ..semidiscrete import solve_with_scipy
+from ..sweep import SerialExecutor
 from .convergence import study_keys
 
 SCIPY_METHODS = ("RK45", "DOP853", "Radau")
@@ -49,7 +50,6 @@ def work_precision(problem, out_dir, log=print, scipy_tolerances=(1e-4, 1e-6, 1e
 
     Its runs are timed, and runs sharing the cores would time each other: so it takes no
     ``executor`` but the serial one (``InputError`` otherwise)."""
-    from ..sweep import SerialExecutor
 
     if executor is not None and not isinstance(executor, SerialExecutor):
         raise InputError("--workers", "several", "1 for the work-precision study: its runs are timed, and runs "
