@@ -255,7 +255,12 @@ def memo(material, make):
     if hit is not None and hit[0]() is material:
         return hit[1]
     rec = make()
-    _memo[key] = (weakref.ref(material, lambda _, key=key: _memo.pop(key, None)), rec)
+    try:
+        ref = weakref.ref(material, lambda _, key=key: _memo.pop(key, None))
+    except TypeError:  # a law that takes no weak reference is kept for the process
+        def ref(material=material):
+            return material
+    _memo[key] = (ref, rec)
     return rec
 
 
