@@ -20,7 +20,7 @@ from ..materials.base import Material
 
 
 #: What the compiled kernels need of a string group; ``law`` is the law's record
-#: (:class:`~cosserat_strings.materials.compiled.CompiledLaw`), of one type for every law.
+#: (:class:`~cosserat_strings.materials.compiled.ClosedLaw`, ``TableLaw`` or ``FunctionLaw``).
 StringData = collections.namedtuple("StringData", ["c0", "c1", "inv_D", "P", "law"])
 
 

@@ -54,7 +54,8 @@ class Material:
         return None
 
     def compiled(self):
-        """This law's :class:`~cosserat_strings.materials.compiled.CompiledLaw` record for the
+        """This law's record (:class:`~cosserat_strings.materials.compiled.ClosedLaw`, ``TableLaw``
+        or ``FunctionLaw``) for the
         compiled kernels, or None (then the elements keep their numpy route and the run says
         so once). The default compiles :meth:`scalar_law`; :meth:`response` is the reference
         the compiled functions are checked against where they are made."""

@@ -1,18 +1,21 @@
-"""Every law, compiled (numba), for compiled element kernels: one record type for all.
+"""Every law, compiled (numba), for compiled element kernels: three record types for all.
 
-A law reaches the kernels as a :class:`CompiledLaw` record, whatever made it:
+A law reaches the kernels as a record, whatever made it:
 
-- a closed form (linear, quadratic, logarithmic) by its ``code``, evaluated inline;
-- a table (:class:`~cosserat_strings.materials.tabulated.Tabulated`) by its PCHIP pieces,
-  the breakpoints and the cubic and quartic (energy) coefficients, evaluated here;
-- any other law (``from_callable``, ``expr:TEXT``, a :class:`Material` subclass that gives
-  :meth:`~cosserat_strings.materials.base.Material.scalar_law`, a law registered by another
-  package) by three compiled scalar functions ``g(a)``, ``dg(a)``, ``energy(a)``, passed as
-  first-class function values of one type (:func:`compile_scalar_law`).
+- :class:`ClosedLaw`: a closed form (linear, quadratic, logarithmic) by its ``code``,
+  evaluated inline;
+- :class:`TableLaw`: a table (:class:`~cosserat_strings.materials.tabulated.Tabulated`) by
+  its PCHIP pieces, the breakpoints and the cubic and quartic (energy) coefficients;
+- :class:`FunctionLaw`: any other law (``from_callable``, ``expr:TEXT``, a :class:`Material`
+  subclass that gives :meth:`~cosserat_strings.materials.base.Material.scalar_law`, a law
+  registered by another package) by three compiled scalar functions ``g(a)``, ``dg(a)``,
+  ``energy(a)``, passed as first-class function values of one type (:func:`compile_scalar_law`).
 
-Because the record's type is the same for every law, each kernel is compiled once for all
-laws and served from numba's disk cache; a law of functions costs the compile of its own
-three small functions. ``slack`` makes any law carry no compression.
+Because each record type is the same for every law of its kind, each kernel is compiled
+once for the closed forms, once for all tables and once for all laws of functions, and
+served from numba's disk cache; a law of functions costs the compile of its own three small
+functions. Three types keep the tables' arrays and the function slots out of the built-in
+laws' kernels, which compile as fast as before the laws were opened. ``slack`` makes any law carry no compression.
 
 ``law(rec, a) -> (g*(a), dg*/da)`` and ``energy(rec, a) -> integral_1^a g*``. Each law's
 numpy :meth:`Material.response` and :meth:`Material.energy` are the reference; the
@@ -28,13 +31,15 @@ import numpy as np
 
 from ..framework.core import jit
 
-LINEAR, QUADRATIC, LOGARITHMIC, TABLE, FUNCTION = 0, 1, 2, 3, 4
+LINEAR, QUADRATIC, LOGARITHMIC = 0, 1, 2
 
-#: What a compiled kernel needs of a law: its kind (``code``), ``slack``, a table's PCHIP
-#: pieces (``knots (m+1,)``, ``coef (4, m)``, ``anti (5, m)``, ``ends``: g and slope at both
-#: ends, the primitive at the last knot and at a = 1) and a law's three scalar functions.
-CompiledLaw = collections.namedtuple(
-    "CompiledLaw", ["code", "slack", "knots", "coef", "anti", "ends", "g", "dg", "energy"])
+#: A closed-form law: its kind (``code``) and ``slack``.
+ClosedLaw = collections.namedtuple("ClosedLaw", ["code", "slack"])
+#: A tabulated law's PCHIP pieces: ``knots (m+1,)``, ``coef (4, m)``, ``anti (5, m)``, and
+#: ``ends`` (g and slope at both ends, the primitive at the last knot and at a = 1).
+TableLaw = collections.namedtuple("TableLaw", ["slack", "knots", "coef", "anti", "ends"])
+#: A law of three compiled scalar functions ``g``, ``dg``, ``energy`` (and ``slack``).
+FunctionLaw = collections.namedtuple("FunctionLaw", ["slack", "g", "dg", "energy"])
 
 _COMPLEX_STEP = 1e-30
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(20)
@@ -44,14 +49,22 @@ class NotCompilable(Exception):
     """A law that numba cannot compile; the message says why."""
 
 
-@jit.jit(inline=True)
+@jit.jit
 def _piece(knots, a):
-    """The piece ``k`` of ``knots`` that holds ``a`` (clamped to the table)."""
-    k = np.searchsorted(knots, a, side="right") - 1
-    return min(max(k, 0), knots.size - 2)
+    """The piece ``k`` of ``knots`` that holds ``a`` (clamped to the table), by bisection."""
+    lo, hi = 0, knots.size - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if knots[mid] <= a:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
-@jit.jit(inline=True)
+# A table is evaluated out of line: its code, inlined into every kernel, would cost each of
+# them its compile time; a closed form is inlined (a call costs more than the law).
+@jit.jit
 def _table(rec, a):
     knots, ends = rec.knots, rec.ends
     if a < knots[0]:
@@ -66,7 +79,7 @@ def _table(rec, a):
     return g, dg
 
 
-@jit.jit(inline=True)
+@jit.jit
 def _table_primitive(rec, a):
     knots, ends = rec.knots, rec.ends
     if a < knots[0]:
@@ -82,7 +95,7 @@ def _table_primitive(rec, a):
 
 
 @jit.jit(inline=True)
-def law(rec, a):
+def _closed_law(rec, a):
     if rec.slack and a < 1.0:
         return 0.0, 0.0
     code = rec.code
@@ -90,15 +103,25 @@ def law(rec, a):
         return a - 1.0, 1.0
     if code == QUADRATIC:
         return 0.5 * (a * a - 1.0), a
-    if code == LOGARITHMIC:
-        return np.log(a), 1.0 / a
-    if code == TABLE:
-        return _table(rec, a)
-    return rec.g(a), rec.dg(a)
+    return np.log(a), 1.0 / a
 
 
 @jit.jit(inline=True)
-def energy(rec, a):
+def _table_law(rec, a):
+    if rec.slack and a < 1.0:
+        return 0.0, 0.0
+    return _table(rec, a)
+
+
+@jit.jit(inline=True)
+def _table_energy(rec, a):
+    if rec.slack and a < 1.0:
+        return 0.0
+    return _table_primitive(rec, a) - rec.ends[5]
+
+
+@jit.jit(inline=True)
+def _closed_energy(rec, a):
     if rec.slack and a < 1.0:
         return 0.0
     code = rec.code
@@ -106,11 +129,61 @@ def energy(rec, a):
         return 0.5 * (a - 1.0) ** 2
     if code == QUADRATIC:
         return (a**3 - 3.0 * a + 2.0) / 6.0
-    if code == LOGARITHMIC:
-        return a * np.log(a) - a + 1.0
-    if code == TABLE:
-        return _table_primitive(rec, a) - rec.ends[5]
+    return a * np.log(a) - a + 1.0
+
+
+@jit.jit(inline=True)
+def _function_law(rec, a):
+    if rec.slack and a < 1.0:
+        return 0.0, 0.0
+    return rec.g(a), rec.dg(a)
+
+
+@jit.jit(inline=True)
+def _function_energy(rec, a):
+    if rec.slack and a < 1.0:
+        return 0.0
     return rec.energy(a)
+
+
+def law(rec, a):
+    """``(g*(a), dg*/da)`` of a law record, in compiled code (by the record's type)."""
+    raise NotImplementedError("materials.compiled.law runs in compiled code")
+
+
+def energy(rec, a):
+    """``integral_1^a g*`` of a law record, in compiled code (by the record's type)."""
+    raise NotImplementedError("materials.compiled.energy runs in compiled code")
+
+
+if jit.available():
+    from numba import types
+    from numba.extending import overload
+
+    def _kind(rec):
+        return rec.instance_class if isinstance(rec, types.BaseNamedTuple) else None
+
+    @overload(law, inline="always")
+    def _law(rec, a):
+        kind = _kind(rec)
+        if kind is ClosedLaw:  # the implementations themselves, inlined where they are called
+            return _closed_law.py_func
+        if kind is TableLaw:
+            return _table_law.py_func
+        if kind is FunctionLaw:
+            return _function_law.py_func
+        return None
+
+    @overload(energy, inline="always")
+    def _energy(rec, a):
+        kind = _kind(rec)
+        if kind is ClosedLaw:
+            return _closed_energy.py_func
+        if kind is TableLaw:
+            return _table_energy.py_func
+        if kind is FunctionLaw:
+            return _function_energy.py_func
+        return None
 
 
 def _scalar_signature():
@@ -119,34 +192,21 @@ def _scalar_signature():
     return numba.float64(numba.float64)
 
 
-if jit.available():
-    import numba
-
-    @numba.cfunc(_scalar_signature(), cache=True)
-    def _unused(a):  # the function slots of a law that has none: never called
-        return np.nan
-
-    _NONE = (np.zeros(2), np.zeros((4, 1)), np.zeros((5, 1)), np.zeros(6))
-
-
-def closed_form(code: int) -> CompiledLaw | None:
+def closed_form(code: int) -> ClosedLaw | None:
     """The record of a closed-form law (None without numba)."""
-    if not jit.available():
-        return None
-    return CompiledLaw(code, False, *_NONE, _unused, _unused, _unused)
+    return ClosedLaw(code, False) if jit.available() else None
 
 
-def table(knots, coef, anti, ends) -> CompiledLaw | None:
+def table(knots, coef, anti, ends) -> TableLaw | None:
     """The record of a PCHIP table: ``coef (4, m)`` and ``anti (5, m)`` in local powers
     ``(a - knots[k])^p``, highest first (scipy's ``PPoly.c``)."""
     if not jit.available():
         return None
     c = np.ascontiguousarray
-    return CompiledLaw(TABLE, False, c(knots, dtype=float), c(coef, dtype=float), c(anti, dtype=float),
-                       c(ends, dtype=float), _unused, _unused, _unused)
+    return TableLaw(False, c(knots, dtype=float), c(coef, dtype=float), c(anti, dtype=float), c(ends, dtype=float))
 
 
-def compile_scalar_law(g, dg=None, energy_fn=None, slope="complex-step") -> CompiledLaw:
+def compile_scalar_law(g, dg=None, energy_fn=None, slope="complex-step") -> FunctionLaw:
     """The record of a law given as scalar Python functions (numba compiles them).
 
     ``dg`` missing: the slope by complex step (``slope="complex-step"``) or by central
@@ -195,7 +255,7 @@ def compile_scalar_law(g, dg=None, energy_fn=None, slope="complex-step") -> Comp
     except Exception as exc:  # noqa: BLE001 - numba's typing and lowering errors have no common base
         first = str(exc).strip().splitlines()
         raise NotCompilable(first[0] if first else type(exc).__name__) from None
-    return CompiledLaw(FUNCTION, False, *_NONE, *funcs)
+    return FunctionLaw(False, *funcs)
 
 
 def compile_checked(material, label, g, dg=None, energy_fn=None, slope="complex-step"):
@@ -228,7 +288,7 @@ def _takes_complex(gj) -> bool:
     return True
 
 
-def check_against(rec: CompiledLaw, material, stretches=(0.6, 0.9, 1.0, 1.1, 1.4, 2.0)) -> None:
+def check_against(rec: FunctionLaw, material, stretches=(0.6, 0.9, 1.0, 1.1, 1.4, 2.0)) -> None:
     """Raise :class:`NotCompilable` where the compiled law differs from the numpy one
     (``material.response``, ``material.energy``) beyond round-off at a few stretches."""
     a = np.asarray(stretches, dtype=float)

@@ -80,7 +80,7 @@ def test_each_kind_of_law_compiles_to_the_closed_form(make):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no "numpy route" note: it compiled
         rec = law.compiled()
-    assert rec is not None and rec.code == compiled.FUNCTION
+    assert isinstance(rec, compiled.FunctionLaw)
     g, dg = energy_oracles(law, rec)
     x = STRETCHES - 1.0
     np.testing.assert_allclose(g, x + 5 * x**3, rtol=1e-13, atol=1e-15)
@@ -94,7 +94,7 @@ def test_a_table_compiles_its_pchip():
     s = np.array([0.8, 1.0, 1.3, 1.7, 2.0])
     table = materials.Tabulated(s, s - 1.0)
     rec = table.compiled()
-    assert rec.code == compiled.TABLE
+    assert isinstance(rec, compiled.TableLaw)
     for a in (0.5, 0.8, 0.9, 1.0, 1.21, 1.7, 1.99, 2.5):
         g, dg = compiled_law(rec, a)
         assert g == pytest.approx(a - 1.0, abs=1e-14) and dg == pytest.approx(1.0, abs=1e-13)
