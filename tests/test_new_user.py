@@ -304,3 +304,29 @@ def test_view_writes_a_ready_paraview_script(tmp_path, capsys):
         assert record["png"] is None
     code, _, err = run(capsys, "view", tmp_path / "nothing-here")
     assert code == 2 and "a .pvd or .xdmf file" in err
+
+
+def test_a_run_that_will_compile_says_so_once(monkeypatch, capsys):
+    from cosserat_strings.framework.core import jit
+    from cosserat_strings.framework.services.progress import Progress
+
+    monkeypatch.setattr(jit, "cache_is_cold", lambda: True)
+    Progress(1.0, enabled=True).close()
+    assert "compiling its kernels" in capsys.readouterr().err
+    monkeypatch.setattr(jit, "cache_is_cold", lambda: False)
+    Progress(1.0, enabled=True).close()
+    assert "compiling" not in capsys.readouterr().err
+
+
+def test_the_compile_cache_is_cold_only_before_anything_is_compiled(tmp_path, monkeypatch):
+    from cosserat_strings.framework.core import jit
+
+    if not jit.available():
+        pytest.skip("numba is not installed")
+    import numba
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    assert jit.cache_is_cold()
+    (tmp_path / "solvers_x").mkdir()
+    (tmp_path / "solvers_x" / "compiled.run-1.py311.nbi").write_bytes(b"")
+    assert not jit.cache_is_cold()

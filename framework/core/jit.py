@@ -48,6 +48,15 @@ def _use_versioned_cache() -> None:
 _use_versioned_cache()
 
 
+def cache_is_cold() -> bool:
+    """Whether this state of the sources has nothing compiled on disk yet (a first run on this
+    machine, or after an update): the kernels it needs will be compiled first, once."""
+    if not available():
+        return False
+    folder = Path(numba.config.CACHE_DIR) if getattr(numba.config, "CACHE_DIR", "") else None
+    return folder is not None and not any(folder.rglob("*.nbi"))
+
+
 def available() -> bool:
     return numba is not None and not os.environ.get("COSSERAT_NO_JIT")
 

@@ -615,6 +615,8 @@ def main(argv=None) -> int:
     except InputError as exc:
         if args is None:  # the command line itself could not be parsed: --json still gets its object
             args = argparse.Namespace(json="--json" in argv)
+            if exc.param == "arguments":  # name the arguments given, also when main() is called from Python
+                exc = InputError("arguments", " ".join(argv), exc.expected)
         return _fail(args, 2, f"error: {exc}", exc, parameter=exc.param)
     except SolverError as exc:
         return _fail(args, 3, f"solver failed: {exc}", exc)

@@ -10,6 +10,8 @@ import sys
 
 from tqdm import tqdm
 
+from ..core import jit
+
 
 class Progress:
     """Progress bar over simulated time ``[0, t_end]``; silent unless ``enabled``.
@@ -21,6 +23,9 @@ class Progress:
         if enabled is None:
             enabled = sys.stdout.isatty() and sys.stderr.isatty()
         self.enabled, self._t = enabled, 0.0
+        if enabled and jit.cache_is_cold():  # else the bar sits at 0 with an ETA of hours, and says nothing
+            print("cosserat: first run of this version here: compiling its kernels (up to a minute, once; "
+                  "later runs load them from the disk cache)", file=sys.stderr, flush=True)
         width = shutil.get_terminal_size((100, 24)).columns or 100
         self.bar = (tqdm(total=float(t_end), unit=" t", desc=label, file=sys.stderr, ncols=width,
                          bar_format="{desc} {n:.4g}/{total:.4g} |{bar}| {elapsed}<{remaining}{postfix}")
