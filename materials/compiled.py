@@ -160,36 +160,22 @@ if jit.available():
     from numba import types
     from numba.extending import overload
 
-    def _kind(rec):
-        return rec.instance_class if isinstance(rec, types.BaseNamedTuple) else None
+    #: The implementations of each record type, ``(law, energy)``: the functions themselves,
+    #: inlined where they are called.
+    _BY_KIND = {ClosedLaw: (_closed_law, _closed_energy), TableLaw: (_table_law, _table_energy),
+                FunctionLaw: (_function_law, _function_energy)}
+
+    def _implementation(rec, which):
+        kind = rec.instance_class if isinstance(rec, types.BaseNamedTuple) else None
+        return _BY_KIND[kind][which].py_func if kind in _BY_KIND else None
 
     @overload(law, inline="always")
     def _law(rec, a):
-        kind = _kind(rec)
-        if kind is ClosedLaw:  # the implementations themselves, inlined where they are called
-            return _closed_law.py_func
-        if kind is TableLaw:
-            return _table_law.py_func
-        if kind is FunctionLaw:
-            return _function_law.py_func
-        return None
+        return _implementation(rec, 0)
 
     @overload(energy, inline="always")
     def _energy(rec, a):
-        kind = _kind(rec)
-        if kind is ClosedLaw:
-            return _closed_energy.py_func
-        if kind is TableLaw:
-            return _table_energy.py_func
-        if kind is FunctionLaw:
-            return _function_energy.py_func
-        return None
-
-
-def _scalar_signature():
-    import numba
-
-    return numba.float64(numba.float64)
+        return _implementation(rec, 1)
 
 
 def closed_form(code: int) -> ClosedLaw | None:
@@ -215,7 +201,7 @@ def compile_scalar_law(g, dg=None, energy_fn=None, slope="complex-step") -> Func
     """
     import numba
 
-    sig = _scalar_signature()
+    sig = numba.float64(numba.float64)
     try:
         gj = numba.njit(g)
         gj.compile(sig)
