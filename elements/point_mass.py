@@ -16,7 +16,7 @@ class PointMass(ElementGroup):
         The mass of each point (> 0): what gravity weighs.
     volume : float or ndarray, optional
         The volume each displaces (>= 0; default 0), which the water's
-        :class:`~cosserat_strings.framework.core.hydrodynamics.Buoyancy` pushes up.
+        :class:`~cosserat_strings.problems.water.hydrodynamics.Buoyancy` pushes up.
     added_mass : float or ndarray, optional
         Inertia of the water moved with each point (>= 0; default 0; MoorDyn's ``Ca`` times
         ``rho volume``): in the mass matrix, but not weighed.

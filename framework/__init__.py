@@ -10,10 +10,10 @@ sub-packages are the layers, each importing only those below it:
 - ``meta``: the problem contract and its capabilities, tolerance-driven solves,
   planar detection, modal analysis, the semi-discrete export, studies, the command line.
 """
-from .core import (Assembled, Assembler, BodyForce, Constraint, ConvergenceError, CosseratError, Current,
-                   DomainError, ElementGroup, Fixed, Gravity, InputError, AddedMass, Buoyancy, Load, Model, MorisonDrag, PointDrag, NodalForce,
-                   Prescribed, RotatingFrame, Seabed, SolverError, StabilityError, chain_connectivity)
-from .core import registry
+from .core import (Assembled, Assembler, BodyForce, Constraint, ConvergenceError, CosseratError, DomainError,
+                   ElementGroup, Fixed, Gravity, InputError, Load, Model, NodalForce, Prescribed, RotatingFrame,
+                   SolverError, StabilityError, chain_connectivity)
+from .meta import registry
 from .services import Counters, SavedState, Series, State, StaticResult, Trajectory, load
 from .solvers import (AdaptiveNewmark, AverageAcceleration, CentralDifference, EnergyMomentum, HHTAlpha,
                       LinearAcceleration, Newmark, NewmarkScheme, NewtonOptions, StaticSolver, TimeIntegrator,
@@ -22,7 +22,7 @@ from .solvers import (AdaptiveNewmark, AverageAcceleration, CentralDifference, E
 __all__ = [
     "Assembled", "Assembler", "BodyForce", "Constraint", "ConvergenceError", "CosseratError", "DomainError",
     "ElementGroup", "Fixed", "Gravity", "InputError", "Load", "Model", "NodalForce", "Prescribed",
-    "RotatingFrame", "Seabed", "Current", "MorisonDrag", "AddedMass", "PointDrag", "Buoyancy", "SolverError", "StabilityError", "chain_connectivity", "Counters", "State",
+    "RotatingFrame", "SolverError", "StabilityError", "chain_connectivity", "Counters", "State",
     "StaticResult", "Trajectory", "SavedState", "Series", "load", "AdaptiveNewmark", "AverageAcceleration", "CentralDifference",
     "EnergyMomentum", "HHTAlpha", "LinearAcceleration", "Newmark", "NewmarkScheme", "NewtonOptions",
     "StaticSolver", "TimeIntegrator", "create_integrator", "newton", "registry",

@@ -8,10 +8,10 @@ import numpy as np
 
 from ..framework.core import registry
 from ..framework.core.errors import InputError
-from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
+from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
 from ..framework.meta.planar import planar_axis
-from ..framework.meta.problem import Dynamic, Problem
-from ..framework.solvers import create_integrator, integrator_class
+from ..framework.meta.problem import Problem
+from ..framework.meta.settings import RunSettings, TimeDependent
 from ..materials.base import Material
 from ..materials.expression import expression_law, is_expression
 from ..materials.tabulated import Tabulated
@@ -32,22 +32,18 @@ def _material(instance, attribute, value):
                          "expression such as 'expr:(a-1)+5*(a-1)**3'")
 
 
-def _integrator(instance, attribute, value):
-    integrator_class(value)  # raises InputError naming the valid choices
-
-
 def material_field(default):
     """A ``material`` field (a registered name or a Material) with another default."""
     return attrs.field(default=default, validator=_material)
 
 
 def integrator_field(default="average-acceleration"):
-    return attrs.field(default=default, validator=_integrator)
+    return RunSettings.default("integrator", default)
 
 
 def dt_field(default=None):
     """A time step > 0, or None for the problem's default (see ``time_step``)."""
-    return attrs.field(default=default, validator=attrs.validators.optional(attrs_validator(positive)))
+    return RunSettings.default("dt", default)
 
 
 def _dim(instance, attribute, value):
@@ -127,63 +123,17 @@ class StringProblem(PlanarScene, Problem):
 
 
 @attrs.frozen
-class DynamicStringProblem(StringProblem, Dynamic):
-    """A string problem integrated in time: the integrator and its options as parameters."""
+class DynamicStringProblem(StringProblem, TimeDependent):
+    """A string problem integrated in time: its run settings (:class:`RunSettings`) beside its
+    physics, run by the one dynamic template; ``start=static`` starts it at rest in its static
+    equilibrium."""
 
-    integrator: str = integrator_field()
-    dt: float | None = dt_field()
-    t_end: float = attrs.field(default=1.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-    adaptive: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-    rtol: float = attrs.field(default=1e-4, validator=attrs_validator(positive))
-    damping: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
-    stiffness_damping: float = attrs.field(default=0.0, validator=attrs_validator(real, low=0.0))
     start: str = attrs.field(default="given", validator=attrs_validator(one_of, options=("given", "static")))
 
     meanings = {
         "start": "given (the problem's own start) or static: the static equilibrium under the same loads, "
                  "found from the given start, then dynamics from rest in it",
-        "damping": "mass-proportional viscous damping c (per unit time): a force -c M v (implicit Newmark "
-                   "integrators)",
-        "stiffness_damping": "stiffness-proportional viscous damping b (a time): a force -b K v, K the tangent at "
-                             "each step's start (with damping: Rayleigh damping, ratio c/(2w) + b w/2 for a mode w)",
-        "integrator": "time integrator (cosserat list shows them)",
-        "dt": "time step (a time); None: the problem's default",
-        "t_end": "end time of the run",
-        "record_every": "keep every k-th step in the result",
-        "force": "run even where the integrator's stability check refuses the step",
-        "adaptive": "adapt the time step to the local error estimate (rtol)",
-        "rtol": "relative local error per step of the adaptive step control",
     }
 
-    def solve(self, model=None, callbacks=()):
-        model = self.build() if model is None else model
-        if self.start == "static":
-            model = self.static_start(model)
-        options = dict(dt=self.time_step(model), t_end=self.t_end, record_every=self.record_every, force=self.force)
-        if self.adaptive:
-            options.update(adaptive=True, rtol=self.rtol)
-        damped = {k: v for k, v in (("damping", self.damping), ("stiffness_damping", self.stiffness_damping)) if v}
-        options.update(damped)
-        try:
-            integrator = create_integrator(model, self.integrator, **options)
-        except (TypeError, InputError) as exc:
-            if not damped or (isinstance(exc, InputError) and exc.param not in damped):
-                raise
-            key = next(iter(damped))
-            raise InputError(key, damped[key], f"0 with the {self.integrator} integrator (damping needs an "
-                             "implicit Newmark-family one: average-acceleration, linear-acceleration, hht-alpha)") from None
-        return integrator.solve(callbacks)
-
-    def static_start(self, model):
-        """The model started at rest in its static equilibrium (``start=static``): the static
-        solver's default strategy from the given start; a flagged equilibrium (compressed
-        elements, an unstable state) is a failure to start from."""
-        from ..framework.core.errors import SolverError
-        from ..framework.solvers import StaticSolver
-
-        res = StaticSolver(model).solve()
-        if res.flags:
-            raise SolverError("start=static: the static equilibrium found is flagged (" + "; ".join(res.flags) + ")")
-        return model.with_state(x0=res.x, v0=np.zeros_like(res.x))
+    def dynamic_start(self, model):
+        return self.static_start(model) if self.start == "static" else model

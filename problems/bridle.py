@@ -18,7 +18,7 @@ joins nodes at most two apart and the free-dof matrices stay banded.
 :meth:`MooringBridle.exact` is independent of the finite elements: the bridle point
 ``(x_P, 0, z_P)`` (on the symmetry plane) is the root of its two force balances, horizontal
 and vertical, where each line's pull on it is the closed-form elastic catenary
-(:func:`~cosserat_strings.problems.mooring_line.elastic_catenary`): the main line with its
+(:func:`~cosserat_strings.problems.water.catenaries.elastic_catenary`): the main line with its
 seabed contact and friction, each leg fully suspended.
 """
 from __future__ import annotations
@@ -32,12 +32,13 @@ import scipy.optimize
 from ..elements.cosserat_string import CosseratString
 from ..framework import BodyForce, Fixed, Model, NodalForce, StaticSolver
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
-from ..framework.core.loads import Seabed
 from ..framework.core.validation import attrs_validator, integer, positive, real
 from ..framework.meta.problem import Problem, Refinable
 from ..materials.laws import Linear
-from .mooring_line import (equal_chords, elastic_catenary, grounded_length, inextensible_profile, segmented_catenary,
-                           segmented_profile, static_seabed)
+from .water.catenaries import (elastic_catenary, equal_chords, inextensible_profile, segmented_catenary,
+                               segmented_profile)
+from .water.scene import grounded_length, static_seabed
+from .water.seabed import Seabed
 
 
 @attrs.frozen

@@ -5,7 +5,7 @@ it; the line of unstretched ``length``, axial stiffness ``EA`` (the linear law
 ``T = EA (a - 1)``) and wet weight ``w`` per unit length hangs between them. ``CB >= 0``: the
 anchor is on a flat seabed and the grounded line feels friction ``CB w`` per unit length,
 fully mobilised (MoorPy's and FAST's model); ``CB < 0``: the anchor is ``|CB|`` above the
-seabed. The seabed is the framework's :class:`~cosserat_strings.framework.core.loads.Seabed`
+seabed. The seabed is the framework's :class:`~cosserat_strings.problems.water.seabed.Seabed`
 load, a one-sided penalty whose error (the penetration) is reported.
 
 Results follow MoorPy's sign conventions: ``fAH``, ``fAV``, ``fBH``, ``fBV`` are the forces the
@@ -23,108 +23,27 @@ import math
 
 import attrs
 import numpy as np
-import scipy.optimize
-from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
-from ..elements.point_mass import PointMass
-from ..framework import BodyForce, Fixed, Gravity, Model, Prescribed, StaticSolver, create_integrator
-from ..framework.core.errors import ConvergenceError, InputError, SolverError
-from ..framework.core.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
-from ..framework.core.internal_damping import AxialDamping
-from ..framework.core.loads import Seabed
+from ..framework import BodyForce, Fixed, Model, Prescribed, StaticSolver
+from ..framework.core.errors import ConvergenceError, InputError
 from ..framework.core.motion import Motion
-from ..framework.solvers.static import stiffness_continuation
-from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
-from ..framework.meta.problem import Dynamic, Problem, Refinable
+from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
+from ..framework.meta.problem import Problem, Refinable
+from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
-from .base import PlanarScene, dim_field, dt_field, integrator_field
-
-
-#: The seabed penalty's smoothing length, in units of the penetration under the line's weight.
-SMOOTHING = 0.25
-#: The same for the line in water: a node reaches the seabed moving, within a step, and Newton
-#: needs the contact rounded over a few steps' travel (measured: 1x fails, 10x converges in
-#: about 5 modified-Newton iterations a step); the line then rests about 2 w / k above the seabed.
-SMOOTHING_IN_WATER = 10.0
-#: The sliding speed (m/s) below which the dynamic line's seabed friction fades linearly to zero.
-SLIDING_SPEED = 0.01
-
-
-SEGMENT_KEYS = ("length", "EA", "w", "mass_per_length", "diameter", "n_points", "BA", "Cdn", "Cdt", "Can", "Cat")
-
-
-def checked_mappings(name, value, keys, example, check_value, blanks=False):
-    """A sequence of mappings, each with ``keys[0]`` and any of the other ``keys`` (``blanks``:
-    entries may be None), every value checked by ``check_value(label, key, value)``; stored as
-    a tuple of sorted ``(key, value)`` tuples, which it also takes back."""
-    if value is None:
-        return None
-    if isinstance(value, dict) or not hasattr(value, "__iter__") or isinstance(value, str):
-        raise InputError(name, value, f"a sequence, anchor first, e.g. {example}")
-    out = []
-    for k, item in enumerate(value):
-        if item is None and blanks:
-            out.append(None)
-            continue
-        if isinstance(item, tuple) and all(isinstance(pair, tuple) and len(pair) == 2 for pair in item):
-            item = dict(item)  # as stored: sorted (key, value) pairs
-        if not isinstance(item, dict) or keys[0] not in item:
-            raise InputError(f"{name}[{k}]", item, ("None, or " if blanks else "") + f"a mapping with a '{keys[0]}' "
-                             f"(and any of {', '.join(keys[1:])})")
-        bad = sorted(set(item) - set(keys))
-        if bad:
-            raise InputError(f"{name}[{k}]", bad[0], "one of " + ", ".join(keys))
-        for key, v in item.items():
-            check_value(f"{name}[{k}].{key}", key, v)
-        out.append(tuple(sorted(item.items())))
-    return tuple(out)
-
-
-def _segment_value(label, key, v):
-    if key == "n_points":
-        integer(label, v, low=1)
-    elif key in ("length", "EA", "w", "mass_per_length", "diameter"):
-        positive(label, v)
-    else:
-        real(label, v, low=None if key == "BA" else 0.0)
-
-
-def _segments(name, value):
-    """line segments, anchor first: mappings with a length and any of the line's properties"""
-    out = checked_mappings(name, value, SEGMENT_KEYS, "[{'length': 100, 'w': 1000}, ...]", _segment_value)
-    if out is not None and len(out) < 1:
-        raise InputError(name, value, "at least one segment")
-    return out
-
-
-JUNCTION_KEYS = ("mass", "volume", "CdA", "Ca")
-
-
-def _junctions(name, value):
-    """points at the joints of the segments, anchor first: each None or a mapping with a mass
-    and any of volume, CdA, Ca"""
-    return checked_mappings(name, value, JUNCTION_KEYS, "[None, {'mass': 5000, 'volume': 0.6}] (one entry per joint)",
-                     lambda label, key, v: positive(label, v) if key == "mass" else real(label, v, low=0.0),
-                     blanks=True)
-
-
-def damping_from_ratio(BA, segment_length, EA, mass) -> float:
-    """``BA`` as a tension per unit strain rate: ``BA >= 0`` as given; ``BA < 0`` a damping ratio
-    ``-BA`` of a segment's axial mode, ``-BA segment_length sqrt(EA mass)``, as MoorDyn sets it."""
-    return BA if BA >= 0.0 else -BA * segment_length * math.sqrt(EA * mass)
-
-
-def _csv_file(name, value):
-    """a CSV file of fairlead offsets (rows t, x, y, z)"""
-    if not isinstance(value, str) or not value.lower().endswith(".csv"):
-        raise InputError(name, value, "a CSV file of fairlead offsets: rows t, x, y, z")
-    return value
+from .base import PlanarScene, dim_field
+from .water.catenaries import elastic_catenary, equal_chords, inextensible_profile, segmented_catenary, segmented_profile
+from .water.hydrodynamics import Current
+from .water.line_types import SEGMENT_KEYS, checked_junctions, checked_segments, damping_from_ratio, motion_csv
+from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
+from .water.seabed import Seabed
+from .water.statics import at_rest, solve_stiff_lines
 
 
 @attrs.frozen
-class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
+class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
     """A mooring line, anchor to fairlead, partly on the seabed (MoorPy's catenary() inputs);
     with ``analysis=dynamic``, the same line in water under fairlead motion (MoorDyn's line-type
     inputs), started from its static equilibrium."""
@@ -165,18 +84,15 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
     surge_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
     heave_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
     heave_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
-    motion: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(_csv_file)))
+    motion: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(motion_csv)))
     ramp: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(real, low=0.0)))
     current: float = attrs.field(default=0.0, validator=attrs_validator(real))
-    integrator: str = integrator_field()
-    dt: float | None = dt_field(0.05)
-    t_end: float = attrs.field(default=36.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
-    segments: tuple | None = attrs.field(default=None, converter=lambda v: _segments("segments", v),
-                                         validator=attrs_validator(_segments))
-    junctions: tuple | None = attrs.field(default=None, converter=lambda v: _junctions("junctions", v),
-                                          validator=attrs_validator(_junctions))
+    dt: float | None = RunSettings.default("dt", 0.05)
+    t_end: float = RunSettings.default("t_end", 36.0)
+    segments: tuple | None = attrs.field(default=None, converter=lambda v: checked_segments("segments", v),
+                                         validator=attrs_validator(checked_segments))
+    junctions: tuple | None = attrs.field(default=None, converter=lambda v: checked_junctions("junctions", v),
+                                          validator=attrs_validator(checked_junctions))
 
     meanings = {
         "x": "horizontal distance from the anchor to the fairlead (a length)",
@@ -461,18 +377,12 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         """The net weight of the point at each joint (0 where none)."""
         return [0.0 if p is None else self.junction_weight(p) for p in self.junction_list()]
 
-    def solve(self, model=None, callbacks=()):
+    def solve_static(self, model, callbacks=()):
         """Newton from :meth:`guess`; a line stiffer than ``StaticSolver.STIFF`` times its weight is
         solved first that stiff and stiffened tenfold at a time (each solve from the last shape,
-        :func:`~cosserat_strings.framework.solvers.static.stiffness_continuation`), since for a
+        :func:`~cosserat_strings.problems.water.statics.solve_stiff_lines`), since for a
         nearly inextensible line a start a little off in shape carries forces that dwarf the
         weight. The static solver's own fallbacks follow where that fails."""
-        model = self.build() if model is None else model
-        if self.analysis == "dynamic":
-            return self._solve_in_time(model, callbacks)
-        return self._solve_static(model, callbacks)
-
-    def _solve_static(self, model, callbacks=()):
         segs = self.segment_list()
         weight = sum(seg["wet_weight"] * seg["length"] for seg in segs)
         stiffest = max(seg["EA"] for seg in segs)
@@ -481,21 +391,13 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
 
     def static_start(self, model):
         """The model at rest in its static equilibrium with the fairlead at its mean position
-        (each load as it acts at rest, :meth:`Load.at_rest`: no drag in still water, no damping),
-        with the linear law: the equilibrium is in tension, where the slack law is the same, and
-        Newton's start may have slack elements, where the slack law has no tangent."""
-        static = self._build_in_water(law=Linear())
-        at_rest = [ld.at_rest() for ld in static.loads]
-        res = self._solve_static(static.with_loads([ld for ld in at_rest if ld is not None]))
-        if res.flags:
-            raise SolverError("the static equilibrium to start from is flagged (" + "; ".join(res.flags) + ")")
-        return model.with_state(x0=res.x, v0=np.zeros_like(res.x))
+        (each load as it acts at rest, :func:`~cosserat_strings.problems.water.statics.at_rest`:
+        no drag in still water, no damping), with the linear law: the equilibrium is in tension,
+        where the slack law is the same, and Newton's start may have slack elements, where the
+        slack law has no tangent."""
+        return at_rest_in(model, self.solve_static(at_rest(self._build_in_water(law=Linear()))))
 
-    def _solve_in_time(self, model, callbacks=()):
-        start = self.static_start(model)
-        run = create_integrator(start, self.integrator, dt=self.dt, t_end=self.t_end, record_every=self.record_every,
-                                force=self.force)
-        return run.solve(callbacks)
+    dynamic_start = static_start
 
     def end_tensions(self, result):
         """The tension at the fairlead and at the anchor (magnitudes of the forces the line
@@ -578,390 +480,3 @@ class MooringLine(PlanarScene, Problem, Refinable, Dynamic):
         return out
 
 
-def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None):
-    """The seabed of a static line of wet weight ``w`` per length and ``length``: a penalty of
-    stiffness ``stiffness w / length`` whose surface sits the penetration under the line's own
-    weight above the seabed at ``floor``, so that a grounded line rests at the seabed's height
-    (and an anchor on it carries its share of the seabed's reaction like every other grounded
-    node); the penalty's error is then confined to the touchdown. ``friction`` is MoorPy's
-    ``CB``, fully mobilised against ``direction`` (anchor towards fairlead)."""
-    k = stiffness * w / length
-    e = SMOOTHING * w / k
-    return Seabed(z=floor + Seabed.resting_depth(k, e, w), stiffness=k, friction=friction, direction=direction,
-                  smoothing=e, level=floor, groups=groups)
-
-
-def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None):
-    """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
-    seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
-    the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
-    Morison drag relative to the ``current``, the axial damping ``BA`` and the added mass
-    (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
-    ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
-    d = line["diameter"]
-    stiffness = kbot * d
-    loads = [Seabed(z=level, stiffness=stiffness, damping=cbot * d, sliding=sliding, sliding_speed=SLIDING_SPEED,
-                    smoothing=SMOOTHING_IN_WATER * line["wet_weight"] / stiffness, direction=direction,
-                    groups=[group]),
-             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group])]
-    if line["BA"] > 0.0:
-        loads.append(AxialDamping(line["BA"], groups=[group]))
-    if line["Can"] > 0.0 or line["Cat"] > 0.0:
-        loads.append(AddedMass(d, Can=line["Can"], Cat=line["Cat"], rho=rho, groups=[group]))
-    return loads
-
-
-def point_bodies(points, first, dim, rho, g, dynamic, current=None):
-    """One point mass per point of ``points`` (mappings with its ``node``, ``mass``, ``volume``,
-    ``CdA``, ``Ca``), groups ``first``, ``first + 1``, ..., and its loads: gravity and buoyancy;
-    in water (``dynamic``) also its drag ``CdA`` relative to the ``current`` and its added mass
-    ``Ca rho volume`` in its inertia, as MoorDyn's points."""
-    groups, loads = [], []
-    down = np.zeros(dim)
-    down[-1] = -g
-    for point in points:
-        k = first + len(groups)
-        added = point["Ca"] * rho * point["volume"] if dynamic else 0.0
-        groups.append(PointMass([point["node"]], m=point["mass"], volume=point["volume"], added_mass=added))
-        loads += [Gravity(down, groups=[k]), Buoyancy(rho, down, groups=[k])]
-        if dynamic and point["CdA"] > 0.0:
-            loads.append(PointDrag(point["CdA"], rho=rho, current=current, groups=[k]))
-    return groups, loads
-
-
-def solve_stiff_lines(model, soft_start, weight, stiffest, callbacks=()):
-    """The static equilibrium of mooring lines of total wet weight ``weight`` whose stiffest
-    has ``EA = stiffest``: where that is above ``StaticSolver.STIFF`` times the weight, the
-    lines are solved first that stiff, from ``soft_start()``, and stiffened tenfold at a time
-    (:func:`~cosserat_strings.framework.solvers.static.stiffness_continuation`): for a nearly
-    inextensible line a start a little off in shape carries forces that dwarf the weight. The
-    static solver's own strategies follow where that fails."""
-    soft = StaticSolver.STIFF * weight
-    if stiffest > soft:
-        try:
-            res, stages = stiffness_continuation(model, soft_start(), soft / stiffest, callbacks=callbacks)
-            if not res.flags:
-                return attrs.evolve(res, strategy=f"stiffness continuation ({stages} stiffnesses)")
-        except SolverError:
-            pass
-    return StaticSolver(model).solve(callbacks)
-
-
-def grounded_length(model, x, seabeds, strings, weights, points=()):
-    """The length of line lying on the seabed at ``x`` and the seabed's total reaction: each
-    node's force from ``seabeds`` over the wet weight per length of the line about it (its
-    elements' halves, from the string groups ``strings`` of wet weights ``weights``: at a joint
-    of two line types, their mean by length); a point body ``(node, net weight)`` in ``points``
-    rests with its node's share of the line."""
-    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
-    span, weight = np.zeros(len(x)), np.zeros(len(x))
-    for g, w in zip(strings, weights):
-        half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)
-        for end in range(2):
-            np.add.at(span, g.conn[:, end], half)
-            np.add.at(weight, g.conn[:, end], w * half)
-    for node, W in points:
-        weight[node] += W
-    return float(np.sum(push * span / np.where(weight > 0, weight, 1.0))), float(np.sum(push))
-
-
-def segmented_profile(segments, H, VA, LB, s, joints=()):
-    """``x(s)``, ``z(s)`` at unstretched arc lengths ``s`` from the anchor of the segmented
-    catenary with horizontal force ``H``, anchor vertical force ``VA`` and grounded length
-    ``LB`` (:func:`segmented_catenary`; ``joints`` the net weights of points at the joints)."""
-    s = np.asarray(s, dtype=float)
-    x, z = np.zeros_like(s), np.zeros_like(s)
-    for i, si in enumerate(s):
-        xs = zs = s0 = 0.0
-        V = VA
-        for k, (length, EA, w) in enumerate(segments):
-            a, b = s0, min(s0 + length, si)
-            s0 += length
-            if b <= a:
-                break
-            g = min(max(LB - a, 0.0), b - a)  # the grounded part of this piece
-            xs += g * (1.0 + H / EA)
-            a += g
-            piece = b - a
-            if piece > 0.0:
-                V1 = V + w * piece
-                xs += H / w * (math.asinh(V1 / H) - math.asinh(V / H)) + H * piece / EA
-                zs += H / w * (math.sqrt(1 + (V1 / H) ** 2) - math.sqrt(1 + (V / H) ** 2)) \
-                    + (V * piece + 0.5 * w * piece**2) / EA
-                V = V1
-            if b >= s0 and k < len(joints) and s0 > LB:  # past a suspended joint: its point's weight
-                V += joints[k]
-        x[i], z[i] = xs, zs
-    return x, z
-
-
-def segmented_catenary(XF, ZF, segments, CB=0.0, joints=()):
-    """The elastic catenary of a line of segments ``(length, EA, w)``, anchor first, from the
-    anchor (origin) to the fairlead ``(XF, ZF)``, without friction: ``(H, V_F, V_A, L_B)``, the
-    horizontal force, the vertical forces at the fairlead and (up, on the line) at the anchor,
-    and the grounded length. Each suspended piece is the closed-form elastic catenary of its
-    segment (the vertical force grows by ``w`` per length along it); a line on the seabed
-    (``CB = 0``) rests there from the anchor to the touchdown, stretched by ``H``, and leaves it
-    with no vertical force. ``CB < 0``: the anchor is ``|CB|`` above the seabed, fully
-    suspended (the line must not reach the seabed). ``joints[k]``: the net weight (weight less
-    buoyancy; negative for a buoy) of a point body where segment ``k`` meets ``k + 1``; the
-    vertical force jumps by it there (a grounded clump rests on the seabed; a grounded buoy, or
-    a line a buoy lifts into a dip below the seabed, has no such equilibrium: an error). Solved
-    for two unknowns by Newton (:func:`scipy.optimize.root`), independently of the finite
-    elements."""
-    L = sum(seg[0] for seg in segments)
-    joints = tuple(float(P) for P in joints)
-    if len(joints) > len(segments) - 1:
-        raise ValueError(f"{len(joints)} joint loads for {len(segments) - 1} joints")
-    W = sum(seg[0] * seg[2] for seg in segments) + sum(joints)
-    tops = np.cumsum([seg[0] for seg in segments])  # each segment's top end (a joint, or the fairlead)
-
-    def pieces(H, V0, start):
-        """x and z over the line from arc ``start`` on, the vertical force being ``V0`` there."""
-        x = z = 0.0
-        s0, V = 0.0, V0
-        for k, (length, EA, w) in enumerate(segments):
-            a, b = max(s0, start), s0 + length
-            s0 = b
-            if b <= a:
-                continue
-            piece = b - a
-            V1 = V + w * piece
-            x += H / w * (math.asinh(V1 / H) - math.asinh(V / H)) + H * piece / EA
-            z += H / w * (math.sqrt(1 + (V1 / H) ** 2) - math.sqrt(1 + (V / H) ** 2)) + (V * piece + 0.5 * w * piece**2) / EA
-            V = V1 + (joints[k] if k < len(joints) else 0.0)
-        return x, z, V
-
-    def above_seabed(H, VA, LB):
-        """Whether the line stays on or above the seabed (a buoy can lift it into a dip below)."""
-        if min(joints, default=0.0) >= 0.0:
-            return True  # the vertical force only grows along the line: no dip
-        floor = min(CB, 0.0)
-        _, pz = segmented_profile(segments, H, VA, LB, np.linspace(LB, L, 801), joints)
-        return float(pz.min()) >= floor - 1e-9 * L
-
-    def grounded(H, LB):
-        x, s0 = 0.0, 0.0
-        for length, EA, _ in segments:
-            piece = min(max(LB - s0, 0.0), length)
-            x += piece * (1.0 + H / EA)
-            s0 += length
-        return x
-
-    def solve(residual, p0):
-        sol = scipy.optimize.root(lambda p: np.array(residual(math.exp(p[0]), p[1])) / L, [math.log(p0[0]), p0[1]],
-                                  method="hybr", tol=1e-14)
-        H, q = math.exp(sol.x[0]), float(sol.x[1])
-        ok = bool(np.all(np.isfinite(sol.x))) and max(abs(v) for v in residual(H, q)) < 1e-9 * L
-        return ok, H, q
-
-    start = (0.1 * abs(W) + 1e-12, 0.0, 0.0)
-    if W > 0.0:
-        try:  # a start: the uniform line of the same weight
-            one = elastic_catenary(XF, ZF, L, min(seg[1] for seg in segments), W / L, 0.0)
-            start = (one.H, one.VA, one.LB)
-        except ConvergenceError:
-            pass
-
-    def suspended(H, VA):
-        x, z, _ = pieces(H, VA, 0.0)
-        return x - XF, z - ZF
-
-    ok, H, VA = solve(suspended, (start[0], start[1] if start[2] == 0.0 else 0.0))
-    if ok and (CB < 0 or VA >= 0.0) and above_seabed(H, VA, 0.0):
-        return H, VA + W, VA, 0.0
-    if CB < 0:
-        raise ConvergenceError("no suspended segmented catenary for these ends")
-
-    def touching(H, LB):
-        x, z, _ = pieces(H, 0.0, LB)
-        return grounded(H, LB) + x - XF, z - ZF
-
-    def valid(H, V0, LB):
-        return not any(P < 0.0 and top <= LB for P, top in zip(joints, tops)) and above_seabed(H, V0, LB)
-
-    # The vertical force jumps at a loaded joint, where the residual in LB jumps too: Newton
-    # starts once between every two such joints and, for a clump, the touchdown is also sought
-    # at the joint itself (the line leaving the seabed at the clump, with a vertical force V0
-    # in [0, P] just past it).
-    marks = sorted({0.0, L, *(top for P, top in zip(joints, tops) if P != 0.0)})
-    starts = [(start[0], start[2])]
-    if len(marks) > 2:
-        starts += [(start[0], 0.5 * (lo + hi)) for lo, hi in zip(marks[:-1], marks[1:])]
-    if any(joints):
-        try:  # the same line without its points: right where they all lie on the seabed
-            H0, _, _, LB0 = segmented_catenary(XF, ZF, segments, CB)
-            starts.insert(0, (H0, LB0))
-        except ConvergenceError:
-            pass
-    for p0 in starts:
-        ok, H, LB = solve(touching, p0)
-        if ok and 0.0 <= LB <= L and valid(H, 0.0, LB):
-            return H, pieces(H, 0.0, LB)[2], 0.0, LB
-    for P, top in zip(joints, tops):
-        if P <= 0.0:
-            continue
-
-        def pinned(H, V0, top=top):
-            x, z, _ = pieces(H, V0, top)
-            return grounded(H, top) + x - XF, z - ZF
-
-        ok, H, V0 = solve(pinned, (start[0], 0.5 * P))
-        if ok and 0.0 <= V0 <= P and valid(H, V0, top):
-            return H, pieces(H, V0, top)[2], 0.0, top
-    raise ConvergenceError("the segmented catenary with seabed contact did not solve")
-
-
-def inextensible_profile(XF, ZF, L, floor, samples=16001):
-    """Points ``(x, z)`` along the inextensible catenary of length ``L`` from the origin to
-    ``(XF, ZF)`` over a flat seabed at height ``floor <= 0``: lying on it from the anchor to a
-    touchdown where the line is long enough (anchor on the seabed), else hanging free (a
-    straight line where it is too short to sag). The start of :meth:`MooringLine.guess`."""
-    t = np.linspace(0.0, 1.0, samples)
-    reach = math.hypot(XF, ZF)
-    if L <= reach * (1.0 + 1e-12):
-        return XF * t, ZF * t
-    if floor == 0.0 and ZF > 0.0 and L - ZF < XF:  # touchdown: a = (Ls^2 - ZF^2) / (2 ZF), x_s = a asinh(Ls / a)
-        def gap(Ls):
-            a = (Ls * Ls - ZF * ZF) / (2.0 * ZF)
-            return (L - Ls) + a * math.asinh(Ls / a) - XF
-        lo, hi = ZF * (1.0 + 1e-12), L
-        if gap(lo) > 0.0 > gap(hi) or gap(lo) < 0.0 < gap(hi):
-            Ls = brentq(gap, lo, hi, xtol=1e-12 * L)
-            a = (Ls * Ls - ZF * ZF) / (2.0 * ZF)
-            x_td = L - Ls
-            xs = XF * t
-            zs = np.where(xs <= x_td, 0.0, a * (np.cosh((xs - x_td) / a) - 1.0))
-            return xs, zs
-    # free hanging: L^2 - ZF^2 = (2 a sinh(XF / (2 a)))^2, then the vertex from the end heights
-    k = math.sqrt(L * L - ZF * ZF)
-    a = brentq(lambda a: 2.0 * a * math.sinh(XF / (2.0 * a)) - k, XF / 1400.0, 1e6 * (L + XF))
-    xv = 0.5 * XF - a * math.atanh(ZF / L)  # ZF / L = tanh((XF - 2 xv) / (2 a))
-    xs = XF * t
-    zs = a * (np.cosh((xs - xv) / a) - math.cosh(xv / a))
-    return xs, np.maximum(zs, floor)
-
-
-def equal_chords(xs, zs, n, sweeps=8):
-    """``n + 1`` points on the polyline ``(xs, zs)`` from its first to its last point with equal
-    chords between neighbours; returns their x, z and the sum of the chords. The arc between
-    neighbours is rescaled by its arc-to-chord ratio a few times (each sweep is one
-    vectorised pass), which equalises the chords where the curve bends."""
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(zs)))])
-    s = np.linspace(0.0, arc[-1], n + 1)
-    for _ in range(sweeps):
-        px, pz = np.interp(s, arc, xs), np.interp(s, arc, zs)
-        chord = np.maximum(np.hypot(np.diff(px), np.diff(pz)), 1e-300)
-        steps = np.diff(s) / chord  # arc per unit chord on each segment
-        s = np.concatenate([[0.0], np.cumsum(steps / steps.sum() * arc[-1])])
-        s[-1] = arc[-1]
-    px, pz = np.interp(s, arc, xs), np.interp(s, arc, zs)
-    return px, pz, float(np.hypot(np.diff(px), np.diff(pz)).sum())
-
-
-@attrs.frozen
-class CatenarySolution:
-    """The elastic catenary with the seabed: fairlead forces ``H`` (horizontal) and ``VF``
-    (vertical, up), anchor forces ``HA``, ``VA``, grounded length ``LB``."""
-
-    H: float
-    VF: float
-    HA: float
-    VA: float
-    LB: float
-    EA: float
-    w: float
-    CB: float
-    L: float
-
-    def tension(self, s):
-        s = np.asarray(s, dtype=float)
-        if self.LB > 0.0:
-            ground = np.maximum(self.H + self.CB * self.w * (s - self.LB), 0.0) if self.CB > 0 else np.full_like(s, self.H)
-            hang = np.hypot(self.H, self.w * (s - self.LB))
-            return np.where(s <= self.LB, ground, hang)
-        return np.hypot(self.H, self.VA + self.w * s)
-
-    def profile(self, s):
-        """``x(s)``, ``z(s)`` (from the anchor) and the tension along the unstretched arc length."""
-        s = np.asarray(s, dtype=float)
-        H, w, EA, LB = self.H, self.w, self.EA, self.LB
-        T = self.tension(s)
-        if LB > 0.0:
-            sg = np.minimum(s, LB)
-            if self.CB > 0:  # the stretch of the grounded part: the integral of T / EA
-                s0 = max(LB - H / (self.CB * w), 0.0)
-                u = np.maximum(sg - s0, 0.0)
-                Ta = max(H - self.CB * w * LB, 0.0)
-                stretch = (Ta * u + 0.5 * self.CB * w * u * u) / EA
-            else:
-                stretch = H * sg / EA
-            xg = sg + stretch
-            r = np.maximum(s - LB, 0.0)
-            x = xg + H / w * np.arcsinh(w * r / H) + H * r / EA
-            z = H / w * (np.sqrt(1.0 + (w * r / H) ** 2) - 1.0) + w * r * r / (2.0 * EA)
-            return x, z, T
-        VA = self.VA
-        x = H / w * (np.arcsinh((VA + w * s) / H) - np.arcsinh(VA / H)) + H * s / EA
-        z = H / w * (np.sqrt(1.0 + ((VA + w * s) / H) ** 2) - np.sqrt(1.0 + (VA / H) ** 2)) \
-            + (VA * s + 0.5 * w * s * s) / EA
-        return x, z, T
-
-
-def elastic_catenary(XF, ZF, L, EA, w, CB=0.0) -> CatenarySolution:
-    """Solve the elastic catenary from the anchor (origin) to the fairlead ``(XF, ZF)``: fully
-    suspended, or (anchor on the seabed, ``CB >= 0``) resting on it from the anchor to the
-    touchdown with friction ``CB w`` per length. ``CB < 0``: the anchor is ``|CB|`` above the
-    seabed and the line must not reach it (else ``ConvergenceError``)."""
-    floor = -max(0.0, -CB)
-    mu = max(0.0, CB)
-
-    def suspended(H, VF):
-        VA = VF - w * L
-        fx = H / w * (math.asinh(VF / H) - math.asinh(VA / H)) + H * L / EA - XF
-        fz = H / w * (math.sqrt(1 + (VF / H) ** 2) - math.sqrt(1 + (VA / H) ** 2)) + (VF * L - 0.5 * w * L * L) / EA - ZF
-        return fx, fz
-
-    def touching(H, VF):
-        LB = L - VF / w
-        extra = (LB - H / (mu * w)) if mu > 0 else 0.0
-        fric = mu * w / (2 * EA) * (-LB * LB + extra * max(extra, 0.0)) if mu > 0 else 0.0
-        fx = LB + H / w * math.asinh(VF / H) + H * L / EA + fric - XF
-        fz = H / w * (math.sqrt(1 + (VF / H) ** 2) - 1) + VF * VF / (2 * EA * w) - ZF
-        return fx, fz
-
-    # Jonkman's start: lambda from the inextensible geometry
-    reach = math.hypot(XF, ZF)
-    lam = math.sqrt(3.0 * ((L * L - ZF * ZF) / (XF * XF) - 1.0)) if L > reach and XF > 0 else 0.2
-    lam = max(lam, 1e-3)
-    H0 = max(abs(w * XF / (2.0 * lam)), 1e-6 * w * L)
-    V0 = 0.5 * w * (ZF / math.tanh(lam) + L)
-
-    def solve(eqs, H0, V0):
-        def f(p):
-            H, VF = math.exp(p[0]), p[1]
-            return np.array(eqs(H, VF)) / max(L, 1.0)
-        sol = scipy.optimize.root(f, [math.log(H0), V0], method="hybr", tol=1e-14)
-        H, VF = math.exp(sol.x[0]), float(sol.x[1])
-        ok = bool(np.all(np.isfinite(sol.x))) and max(abs(v) for v in eqs(H, VF)) < 1e-9 * max(L, 1.0)
-        return ok, H, VF
-
-    ok, H, VF = solve(suspended, H0, V0)
-    if not ok and reach >= L * (1.0 - 1e-3):  # a taut line: start from the tension of its stretch
-        T = EA * max(reach / L - 1.0, 0.0) + 0.5 * w * L
-        ok, H, VF = solve(suspended, max(T * XF / reach, 1e-6 * w * L), T * ZF / reach + 0.5 * w * L)
-    if ok and VF - w * L >= 0.0 or (ok and CB < 0):
-        sol = CatenarySolution(H, VF, H, VF - w * L, 0.0, EA, w, mu, L)
-        if CB < 0:
-            s = np.linspace(0.0, L, 2001)
-            if sol.profile(s)[1].min() < floor - 1e-9 * L:
-                raise ConvergenceError("the suspended line reaches the seabed below a raised anchor: not covered "
-                                       "by this closed form")
-        return sol
-    if CB < 0:
-        raise ConvergenceError("no suspended elastic catenary for these ends")
-    ok, H, VF = solve(touching, H0, min(max(V0, 1e-3 * w * L), 0.999 * w * L))
-    if not ok or not 0.0 <= VF <= w * L:
-        raise ConvergenceError("the elastic catenary with seabed contact did not solve")
-    LB = L - VF / w
-    return CatenarySolution(H, VF, max(H - mu * w * LB, 0.0), 0.0, LB, EA, w, mu, L)

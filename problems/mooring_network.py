@@ -30,7 +30,7 @@ free point carries its net weight.
 :meth:`MooringNetwork.exact` is independent of the finite elements: the free points'
 positions are the root of their force balances, three per point, where each line's pull
 on its ends is the closed-form elastic catenary in its vertical plane
-(:func:`~cosserat_strings.problems.mooring_line.elastic_catenary`: with seabed contact
+(:func:`~cosserat_strings.problems.water.catenaries.elastic_catenary`: with seabed contact
 and friction where its lower end rests on the seabed, fully suspended otherwise), solved
 by a damped Newton iteration from the given starts. It does not cover a free point that
 rests on the seabed (its contact is not in the balance), a line that reaches the seabed
@@ -46,82 +46,22 @@ import math
 
 import attrs
 import numpy as np
-import scipy.sparse
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from ..elements.cosserat_string import CosseratString
-from ..framework import BodyForce, Fixed, Model, NodalForce, Prescribed, create_integrator
-from ..framework.core.hydrodynamics import Current
+from ..framework import BodyForce, Fixed, Model, NodalForce, Prescribed
 from ..framework.core.motion import Motion
-from ..framework.core.errors import ConvergenceError, InputError, SolverError
-from ..framework.core.loads import Seabed
-from ..framework.core.validation import attrs_validator, boolean, finite_array, integer, one_of, positive, real
-from ..framework.meta.problem import Dynamic, Problem, Refinable
+from ..framework.core.errors import InputError, SolverError
+from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
+from ..framework.meta.problem import Problem, Refinable
+from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
-from .base import dt_field, integrator_field
-from .mooring_line import (checked_mappings, elastic_catenary, equal_chords, grounded_length, inextensible_profile,
-                           loads_in_water, point_bodies, solve_stiff_lines, static_seabed)
-
-POINT_KEYS = ("position", "fixed", "weight", "vessel", "mass", "volume", "CdA", "Ca")
-LINE_KEYS = ("ends", "length", "EA", "w", "n_points", "CB", "mass_per_length", "diameter", "BA", "Cdn", "Cdt", "Can",
-             "Cat")
-#: A line's water properties where it does not give them (MoorDyn's usual ones, as mooring-line's).
-LINE_DEFAULTS = {"diameter": 0.09, "BA": 0.0, "Cdn": 1.2, "Cdt": 0.008, "Can": 1.0, "Cat": 0.0}
-#: A point this close to the seabed (relative to the longest line) rests on it.
-ON_SEABED = 1e-9
-
-
-def _point_value(label, key, v):
-    if key == "position":
-        p = finite_array(label, v, ndim=1)
-        if p.size != 3 or p[2] < 0.0:
-            raise InputError(label, list(p), "[x, y, z] with z >= 0 (the seabed is z = 0)")
-    elif key in ("fixed", "vessel"):
-        boolean(label, v)
-    elif key == "weight":
-        real(label, v)
-    else:
-        real(label, v, low=0.0)
-
-
-def _line_value(label, key, v):
-    if key == "ends":
-        if not hasattr(v, "__len__") or len(v) != 2:
-            raise InputError(label, v, "two point indices [i, j]")
-        for end in v:
-            integer(label, end, low=0)
-    elif key == "n_points":
-        integer(label, v, low=1)
-    elif key in ("CB", "Cdn", "Cdt", "Can", "Cat"):
-        real(label, v, low=0.0)
-    elif key == "BA":
-        real(label, v)
-    else:
-        positive(label, v)
-
-
-def _points(name, value):
-    """the network's points: mappings with a position [x, y, z] and any of fixed, vessel, weight,
-    mass, volume, CdA, Ca"""
-    out = checked_mappings(name, value, POINT_KEYS, "[{'position': [0, 0, 0], 'fixed': True}, ...]", _point_value)
-    return None if out is None else tuple(tuple((k, tuple(v) if k == "position" else v) for k, v in p) for p in out)
-
-
-def _lines(name, value):
-    """the network's lines: mappings with ends [i, j], length, EA, w (or mass_per_length) and any
-    of n_points, CB, diameter, BA, Cdn, Cdt, Can, Cat"""
-    out = checked_mappings(name, value, LINE_KEYS, "[{'ends': [0, 1], 'length': 450, 'EA': 7.5e8, 'w': 200}, ...]",
-                    _line_value)
-    if out is None:
-        return None
-    for k, line in enumerate(out):
-        missing = [key for key in ("length", "EA") if key not in dict(line)]
-        if "w" not in dict(line) and "mass_per_length" not in dict(line):
-            missing.append("w (or mass_per_length)")
-        if missing:
-            raise InputError(f"{name}[{k}]", dict(line), f"a line with its {', '.join(missing)}")
-    return tuple(tuple((key, tuple(v) if key == "ends" else v) for key, v in line) for line in out)
+from .water.hydrodynamics import Current
+from .water.line_types import LINE_DEFAULTS, checked_lines, checked_points
+from .water.network import closed_form_balance, layout, line_start, vertical_plane
+from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
+from .water.seabed import Seabed
+from .water.statics import at_rest, solve_stiff_lines
 
 
 def _bridle_points():
@@ -136,7 +76,7 @@ def _bridle_lines():
 
 
 @attrs.frozen
-class MooringNetwork(Problem, Refinable, Dynamic):
+class MooringNetwork(Problem, Refinable, TimeDependent):
     """Mooring lines of their own line types joined at fixed and free points, over a flat seabed;
     with ``analysis=dynamic``, in water, the vessel's points moving."""
 
@@ -149,10 +89,10 @@ class MooringNetwork(Problem, Refinable, Dynamic):
              "fairlead_tension_max": "N", "fairlead_tension_min": "N", "free_points": "1 (point indices)",
              "paths": "m", "after_ramp_s": "s"}
 
-    points: tuple = attrs.field(factory=_bridle_points, converter=lambda v: _points("points", v),
-                                validator=attrs_validator(_points))
-    lines: tuple = attrs.field(factory=_bridle_lines, converter=lambda v: _lines("lines", v),
-                               validator=attrs_validator(_lines))
+    points: tuple = attrs.field(factory=_bridle_points, converter=lambda v: checked_points("points", v),
+                                validator=attrs_validator(checked_points))
+    lines: tuple = attrs.field(factory=_bridle_lines, converter=lambda v: checked_lines("lines", v),
+                               validator=attrs_validator(checked_lines))
     n_points: int = attrs.field(default=40, validator=attrs_validator(integer, low=2))
     seabed_stiffness: float = attrs.field(default=1e7, validator=attrs_validator(positive))
     alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
@@ -169,11 +109,8 @@ class MooringNetwork(Problem, Refinable, Dynamic):
     heave_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
     heave_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
     ramp: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(real, low=0.0)))
-    integrator: str = integrator_field()
-    dt: float | None = dt_field(0.1)
-    t_end: float = attrs.field(default=36.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=1, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    dt: float | None = RunSettings.default("dt", 0.1)
+    t_end: float = RunSettings.default("t_end", 36.0)
 
     meanings = {
         "points": "fixed and free points: mappings with a position [x, y, z] (a free point's start) and any of "
@@ -277,48 +214,10 @@ class MooringNetwork(Problem, Refinable, Dynamic):
     def in_time(self) -> bool:
         return self.analysis == "dynamic"
 
-    def _layout(self):
-        """``(point_node, line_nodes)``: each point's node and each line's nodes from its first end
-        to its second, renumbered by reverse Cuthill-McKee."""
-        lines = self.line_list()
-        n_points = len(self.points)
-        line_nodes, count = [], n_points
-        for line in lines:
-            inner = np.arange(count, count + line["n_elems"] - 1)
-            count += inner.size
-            line_nodes.append(np.concatenate([[line["ends"][0]], inner, [line["ends"][1]]]))
-        conn = np.concatenate([np.stack([nodes[:-1], nodes[1:]], axis=1) for nodes in line_nodes])
-        graph = scipy.sparse.coo_matrix((np.ones(len(conn)), (conn[:, 0], conn[:, 1])), shape=(count, count)).tocsr()
-        order = reverse_cuthill_mckee(graph + graph.T, symmetric_mode=True)
-        new = np.empty(count, dtype=int)
-        new[order] = np.arange(count)
-        return new[:n_points], [new[nodes] for nodes in line_nodes]
-
-    @staticmethod
-    def _plane(a, b):
-        """A line's vertical plane between points ``a`` and ``b``: whether ``b`` is the lower end,
-        the lower and the upper end, their horizontal distance ``h`` and the unit horizontal
-        direction from the lower to the upper (3-vector; ``+x`` for a vertical line)."""
-        flip = b[2] < a[2]
-        low, high = (b, a) if flip else (a, b)
-        span = high[:2] - low[:2]
-        h = float(np.hypot(*span))
-        e = np.append(span / h, 0.0) if h > 0.0 else np.array([1.0, 0.0, 0.0])
-        return flip, low, high, h, e
-
-    def _line_start(self, a, b, line):
-        """A line's start from point ``a`` to point ``b``: its inextensible catenary in its vertical
-        plane (from its lower end; resting on the seabed where it reaches it), nodes at equal
-        chords just longer than the elements; shape (n_elems + 1, 3), from ``a``."""
-        flip, low, high, h, e = self._plane(a, b)
-        xs, zs = inextensible_profile(max(h, 1e-9 * line["length"]), high[2] - low[2],
-                                      line["length"] * (1.0 + 1e-4), -low[2])
-        qx, qz, _ = equal_chords(xs, zs, line["n_elems"])
-        pts = np.empty((line["n_elems"] + 1, 3))
-        pts[:, :2] = low[:2] + np.outer(qx, e[:2])
-        pts[:, 2] = low[2] + qz
-        pts[0], pts[-1] = low, high
-        return pts[::-1] if flip else pts
+    def layout(self):
+        """``(point_node, line_nodes)``: each point's node and each line's nodes
+        (:func:`~cosserat_strings.problems.water.network.layout`)."""
+        return layout(len(self.points), self.line_list())
 
     def build(self) -> Model:
         """One string group per line, sharing the points' nodes; the fixed points held; each
@@ -340,7 +239,7 @@ class MooringNetwork(Problem, Refinable, Dynamic):
                     point["position"] = np.asarray(position)
             except SolverError:
                 pass  # the given starts
-        point_node, line_nodes = self._layout()
+        point_node, line_nodes = self.layout()
         n_nodes = int(max(nodes.max() for nodes in line_nodes)) + 1
         X, start, xi = np.zeros((n_nodes, 3)), np.zeros((n_nodes, 3)), np.zeros(n_nodes)
         groups, loads = [], []
@@ -348,12 +247,12 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         for k, (line, nodes) in enumerate(zip(lines, line_nodes)):
             a, b = (points[e]["position"] for e in line["ends"])
             X[nodes] = a + np.outer(np.linspace(0.0, 1.0, nodes.size), b - a)
-            start[nodes] = self._line_start(a, b, line)
+            start[nodes] = line_start(a, b, line)
             xi[nodes[1:-1]] = line["length"] * np.arange(1, nodes.size - 1) / (nodes.size - 1)
             groups.append(CosseratString(np.stack([nodes[:-1], nodes[1:]], axis=1), P=line["EA"],
                                          rho0=line["mass"] if dynamic else line["w"] / 9.81, alpha=self.alpha,
                                          material=law, D=line["length"] / line["n_elems"]))
-            direction = self._plane(a, b)[4]  # friction: against the way from the lower end to the upper
+            direction = vertical_plane(a, b)[4]  # friction: against the way from the lower end to the upper
             loads.append(BodyForce([0.0, 0.0, -line["w"]], groups=[k]))
             if dynamic:
                 loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow)
@@ -385,9 +284,9 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=self.ramp_time())
 
     def _build_in_water(self, law=None) -> Model:
-        """The network in water: each line with MoorDyn's line model on it (:func:`~.mooring_line.loads_in_water`:
+        """The network in water: each line with MoorDyn's line model on it (:func:`~cosserat_strings.problems.water.scene.loads_in_water`:
         seabed, drag relative to the current, axial damping, added mass) and its wet weight, a
-        point with a mass as a point body (:func:`~.mooring_line.point_bodies`), the vessel's
+        point with a mass as a point body (:func:`~cosserat_strings.problems.water.scene.point_bodies`), the vessel's
         points following its motion. The lines' law is tension-only, as MoorDyn's."""
         groups, loads, constraints, X, start, xi = self._scene(dynamic=True, law=SlackLinear() if law is None else law)
         return Model(X, groups, constraints=constraints, loads=loads, x0=start, xi=xi)
@@ -397,29 +296,18 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         lines = self.line_list()
         return sum(line["w"] * line["length"] for line in lines), max(line["EA"] for line in lines)
 
-    def solve(self, model=None, callbacks=()):
-        """Statics: Newton from the start, through :func:`~.mooring_line.solve_stiff_lines` (the
-        lines softened first where they are stiff against their weight). Dynamics: from the
-        static equilibrium at rest (:meth:`static_start`)."""
-        model = self.build() if model is None else model
-        if self.analysis == "dynamic":
-            start = self.static_start(model)
-            run = create_integrator(start, self.integrator, dt=self.dt, t_end=self.t_end,
-                                    record_every=self.record_every, force=self.force)
-            return run.solve(callbacks)
+    def solve_static(self, model, callbacks=()):
+        """Newton from the start, through :func:`~cosserat_strings.problems.water.statics.solve_stiff_lines`
+        (the lines softened first where they are stiff against their weight)."""
         return solve_stiff_lines(model, lambda: model.x0, *self._weight_and_stiffest(), callbacks)
 
     def static_start(self, model):
         """The model at rest in its static equilibrium in water, the vessel at its mean position
         (each load as it acts at rest: the drag of the current on the lines at rest, no
         damping), with the linear law (the same in tension)."""
-        static = self._build_in_water(law=Linear())
-        at_rest = [ld.at_rest() for ld in static.loads]
-        static = static.with_loads([ld for ld in at_rest if ld is not None])
-        res = solve_stiff_lines(static, lambda: static.x0, *self._weight_and_stiffest())
-        if res.flags:
-            raise SolverError("the static equilibrium to start from is flagged (" + "; ".join(res.flags) + ")")
-        return model.with_state(x0=res.x, v0=np.zeros_like(res.x))
+        return at_rest_in(model, self.solve_static(at_rest(self._build_in_water(law=Linear()))))
+
+    dynamic_start = static_start
 
     # -- results --------------------------------------------------------------------------------
     def summary(self, result) -> dict:
@@ -427,7 +315,7 @@ class MooringNetwork(Problem, Refinable, Dynamic):
             return self._summary_in_time(result)
         model, x = result.model, result.x
         cf = result.contact_forces
-        point_node, _ = self._layout()
+        point_node, _ = self.layout()
         asm = model.assembler()
         pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the lines on their supports
         seabeds = [ld for ld in model.loads if isinstance(ld, Seabed)]
@@ -463,7 +351,7 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         after = t >= self.ramp_time()
         if not after.any():
             after = np.ones_like(t, dtype=bool)
-        point_node, _ = self._layout()
+        point_node, _ = self.layout()
         free = [i for i, p in enumerate(self.point_list()) if not p["fixed"]]
         return {"t": t.tolist(), "fairlead_ends": [list(end) for end in ends], "fairlead_tension": T.T.tolist(),
                 "fairlead_tension_max": T[after].max(axis=0).tolist() if ends else [],
@@ -476,69 +364,10 @@ class MooringNetwork(Problem, Refinable, Dynamic):
             return None, None
         return super().references(result)
 
-    def line_forces(self, a, b, line):
-        """The closed-form elastic catenary of ``line`` from point ``a`` to ``b`` (positions), in
-        its vertical plane: the forces it exerts on ``a`` and on ``b``, the tensions at its ends
-        (``a``, ``b``) and its grounded length. Its lower end rests on the seabed (friction ``CB``)
-        or hangs free above it (the line then must not reach the seabed)."""
-        flip, low, high, h, e = self._plane(a, b)
-        if h <= 1e-12 * line["length"]:
-            raise ConvergenceError("a vertical line: not covered by the closed-form catenary")
-        on_seabed = low[2] <= ON_SEABED * line["length"]
-        sol = elastic_catenary(h, high[2] - low[2], line["length"], line["EA"], line["w"],
-                               line["CB"] if on_seabed else -low[2])
-        on_low = sol.HA * e + np.array([0.0, 0.0, sol.VA])
-        on_high = -sol.H * e - np.array([0.0, 0.0, sol.VF])
-        T_low, T_high = float(math.hypot(sol.HA, sol.VA)), float(math.hypot(sol.H, sol.VF))
-        if flip:
-            return on_high, on_low, (T_high, T_low), sol.LB
-        return on_low, on_high, (T_low, T_high), sol.LB
-
     def exact(self) -> dict:
         """The free points where every line's closed-form pull and the points' weights balance
         (see the module docstring), the lines' end tensions and grounded lengths there."""
-        points, lines = self.point_list(), self.line_list()
-        free = [i for i, p in enumerate(points) if not p["fixed"]]
-        scale = sum(line["w"] * line["length"] for line in lines) + sum(abs(p["weight"]) for p in points)
-
-        def placed(q):
-            pos = [p["position"].copy() for p in points]
-            for k, i in enumerate(free):
-                pos[i] = np.asarray(q[3 * k:3 * k + 3], dtype=float)
-            return pos
-
-        def balance(q):
-            """The free points' net forces over the weights' scale; None where a line has no
-            closed form (it would reach the seabed from a raised end, or stand vertical)."""
-            pos = placed(q)
-            net = {i: np.array([0.0, 0.0, -points[i]["weight"]]) for i in free}
-            try:
-                for line in lines:
-                    i, j = line["ends"]
-                    on_i, on_j, _, _ = self.line_forces(pos[i], pos[j], line)
-                    if i in net:
-                        net[i] += on_i
-                    if j in net:
-                        net[j] += on_j
-            except (ConvergenceError, ValueError, ZeroDivisionError, OverflowError):
-                return None
-            return np.concatenate([net[i] for i in free]) / scale
-
-        q = np.concatenate([points[i]["position"] for i in free]) if free else np.zeros(0)
-        if free:
-            longest = max(line["length"] for line in lines)
-            q = _damped_newton(balance, q, 1e-7 * longest)
-            if q is None:
-                raise SolverError("the free points' balance of closed-form catenaries did not solve from the given "
-                                  "starts (not covered by the closed form: a free point resting on the seabed, a "
-                                  "line reaching the seabed from a raised end, a vertical line)")
-        pos = placed(q)
-        tensions, grounded = [], []
-        for line in lines:
-            _, _, T, LB = self.line_forces(pos[line["ends"][0]], pos[line["ends"][1]], line)
-            tensions.append(list(T))
-            grounded.append(LB)
-        return {"positions": [p.tolist() for p in pos], "end_tensions": tensions, "LBot": grounded}
+        return closed_form_balance(self.point_list(), self.line_list())
 
     def errors(self, summary, exact, reduced):
         if not exact:
@@ -557,38 +386,3 @@ class MooringNetwork(Problem, Refinable, Dynamic):
         return float(np.max(np.abs(np.subtract(a, b)))) / longest
 
 
-def _damped_newton(fun, x, h, tol=1e-12, max_iter=200):
-    """A root of ``fun`` from ``x``: Newton with a forward-difference Jacobian (step ``h``)
-    and a backtracking line search on ``|fun|`` that also backs off where ``fun`` is None
-    (undefined); None if it stalls."""
-    r = fun(x)
-    if r is None:
-        return None
-    for _ in range(max_iter):
-        if np.max(np.abs(r)) < tol:
-            return x
-        J = np.empty((r.size, x.size))
-        for k in range(x.size):
-            step = np.zeros_like(x)
-            step[k] = h
-            rk = fun(x + step)
-            if rk is None:
-                step[k] = -h
-                rk = fun(x + step)
-                if rk is None:
-                    return None
-            J[:, k] = (rk - r) / step[k]
-        try:
-            dx = -np.linalg.solve(J, r)
-        except np.linalg.LinAlgError:
-            return None
-        lam, norm = 1.0, float(np.linalg.norm(r))
-        while lam > 1e-8:
-            trial = fun(x + lam * dx)
-            if trial is not None and np.linalg.norm(trial) <= (1.0 - 1e-4 * lam) * norm:
-                x, r = x + lam * dx, trial
-                break
-            lam *= 0.5
-        else:
-            return None
-    return x if np.max(np.abs(r)) < tol else None

@@ -15,7 +15,7 @@ to the anchors), so that every element joins nodes at most three apart and the f
 matrices stay banded (half-bandwidth 11) instead of coupling the buoy to every line. The loads are the framework's: the
 wet weight, the seabed (MoorDyn's ``kBot``, ``cBot``), Morison drag relative to the
 current, the added mass and the axial damping of the lines; the buoy's own drag
-(``buoy_cda``, a :class:`~cosserat_strings.framework.core.hydrodynamics.PointDrag`) and added
+(``buoy_cda``, a :class:`~cosserat_strings.problems.water.hydrodynamics.PointDrag`) and added
 mass (``buoy_ca`` of its displaced water: inertia, not weighed), as MoorDyn's points take them.
 
 ``analysis=static`` solves the equilibrium in the current (drag on the line at rest);
@@ -28,7 +28,7 @@ oscillation, the case MoorDyn is held against (in still water).
 :meth:`SpreadMooring.exact` (still water) is independent of the finite elements: by
 symmetry the buoy rises straight up, to the height where the three lines' vertical pulls
 (each the closed-form elastic catenary with the seabed,
-:func:`~cosserat_strings.problems.mooring_line.elastic_catenary`) carry its net buoyancy.
+:func:`~cosserat_strings.problems.water.catenaries.elastic_catenary`) carry its net buoyancy.
 """
 from __future__ import annotations
 
@@ -40,24 +40,26 @@ from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
 from ..elements.point_mass import PointMass
-from ..framework import BodyForce, Fixed, Gravity, Model, StaticSolver, create_integrator
+from ..framework import BodyForce, Fixed, Gravity, Model, StaticSolver
 from ..framework.core.errors import InputError, SolverError
-from ..framework.core.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
-from ..framework.core.internal_damping import AxialDamping
-from ..framework.core.loads import Seabed
-from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
-from ..framework.meta.problem import Dynamic, Problem
+from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
+from ..framework.meta.problem import Problem
+from ..framework.meta.settings import RunSettings, TimeDependent
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
-from .base import dt_field, integrator_field
-from .mooring_line import SMOOTHING_IN_WATER, equal_chords, elastic_catenary, inextensible_profile
+from .water.axial_damping import AxialDamping
+from .water.catenaries import elastic_catenary, equal_chords, inextensible_profile
+from .water.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
+from .water.scene import SMOOTHING_IN_WATER
+from .water.seabed import Seabed
+from .water.statics import at_rest
 
 #: The anchors' directions from the centre (degrees).
 HEADINGS = (0.0, 120.0, 240.0)
 
 
 @attrs.frozen
-class SpreadMooring(Problem, Dynamic):
+class SpreadMooring(Problem, TimeDependent):
     """Three lines at 120 degrees from anchors on the seabed to a free buoy, in a current."""
 
     name = "spread-mooring"
@@ -90,11 +92,9 @@ class SpreadMooring(Problem, Dynamic):
     cbot: float = attrs.field(default=3.0e5, validator=attrs_validator(real, low=0.0))
     alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
     analysis: str = attrs.field(default="static", validator=attrs_validator(one_of, options=("static", "dynamic")))
-    integrator: str = integrator_field()
-    dt: float | None = dt_field(0.2)
-    t_end: float = attrs.field(default=300.0, validator=attrs_validator(positive))
-    record_every: int = attrs.field(default=5, validator=attrs_validator(integer, low=1))
-    force: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    dt: float | None = RunSettings.default("dt", 0.2)
+    t_end: float = RunSettings.default("t_end", 300.0)
+    record_every: int = RunSettings.default("record_every", 5)
 
     meanings = {
         "radius": "horizontal distance from the centre to each anchor",
@@ -256,8 +256,7 @@ class SpreadMooring(Problem, Dynamic):
         """The static equilibrium (the linear law, each load as it acts at rest), in the current or
         not; with the buoy ``held`` at a position (its net buoyancy then taken by the hold)."""
         static = self.with_settings(analysis="static").build(current=current)
-        at_rest = [ld.at_rest() for ld in static.loads]
-        static = static.with_loads([ld for ld in at_rest if ld is not None])
+        static = at_rest(static)
         if held is not None:
             X = static.X.copy()
             X[self.buoy] = held
@@ -272,13 +271,8 @@ class SpreadMooring(Problem, Dynamic):
                               f"water depth {self.depth:g})")
         return res
 
-    def solve(self, model=None, callbacks=()):
-        if self.analysis == "static":
-            return self._equilibrium(current=True)
-        start = self.dynamic_start(self.build() if model is None else model)
-        run = create_integrator(start, self.integrator, dt=self.dt, t_end=self.t_end, record_every=self.record_every,
-                                force=self.force)
-        return run.solve(callbacks)
+    def solve_static(self, model, callbacks=()):
+        return self._equilibrium(current=True)
 
     def dynamic_start(self, model):
         """The model at rest where the dynamic run starts: the still-water equilibrium, or with

@@ -9,7 +9,7 @@ import pytest
 from cosserat_strings.framework import InputError
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.problems import MooringBridle
-from cosserat_strings.problems.mooring_line import elastic_catenary
+from cosserat_strings.problems.water.catenaries import elastic_catenary
 
 SIZES = (30, 60, 120)  # the legs get 4, 8, 16 points: refined in proportion
 

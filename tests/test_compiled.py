@@ -336,9 +336,9 @@ def test_a_vanished_director_is_named_by_both_routes(monkeypatch, no_jit):
 
 
 def test_recycled_arrays_are_never_handed_out_while_held():
-    from cosserat_strings.framework.core.linalg import _Recycled
+    from cosserat_strings.framework.core.linalg import Recycled
 
-    pool = _Recycled(keep=2, min_bytes=0)
+    pool = Recycled(keep=2, min_bytes=0)
     a = pool.empty((3, 4))
     a[:] = 1.0
     b = pool.empty((3, 4))

@@ -7,10 +7,10 @@ import scipy.linalg
 from cosserat_strings.framework import create_integrator
 from cosserat_strings.framework.core import jit
 from cosserat_strings.framework.core.compiled import add_step_system
-from cosserat_strings.framework.core.hydrodynamics import AddedMass, Current, MorisonDrag
-from cosserat_strings.framework.core.internal_damping import AxialDamping
+from cosserat_strings.problems.water.hydrodynamics import AddedMass, Current, MorisonDrag
+from cosserat_strings.problems.water.axial_damping import AxialDamping
 from cosserat_strings.framework.core.linalg import BandedMatrix, band_lu_factor, band_lu_solve
-from cosserat_strings.framework.core.loads import Seabed
+from cosserat_strings.problems.water.seabed import Seabed
 from cosserat_strings.problems.mooring_line import MooringLine
 
 needs_numba = pytest.mark.skipif(not jit.available(), reason="numba is not installed: the numpy route runs alone")
@@ -163,7 +163,7 @@ def test_compiled_point_drag_matches_its_numpy_force_tangent_and_damping(current
     from cosserat_strings.elements import PointMass
     from cosserat_strings.framework import Fixed, Model
     from cosserat_strings.framework.core.compiled import NoForce
-    from cosserat_strings.framework.core.hydrodynamics import PointDrag
+    from cosserat_strings.problems.water.hydrodynamics import PointDrag
 
     rng = np.random.default_rng(11)
     X = np.array([[0.0, 0.0, -120.0], [5.0, 1.0, -180.0], [9.0, -2.0, -40.0], [1.0, 1.0, -250.0]])

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from cosserat_strings.framework.core import registry
+from cosserat_strings.framework.meta import registry
 from cosserat_strings.framework.core.errors import InputError
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.framework.services.loading import SavedState, Series, load

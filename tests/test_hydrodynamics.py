@@ -5,8 +5,9 @@ import pytest
 
 from conftest import fd_derivative
 from cosserat_strings.elements import CosseratString
-from cosserat_strings.framework import (Current, Fixed, Gravity, InputError, Model, MorisonDrag, NewtonOptions,
-                                        chain_connectivity, create_integrator)
+from cosserat_strings.framework import (Fixed, Gravity, InputError, Model, NewtonOptions, chain_connectivity,
+                                        create_integrator)
+from cosserat_strings.problems.water import Current, MorisonDrag
 from cosserat_strings.materials import Linear
 
 RHO, DIAM = 1025.0, 0.1
@@ -139,8 +140,8 @@ def _assembled(group, forces, shape):
 def test_damping_loads_derivatives_match_finite_differences(rng, load):
     """Axial damping BA, the damped seabed and its sliding friction: d f / d v and d f / d x
     against central differences."""
-    from cosserat_strings.framework import Seabed
-    from cosserat_strings.framework.core.internal_damping import AxialDamping
+    from cosserat_strings.problems.water.seabed import Seabed
+    from cosserat_strings.problems.water.axial_damping import AxialDamping
 
     ld = (AxialDamping(2.5e3) if load == "axial" else
           Seabed(z=0.0, stiffness=1e4, damping=3e3, smoothing=0.05, sliding=0.6 if load == "sliding" else 0.0,
@@ -161,7 +162,7 @@ def test_damping_loads_derivatives_match_finite_differences(rng, load):
 
 def test_axial_damping_dissipates_the_power_of_its_forces(rng):
     """BA (strain rate)^2 D per element equals -sum f . v of its forces, and is >= 0."""
-    from cosserat_strings.framework.core.internal_damping import AxialDamping
+    from cosserat_strings.problems.water.axial_damping import AxialDamping
 
     ld = AxialDamping(1.7e3)
     model = _line(rng=rng, loads=[ld])
@@ -205,7 +206,7 @@ def test_motion_from_csv_follows_the_table(tmp_path):
 
 def test_added_mass_derivatives_match_finite_differences(rng):
     """Added mass (Can, Cat): -d f / d a and d f / d x (through the direction) against central differences."""
-    from cosserat_strings.framework import AddedMass
+    from cosserat_strings.problems.water import AddedMass
 
     ld = AddedMass(DIAM, Can=1.0, Cat=0.3, rho=RHO)
     model = _line(rng=rng, loads=[ld])
@@ -226,7 +227,8 @@ def test_a_released_line_sinks_with_its_mass_plus_the_added_mass(monkeypatch, no
     """A free straight line released at rest in still water, no drag: it sinks at the constant
     acceleration w / (m + Ca rho pi d^2 / 4), with Can broadside on and Cat end on; average
     acceleration integrates a constant acceleration exactly (compiled and numpy routes)."""
-    from cosserat_strings.framework import AddedMass, BodyForce
+    from cosserat_strings.framework import BodyForce
+    from cosserat_strings.problems.water import AddedMass
 
     if no_jit:
         monkeypatch.setenv("COSSERAT_NO_JIT", "1")
@@ -249,7 +251,8 @@ def test_a_line_sliding_on_the_seabed_stops_as_coulomb_friction_says(monkeypatch
     Coulomb friction mu N decelerates it at mu w / m (N = w per length at rest on the
     penalty), so it stops after v0^2 / (2 mu w / m) (to within the regularisation speed's
     share, here below 1e-3 of the distance)."""
-    from cosserat_strings.framework import BodyForce, Seabed
+    from cosserat_strings.framework import BodyForce
+    from cosserat_strings.problems.water.seabed import Seabed
 
     if no_jit:
         monkeypatch.setenv("COSSERAT_NO_JIT", "1")
@@ -275,8 +278,9 @@ def test_a_line_sliding_on_the_seabed_stops_as_coulomb_friction_says(monkeypatch
 def test_loads_restricted_to_groups_act_on_those_alone(rng):
     """BodyForce, the seabed and axial damping with ``groups``: a line of two groups (two line
     types joined at a node) feels each only on the groups named."""
-    from cosserat_strings.framework import BodyForce, Seabed
-    from cosserat_strings.framework.core.internal_damping import AxialDamping
+    from cosserat_strings.framework import BodyForce
+    from cosserat_strings.problems.water.seabed import Seabed
+    from cosserat_strings.problems.water.axial_damping import AxialDamping
 
     X = np.linspace(0.0, 4.0, 5)[:, None] * np.array([1.0, 0.0, 0.0])
     X[:, 2] = -0.01  # every node a little in the seabed
@@ -300,7 +304,8 @@ def test_a_buoy_rises_at_its_point_drag_terminal_velocity():
     """A free buoy (a point mass with a net buoyancy B) rises until its drag carries it:
     sqrt(2 B / (rho CdA)); with a current it also drifts with the water."""
     from cosserat_strings.elements import PointMass
-    from cosserat_strings.framework import NodalForce, PointDrag
+    from cosserat_strings.framework import NodalForce
+    from cosserat_strings.problems.water import PointDrag
 
     m, B, CdA = 50.0, 400.0, 0.8
     for current in (None, Current([0.3, 0.0, 0.0])):
@@ -313,7 +318,7 @@ def test_a_buoy_rises_at_its_point_drag_terminal_velocity():
 
 def test_point_drag_derivatives_match_finite_differences(rng):
     from cosserat_strings.elements import PointMass
-    from cosserat_strings.framework import PointDrag
+    from cosserat_strings.problems.water import PointDrag
 
     drag = PointDrag(1.3, rho=RHO, current=Current(profile=[[-10.0, 0.1, 0.0, 0.0], [0.0, 0.6, 0.2, 0.0]]))
     group = PointMass([0, 1, 2], m=1.0)
@@ -343,7 +348,8 @@ def test_a_released_point_body_rises_at_its_net_buoyancy_over_its_whole_inertia(
     its mass alone, buoyancy pushes up rho V g, and it accelerates at (rho V - m) g / (m + m_a),
     by hand; a clump (no volume) falls at g. Newmark is exact for constant acceleration."""
     from cosserat_strings.elements.point_mass import PointMass
-    from cosserat_strings.framework import Buoyancy, create_integrator
+    from cosserat_strings.framework import create_integrator
+    from cosserat_strings.problems.water import Buoyancy
 
     rho, g, m, V, ma = 1025.0, 9.81, 800.0, 2.0, 300.0
     X = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]])
@@ -358,7 +364,7 @@ def test_a_released_point_body_rises_at_its_net_buoyancy_over_its_whole_inertia(
 
 def test_gravity_and_buoyancy_take_groups_and_check_their_inputs():
     from cosserat_strings.elements.point_mass import PointMass
-    from cosserat_strings.framework import Buoyancy
+    from cosserat_strings.problems.water import Buoyancy
 
     X = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
     line = CosseratString([[0, 1]], P=1.0, rho0=2.0, material=Linear())

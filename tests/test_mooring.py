@@ -9,10 +9,11 @@ from scipy.integrate import solve_ivp
 
 from cosserat_strings.elements.cosserat_string import CosseratString
 from cosserat_strings.framework import InputError, chain_connectivity
-from cosserat_strings.framework.core.loads import Seabed
+from cosserat_strings.problems.water.seabed import Seabed
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.materials.laws import Linear
-from cosserat_strings.problems.mooring_line import MooringLine, elastic_catenary
+from cosserat_strings.problems.mooring_line import MooringLine
+from cosserat_strings.problems.water.catenaries import elastic_catenary
 
 CASES = {  # name: (XF, ZF, L, EA, w, CB)
     "touchdown": (400.0, 200.0, 500.0, 7.51e8, 200.0, 0.0),
@@ -234,7 +235,7 @@ def test_points_at_the_joints_converge_to_the_segmented_catenary_with_point_load
 def test_a_point_load_at_a_joint_is_a_short_heavy_segment():
     """The closed form's jump at a joint, against a second route: the same load spread over a
     segment 1e-7 long (its weight per length 1e11 times larger)."""
-    from cosserat_strings.problems.mooring_line import segmented_catenary
+    from cosserat_strings.problems.water.catenaries import segmented_catenary
 
     segs = [(100.0, 5e8, 1000.0), (300.0, 4e7, 50.0), (100.0, 5e8, 1000.0)]
     for P in (1e4, -4e4):

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from conftest import cycle_energy_balance
-from cosserat_strings.framework import AddedMass, InputError, MorisonDrag
-from cosserat_strings.framework.core.internal_damping import AxialDamping
+from cosserat_strings.framework import InputError
+from cosserat_strings.problems.water import AddedMass, MorisonDrag
+from cosserat_strings.problems.water.axial_damping import AxialDamping
 from cosserat_strings.framework.meta.cli import main
-from cosserat_strings.problems.mooring_line import MooringLine, elastic_catenary
+from cosserat_strings.problems.mooring_line import MooringLine
+from cosserat_strings.problems.water.catenaries import elastic_catenary
 
 LINE = dict(analysis="dynamic", mass_per_length=28.4, diameter=0.09, EA=5e7, BA=3e5)
 

@@ -45,7 +45,7 @@ def test_the_equilibrium_does_not_depend_on_the_start():
     base = MooringNetwork(points=POINTS, lines=LINES, n_points=12)
     a = base.summary(base.solve())
     given = base.with_settings(start="given")
-    node = base._layout()[0][3]
+    node = base.layout()[0][3]
     assert np.array_equal(given.build().x0[node], POINTS[3]["position"])
     assert np.linalg.norm(base.build().x0[node] - POINTS[3]["position"]) > 10.0  # the catenaries' balance is far off
     b = given.summary(given.solve())
@@ -192,8 +192,8 @@ def test_a_surging_bridle_in_water_balances_the_vessels_work_with_what_it_dissip
     """Over the last surge cycle the work of the two vessel points equals the energy the drag
     (lines and bridle body) and the axial damping dissipate, plus the work on the lines'
     added mass, plus the change of mechanical energy, each computed from the recorded states."""
-    from cosserat_strings.framework.core.hydrodynamics import AddedMass, MorisonDrag, PointDrag
-    from cosserat_strings.framework.core.internal_damping import AxialDamping
+    from cosserat_strings.problems.water.hydrodynamics import AddedMass, MorisonDrag, PointDrag
+    from cosserat_strings.problems.water.axial_damping import AxialDamping
 
     p = MooringNetwork(points=BRIDLE_POINTS, lines=BRIDLE_LINES, analysis="dynamic", n_points=20, dt=0.05, t_end=20.0,
                        surge_amplitude=3.0, surge_period=10.0)
@@ -201,7 +201,7 @@ def test_a_surging_bridle_in_water_balances_the_vessels_work_with_what_it_dissip
     model = traj.model
     assert [type(g).__name__ for g in model.groups] == ["CosseratString"] * 3 + ["PointMass"]
     assert traj.x[..., 2].min() > 0.0  # never on the seabed
-    vessel = [n for n, q in zip(p._layout()[0], p.point_list()) if q["vessel"]]
+    vessel = [n for n, q in zip(p.layout()[0], p.point_list()) if q["vessel"]]
     lossy = [ld for ld in model.loads if isinstance(ld, (MorisonDrag, AxialDamping, PointDrag))]
     water = [ld for ld in model.loads if isinstance(ld, AddedMass)]
     W, D, A, dE = cycle_energy_balance(traj, vessel, lossy, water, 10.0)
@@ -219,7 +219,7 @@ def test_a_network_in_a_current_starts_at_rest_in_its_equilibrium():
     p = MooringNetwork(points=points, lines=BRIDLE_LINES, analysis="dynamic", n_points=12, dt=0.2, t_end=20.0,
                        current=0.8)
     traj = p.solve()
-    node = p._layout()[0][1]
+    node = p.layout()[0][1]
     still = p.with_settings(current=0.0).static_start(p.with_settings(current=0.0).build())
     assert traj.x[0, node, 0] - still.x0[node, 0] > 0.05  # pushed downstream at the start
     assert np.abs(traj.v).max() < 1e-6 and np.ptp(traj.x[:, node], axis=0).max() < 1e-6

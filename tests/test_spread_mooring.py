@@ -9,7 +9,7 @@ import pytest
 from cosserat_strings.framework import InputError
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.problems import SpreadMooring
-from cosserat_strings.problems.mooring_line import elastic_catenary
+from cosserat_strings.problems.water.catenaries import elastic_catenary
 
 
 def test_still_water_buoy_height_and_tensions_converge_to_the_closed_form():

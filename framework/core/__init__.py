@@ -7,12 +7,11 @@ from .assembly import Assembled, Assembler
 from .constraints import Constraint, Fixed, Prescribed, chain_connectivity
 from .element_group import ElementGroup
 from .errors import ConvergenceError, CosseratError, DomainError, InputError, SolverError, StabilityError
-from .hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
-from .loads import BodyForce, Gravity, Load, NodalForce, RotatingFrame, Seabed
+from .loads import BodyForce, Gravity, Load, NodalForce, RotatingFrame
 from .model import Model
 
 __all__ = [
     "Assembled", "Assembler", "Constraint", "Fixed", "Prescribed", "chain_connectivity", "ElementGroup",
     "ConvergenceError", "CosseratError", "DomainError", "InputError", "SolverError", "StabilityError",
-    "BodyForce", "Gravity", "Load", "NodalForce", "RotatingFrame", "Seabed", "Current", "MorisonDrag", "AddedMass", "PointDrag", "Buoyancy", "Model",
+    "BodyForce", "Gravity", "Load", "NodalForce", "RotatingFrame", "Model",
 ]

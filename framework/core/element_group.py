@@ -47,6 +47,13 @@ class ElementGroup:
     has_internal_force: ClassVar[bool] = True
     #: Whether every element mass is ``m_e (x) I_dim`` (the same in every direction).
     isotropic_mass: ClassVar[bool] = False
+    #: Declared capabilities, which loads and plots read instead of probing a group:
+    #: ``D``, the natural length of each element of a line (two-node elements that loads per
+    #: unit length act on: strings, cables), None for a group that is no line;
+    D = None
+    #: ``volume``, the volume of water (or other fluid) each element displaces (point bodies:
+    #: buoyancy), None for a group that declares none.
+    volume = None
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)

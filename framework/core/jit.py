@@ -23,11 +23,14 @@ except ImportError:  # pragma: no cover
 
 
 def _sources_fingerprint() -> str:
-    """A digest of the path, size and modification time of every module of the package."""
-    root = Path(__file__).resolve().parents[2]
+    """A digest of the path, size and modification time of every module of the distribution:
+    of ``framework`` and of each package installed beside it (the folders next to it with an
+    ``__init__.py``), whatever they are called; the framework names none of them."""
+    here = Path(__file__).resolve().parents[1]
+    root = here.parent
     digest = hashlib.sha1()
-    for part in ("framework", "elements", "materials", "problems"):
-        for path in sorted((root / part).rglob("*.py")):
+    for part in sorted(p for p in root.iterdir() if p.is_dir() and (p / "__init__.py").is_file()):
+        for path in sorted(part.rglob("*.py")):
             st = path.stat()
             digest.update(f"{path.relative_to(root)}:{st.st_size}:{st.st_mtime_ns};".encode())
     return digest.hexdigest()[:16]

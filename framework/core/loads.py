@@ -8,15 +8,11 @@ contact forces, which use the inertial acceleration it reports instead.
 """
 from __future__ import annotations
 
-import collections
-import math
 import weakref
 from typing import Callable
 
 import numpy as np
 
-from . import jit
-from .compiled import component
 from .errors import InputError
 from .validation import finite_array, real
 
@@ -40,6 +36,14 @@ class Load:
     #: ``a`` (None: none) to ``element_forces`` and ``element_tangents`` as a keyword, and asks
     #: ``element_inertia`` for ``-d f_ext / d a``; explicit integrators refuse such loads.
     acceleration_dependent = False
+    #: The height of a ground surface this load stands for (a seabed), drawn by the plots; None: none.
+    ground_level: float | None = None
+    #: What the plots call that surface.
+    ground_label = "ground"
+
+    def acts_on(self, group) -> bool:
+        """Whether this load acts on ``group`` (every group, unless it selects some)."""
+        return True
 
     def element_forces(self, group, x, t):
         """Per-element nodal forces, shape (n_elems, n_nodes_e, dim)."""
@@ -164,7 +168,7 @@ class LineLoad(GroupSelection, Load):
 
     @staticmethod
     def _applies(group):
-        return getattr(group, "D", None) is not None and group.n_nodes_e == 2
+        return group.D is not None and group.n_nodes_e == 2
 
 
 class NodalForce(Load):
@@ -316,215 +320,6 @@ class RotatingFrame(Load):
                 and (self.origin is None or self.origin[axis] == 0.0))
 
 
-class Seabed(LineLoad):
-    """A flat seabed at height ``z`` (the last coordinate is up): one-sided contact by a penalty,
-    and, for statics, Coulomb friction fully mobilised, as MoorPy and FAST model it.
-
-    Contact: a node below the seabed is pushed up by ``stiffness`` x its penetration per unit
-    natural length of the elements around it (each element lends half its length to each
-    end), like MoorDyn's ``kBot``; its tangent enters Newton. The penalty's error is the
-    penetration, ``w / stiffness`` under a weight ``w`` per length: :meth:`penetration`
-    reports it. ``smoothing`` (a length) rounds the kink of the penalty at the surface.
-
-    Friction (``friction`` = CB > 0): each element end on the seabed is pulled back towards
-    the anchor (against ``direction``, anchor towards fairlead) by ``CB`` times its normal
-    force, but never by more than the element's tension ``T >= 0``: on the grounded line the
-    tension falls by ``CB w`` per unit length towards the anchor, to zero, and stays there.
-    This is the static, fully mobilised law (the path to the state is not modelled); its
-    tangent is not symmetric.
-
-    Damping (``damping`` > 0, per unit length, MoorDyn's ``cBot`` times the diameter): a node
-    in contact feels ``-damping v_z`` per unit natural length of its elements as well, for
-    dynamics.
-
-    It acts on the two-node groups with natural lengths, or on those in ``groups``.
-
-    Sliding friction (``sliding`` = mu > 0), for dynamics: each element end in contact feels
-    a regularised Coulomb force against its horizontal velocity ``u``,
-    ``-mu N u / sqrt(|u|^2 + c^2)``, with ``N`` its normal force and ``c`` the
-    ``sliding_speed`` below which the force fades linearly to zero (so that it has a tangent,
-    and a line at rest feels none).
-    """
-
-    def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None,
-                 damping=0.0, sliding=0.0, sliding_speed=0.01, groups=None):
-        self.select(groups)
-        self.z = real("z", z)
-        self.damping = real("damping", damping, low=0.0)
-        self.sliding = real("sliding", sliding, low=0.0)
-        self.sliding_speed = real("sliding_speed", sliding_speed, low=0.0, low_open=True)
-        self.velocity_dependent = self.damping > 0.0 or self.sliding > 0.0
-        #: Where plots draw the seabed (the penalty surface ``z`` may sit a resting depth above it).
-        self.seabed_level = self.z if level is None else real("level", level)
-        self.stiffness = real("stiffness", stiffness, low=0.0, low_open=True)
-        self.smoothing = real("smoothing", smoothing, low=0.0)
-        self.friction = real("friction", friction, low=0.0)
-        d = finite_array("direction", direction, ndim=1)
-        norm = float(np.linalg.norm(d))
-        if norm == 0:
-            raise InputError("direction", d.tolist(), "a non-zero horizontal vector (anchor towards fairlead)")
-        self.direction = d / norm
-        self.symmetric_tangent = self.friction == 0.0 and self.sliding == 0.0
-        self._held = None
-
-    def bind(self, model):
-        """Remember the nodes whose height is held (supports): such a node rests on the seabed
-        as far as its free neighbour does. An anchor on the seabed is held whether or not the
-        line lies on the seabed next to it; its share of the seabed's support is real where
-        the line is grounded there, and none where the line leaves the anchor upwards."""
-        super().bind(model)
-        self._held = model.eq.reshape(model.n_nodes, model.dim)[:, -1] < 0
-
-    def _lengths(self, group):
-        if not self._on(group):
-            return None
-        return np.asarray(group.D, dtype=float) * np.ones(group.n_elems)
-
-    def _horizontal(self, dim):
-        d = self.direction[:dim].copy()
-        d[dim - 1] = 0.0
-        n = np.linalg.norm(d)
-        return d / n if n > 0 else d
-
-    def _contact(self, depth):
-        """Penalty force per unit length and its derivative in the depth: ``k max(d, 0)``, or with
-        ``smoothing`` e its smooth version ``k e log(1 + exp(d / e))`` (Newton then sees no kink
-        at the touchdown; it differs from the kinked one by at most ``k e log 2``)."""
-        k, e = self.stiffness, self.smoothing
-        if e == 0.0:
-            return k * np.maximum(depth, 0.0), np.where(depth > 0.0, k, 0.0)
-        r = depth / e
-        return k * e * np.logaddexp(0.0, r), k * 0.5 * (1.0 + np.tanh(0.5 * r))
-
-    @staticmethod
-    def resting_depth(stiffness: float, smoothing: float, load_per_length: float) -> float:
-        """The depth at which a penalty ``stiffness`` with ``smoothing`` carries ``load_per_length``
-        (a line's weight)."""
-        k, e = stiffness, smoothing
-        if e == 0.0:
-            return load_per_length / k
-        r = load_per_length / (k * e)
-        return e * (r + math.log(-math.expm1(-r)))  # e log(exp(r) - 1), without overflow
-
-    def penetration(self, x) -> float:
-        """The largest depth of a node below the seabed (0 if none): the penalty's error."""
-        return float(max(0.0, self.z - float(np.min(x[:, -1]))))
-
-    def _parts(self, group, x):
-        D = self._lengths(group)
-        depth = self.z - x[group.conn, -1]  # (n_elems, 2)
-        if self._held is not None and len(self._held) == x.shape[0]:
-            held = self._held[group.conn]
-            depth = np.where(held, depth[:, ::-1], depth)  # a held end rests as its neighbour does
-        p, dp = self._contact(depth)
-        return D, depth, 0.5 * D[:, None] * p, 0.5 * D[:, None] * dp  # normal force per end, d/d depth
-
-    def element_forces(self, group, x, t, v=None):
-        if self._lengths(group) is None:
-            return None
-        D, depth, normal, dnormal = self._parts(group, x)
-        f = np.zeros((group.n_elems, 2, group.dim))
-        f[:, :, -1] = normal
-        if self.damping > 0.0 and v is not None:
-            f[:, :, -1] -= self._damping_share(dnormal) * v[group.conn, -1]
-        if self.sliding > 0.0 and v is not None:
-            u, root = self._sliding_parts(group, v)
-            f[:, :, :-1] -= (self.sliding * normal / root)[..., None] * u
-        if self.friction > 0.0:
-            T = np.maximum(group.tension(x), 0.0)
-            F = np.minimum(self.friction * normal, T[:, None])  # (n_elems, 2)
-            f -= F[:, :, None] * self._horizontal(group.dim)
-        return f
-
-    def _sliding_parts(self, group, v):
-        """Each end's horizontal velocity ``u`` (n_elems, 2, dim - 1) and ``sqrt(|u|^2 + c^2)``."""
-        u = v[group.conn, :-1]
-        return u, np.sqrt(np.einsum("eaj,eaj->ea", u, u) + self.sliding_speed**2)
-
-    def _damping_share(self, dnormal):
-        """Each end's damping coefficient: ``damping`` x half the element's length, in contact,
-        switched on as the penalty's stiffness is (``dnormal``, its share of ``d normal / d
-        depth``, over the stiffness): with ``smoothing``, smoothly, so that the force stays
-        continuous as a node reaches the seabed moving."""
-        return (self.damping / self.stiffness) * dnormal
-
-    def element_damping(self, group, x, t, v=None):
-        if self._lengths(group) is None or (self.damping == 0.0 and self.sliding == 0.0):
-            return None
-        _, _, normal, dnormal = self._parts(group, x)
-        c = self._damping_share(dnormal)
-        dim = group.dim
-        out = np.zeros((group.n_elems, 2 * dim, 2 * dim))
-        for a in range(2):
-            out[:, a * dim + dim - 1, a * dim + dim - 1] = c[:, a]
-        if self.sliding > 0.0 and v is not None:  # -d f / d u = mu N (I / r - u u^T / r^3)
-            u, root = self._sliding_parts(group, v)
-            h = dim - 1
-            block = (np.eye(h) / root[..., None, None] - np.einsum("eai,eaj->eaij", u, u) / root[..., None, None]**3)
-            for a in range(2):
-                out[:, a * dim:a * dim + h, a * dim:a * dim + h] += (self.sliding * normal[:, a])[:, None, None] \
-                    * block[:, a]
-        return out
-
-    def element_tangents(self, group, x, t, v=None):
-        if self._lengths(group) is None:
-            return None
-        dim = group.dim
-        D, depth, normal, dnormal = self._parts(group, x)
-        K = np.zeros((group.n_elems, 2 * dim, 2 * dim))
-        for a in range(2):  # d normal / d z = -d normal / d depth
-            K[:, a * dim + dim - 1, a * dim + dim - 1] = -dnormal[:, a]
-        if self.sliding > 0.0 and v is not None:  # through N: d f_u / d z = mu (d N / d depth) u / r
-            u, root = self._sliding_parts(group, v)
-            for a in range(2):
-                K[:, a * dim:a * dim + dim - 1, a * dim + dim - 1] += (self.sliding * dnormal[:, a] / root[:, a])[:, None] \
-                    * u[:, a]
-        if self.damping > 0.0 and v is not None and self.smoothing > 0.0:
-            # f_z = -c(depth) v_z with c switched on smoothly: d f_z / d z = c'(depth) v_z
-            r = 0.5 * depth / self.smoothing
-            dc = 0.5 * self.damping * D[:, None] * 0.25 * (1.0 - np.tanh(r) ** 2) / self.smoothing
-            for a in range(2):
-                K[:, a * dim + dim - 1, a * dim + dim - 1] += dc[:, a] * v[group.conn[:, a], -1]
-        if self.friction > 0.0:
-            h = self._horizontal(dim)
-            T = group.tension(x)
-            full = self.friction * normal <= np.maximum(T, 0.0)[:, None]  # F = CB normal, else F = T (or 0)
-            a_ = group.stretch(x)
-            dT = group.P * group.material.response(a_)[1] / D
-            e = group.director(x) / (a_ * D)[:, None]
-            block = np.einsum("i,ej->eij", h, dT[:, None] * e)
-            for end in range(2):
-                rows = slice(end * dim, (end + 1) * dim)
-                # full: f_end = -CB normal h, d/dz_end = +CB dnormal h
-                K[:, rows, end * dim + dim - 1] += np.where(full[:, end, None], self.friction * dnormal[:, end, None]
-                                                            * h, 0.0)
-                capped = (~full[:, end] & (T > 0.0))[:, None, None]  # f_end = -T h
-                K[:, rows, :dim] += np.where(capped, block, 0.0)
-                K[:, rows, dim:] -= np.where(capped, block, 0.0)
-        return K
-
-    def compiled(self, group):
-        """The penalty with its damping, compiled (:func:`_seabed_element`); none with friction
-        (a static law)."""
-        D = self._lengths(group)
-        if D is None or self.friction > 0.0:
-            return None
-        conn = np.ascontiguousarray(group.conn)
-        rests_on = conn.copy()
-        if self._held is not None:
-            held = self._held[conn]
-            rests_on = np.ascontiguousarray(np.where(held, conn[:, ::-1], conn))  # as in _parts
-        return SeabedData(conn, rests_on, D, self.z, self.stiffness, self.smoothing, self.damping, self.sliding,
-                          self.sliding_speed)
-
-    def point_data(self, model, x, t, v=None) -> dict:
-        """``seabed_force``: the seabed's force on each node (normal, damping and friction), for ParaView."""
-        return {"seabed_force": self.nodal_sum(model, x, t, v)}
-
-    def in_plane(self, axis):
-        return axis != len(self.direction) - 1 and self.direction[axis] == 0.0
-
-
 class AtRest(Load):
     """A load that depends on the velocity, frozen at ``v = 0`` (:meth:`Load.at_rest`): its
     force and position tangent there, for a static solve (a current's drag on a line at rest,
@@ -551,74 +346,3 @@ class AtRest(Load):
 
     def in_plane(self, axis):
         return self.load.in_plane(axis)
-
-
-#: What the compiled seabed needs (:meth:`Seabed.compiled`): the group's connectivity, the node
-#: whose depth each element end takes (its own, or a held end's neighbour), the natural
-#: lengths, the surface, the penalty and its smoothing, the damping, the sliding friction.
-SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z", "k", "smoothing", "damping",
-                                                 "sliding", "sliding_speed"])
-
-
-@jit.jit(inline=True)
-def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
-    """:meth:`Seabed.element_forces`, ``element_tangents`` and ``element_damping`` of element
-    ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`).
-    An end more than 36 smoothing lengths above the surface feels nothing: the smooth
-    penalty there is below ``3e-16`` of its value at the surface, round-off."""
-    dim = x.shape[1]
-    z = dim - 1
-    k, eps = data.k, data.smoothing
-    half = 0.5 * data.D[e]
-    tangent = kx != 0.0 or kv != 0.0
-    for end in range(2):
-        d = data.z - x[data.rests_on[e, end], z]
-        if eps == 0.0:
-            if not d > 0.0:
-                continue
-            p, dp = k * d, k
-        else:
-            r = d / eps
-            if r < -36.0:
-                continue
-            p = k * eps * (max(r, 0.0) + np.log1p(np.exp(-abs(r))))
-            dp = k * 0.5 * (1.0 + np.tanh(0.5 * r))
-        node = data.conn[e, end]
-        c = (data.damping / k) * half * dp
-        vz = v[node, z]
-        fe[end, z] += half * p - c * vz
-        i = end * dim + z
-        if data.sliding > 0.0:  # -mu N u / r on the horizontal velocity u, r = sqrt(|u|^2 + c^2)
-            u = (v[node, 0], component(v, node, 1, z))  # the horizontal components (one in a plane)
-            r = np.sqrt(u[0] * u[0] + u[1] * u[1] + data.sliding_speed**2)
-            mu_n = data.sliding * half * p
-            for q in range(2):
-                if q < z:
-                    fe[end, q] -= mu_n * u[q] / r
-            if tangent:
-                for q in range(2):
-                    if q >= z:
-                        continue
-                    row = end * dim + q
-                    Ke[row, i] -= kx * data.sliding * half * dp * u[q] / r  # -kx d f_u / d z
-                    for m in range(2):
-                        if m < z:
-                            Ke[row, end * dim + m] += kv * mu_n * ((1.0 if q == m else 0.0) / r
-                                                                   - u[q] * u[m] / (r * r * r))
-        if not tangent:
-            continue
-        Ke[i, i] += kx * half * dp + kv * c  # -kx d f_z / d z + kv (-d f_z / d v_z)
-        if data.damping > 0.0 and eps > 0.0:
-            th = np.tanh(0.5 * d / eps)
-            Ke[i, i] -= kx * 0.5 * data.damping * data.D[e] * 0.25 * (1.0 - th * th) / eps * vz
-
-
-if jit.available():
-    from numba.extending import overload
-
-    from .compiled import load_element, record_class
-
-    @overload(load_element, inline="always")
-    def _load_element_seabed(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
-        kernel = {SeabedData: _seabed_element}.get(record_class(data))
-        return None if kernel is None else kernel.py_func

@@ -1,8 +1,9 @@
-"""Registries of problems, elements, materials, integrators and reports.
+"""Registries: name -> plug-in, filled from entry points; those of the core's plug-ins.
 
 Built-ins and third-party packages declare what they provide as entry points in
-their ``pyproject.toml`` (groups ``cosserat.problems``, ``cosserat.elements``,
-``cosserat.materials``, ``cosserat.integrators``, ``cosserat.reports``); classes
+their ``pyproject.toml`` (groups ``cosserat.elements``, ``cosserat.materials``,
+``cosserat.integrators`` here; ``cosserat.problems`` and ``cosserat.reports`` in
+:mod:`~cosserat_strings.framework.meta.registry`, the layer that runs them); classes
 with a ``name`` also register themselves when they are defined (element groups,
 integrators, problems), and code may call :meth:`Registry.register` directly. The
 framework imports nothing from the packages above it: it finds them here.
@@ -61,8 +62,6 @@ class Registry:
         return name in self._items
 
 
-problems = Registry("problem", "cosserat.problems")
 elements = Registry("element", "cosserat.elements")
 materials = Registry("material", "cosserat.materials")
-reports = Registry("report", "cosserat.reports")
 integrators = Registry("integrator", "cosserat.integrators")

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 
-from ..core import registry
+from . import registry
 from ..core.errors import InputError, SolverError
 from ..core.validation import boolean, positive
 from ..services.loading import load_state, save_state

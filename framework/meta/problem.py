@@ -30,7 +30,7 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from ..core import registry
+from . import registry
 from ..core.errors import InputError
 from ..services.results import StaticResult
 from ..solvers.base import TimeIntegrator
@@ -59,9 +59,9 @@ class Problem:
         for method, what in (("build", "build(self) returning the Model"),
                              ("solve", "solve(self, model=None, callbacks=()) returning a result"),
                              ("summary", "summary(self, result) returning a dict of numbers")):
-            if getattr(cls, method) is getattr(Problem, method):
+            if getattr(cls, method, None) is getattr(Problem, method, None):
                 gaps.append(f"a method {what}")
-        if cls.solve is not Problem.solve:
+        if callable(getattr(cls, "solve", None)):
             try:
                 inspect.signature(cls.solve).bind(None, None, callbacks=())
             except TypeError:
@@ -73,9 +73,10 @@ class Problem:
         """The :class:`~cosserat_strings.framework.core.model.Model` of this problem."""
         raise NotImplementedError
 
-    def solve(self, model=None, callbacks=()):
-        """Solve (building the model unless one is given); returns a result record."""
-        raise NotImplementedError
+    # ``solve(model=None, callbacks=())``: solve (building the model unless one is given) and
+    # return a result record. Each problem defines it, or takes the one dynamic template
+    # (:class:`~cosserat_strings.framework.meta.settings.TimeDependent`); the base declares
+    # none, so that the template is found wherever it stands among a problem's bases.
 
     def exact(self) -> dict | None:
         """The exact solution as a dict of the same keys as :meth:`summary`, or None."""
@@ -132,7 +133,8 @@ class Problem:
 
     @classmethod
     def fields(cls) -> list[str]:
-        return [f.name for f in attrs.fields(cls)]
+        """The parameter names: the physics first, then the run settings (fields so marked)."""
+        return [f.name for f in _ordered(cls)]
 
     @classmethod
     def parameters(cls) -> list[dict]:
@@ -142,7 +144,7 @@ class Problem:
         for klass in reversed(cls.__mro__):
             meanings.update(klass.__dict__.get("meanings", {}))
         out = []
-        for f in attrs.fields(cls):
+        for f in _ordered(cls):
             default = f.default.factory() if isinstance(f.default, attrs.Factory) else f.default
             out.append({"name": f.name, "type": f.type if isinstance(f.type, str) else getattr(f.type, "__name__", ""),
                         "default": default if isinstance(default, (int, float, str, bool, type(None))) else repr(default),
@@ -171,6 +173,11 @@ class Problem:
             out["strategy"] = result.strategy
             out["flags"] = list(result.flags)
         return out
+
+
+def _ordered(cls) -> list:
+    """``cls``'s attrs fields, the physics first, then how it is run (fields marked as run settings)."""
+    return sorted(attrs.fields(cls), key=lambda f: bool(f.metadata.get("run_setting")))
 
 
 def _accepted(field) -> str:
@@ -363,7 +370,8 @@ def require(problem, capability: type, purpose: str) -> None:
 def redefined(base: type, name: str, default):
     """An attrs field that overrides the default of ``base``'s field ``name`` and keeps its
     validator (a subclass that writes ``dim: int = 2`` would silently drop it)."""
-    return attrs.field(default=default, validator=attrs.fields_dict(base)[name].validator)
+    field = attrs.fields_dict(base)[name]
+    return attrs.field(default=default, validator=field.validator, metadata=dict(field.metadata))
 
 
 def jsonable(value):

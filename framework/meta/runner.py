@@ -10,7 +10,7 @@ from pathlib import Path
 
 import attrs
 
-from ..core import registry
+from . import registry
 from ..core.errors import InputError, SolverError
 from ..services.results import Trajectory
 from .problem import Problem, check_memory, jsonable

@@ -119,17 +119,17 @@ def shape_figure(model, frames, times, title, time_label="t", exact=None):
     if lo < 0:  # a string carries no compression: say so where the colours show it
         title = f"{title}\ncompression: T down to {lo:.3g} (a string cannot carry it)"
     levels = []
-    for load in getattr(model, "loads", ()):
-        level = getattr(load, "seabed_level", None)
+    for load in model.loads:
+        level = load.ground_level
         if level is None:
             continue
         if level not in levels:  # a seabed: its line, once
             levels.append(level)
-            ax.axhline(level, color="saddlebrown", lw=1.2, label="seabed")
+            ax.axhline(level, color="saddlebrown", lw=1.2, label=load.ground_label)
         last = frames[-1]
         span = max(float(np.ptp(last[:, i])), 1e-300)
         for g in _string_groups(model):  # where each line last leaves it, along the line's own elements
-            if not getattr(load, "acts_on", lambda group: True)(g):
+            if not load.acts_on(g):
                 continue
             along = np.concatenate([g.conn[:, 0], g.conn[-1:, 1]])
             on = np.flatnonzero(last[along, j] <= level + 1e-4 * span)  # on it, to the eye
@@ -158,12 +158,12 @@ def element_midpoints(model, group):
     With the model's ``xi`` where it was given; otherwise, for a chain of elements with
     natural lengths ``D``, their running sum (0 to L), not the arc length of the reference
     positions (which differ where the reference state is stretched)."""
-    D = getattr(group, "D", None)
+    D = group.D
     if D is None:
         return model.xi[group.conn].mean(axis=1)
     D = np.asarray(D, dtype=float) * np.ones(group.n_elems)
     chain = group.n_elems > 0 and np.array_equal(group.conn[1:, 0], group.conn[:-1, 1])
-    if not getattr(model, "xi_given", True) and chain:
+    if not model.xi_given and chain:
         return np.cumsum(D) - 0.5 * D
     return model.xi[group.conn[:, 0]] + 0.5 * D
 

@@ -267,7 +267,7 @@ def run_moordyn_network(problem, dt: float = 5e-4, record_dt: float | None = Non
     record_dt = problem.dt if record_dt is None else record_dt
     model = problem.build()
     x0 = problem.static_start(model).x0
-    point_node, _ = problem._layout()
+    point_node, _ = problem.layout()
     start = [x0[n] for n in point_node]
     vessel = [i for i, p in enumerate(problem.point_list()) if p["vessel"]]
     motions = [problem._vessel_motion(problem.point_list()[i]["position"]) for i in vessel]

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from ...core import registry
+from .. import registry
 from ...core.errors import SolverError
 from ...services.plotting import Curve, Panel, save_panels
 from ..sweep import map_cases, problem_case, rebuild

@@ -18,11 +18,11 @@ import collections
 
 import numpy as np
 
-from . import jit
-from .compiled import component
-from .errors import InputError
-from .loads import GroupSelection, LineLoad, Load
-from .validation import finite_array, real
+from ...framework.core import jit
+from ...framework.core.compiled import component
+from ...framework.core.errors import InputError
+from ...framework.core.loads import GroupSelection, LineLoad, Load
+from ...framework.core.validation import finite_array, real
 
 
 class Current:
@@ -376,7 +376,7 @@ class Buoyancy(GroupSelection, Load):
 
     @staticmethod
     def _applies(group):
-        return getattr(group, "volume", None) is not None
+        return group.volume is not None
 
     def in_plane(self, axis):
         return self.g[axis] == 0.0
@@ -552,7 +552,7 @@ def _point_drag_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
 if jit.available():
     from numba.extending import overload
 
-    from .compiled import load_element, record_class
+    from ...framework.core.compiled import load_element, record_class
 
     @overload(load_element, inline="always")
     def _load_element_drag(x, v, a, data, e, fe, Ke, kx, kv, ka, work):

@@ -13,10 +13,10 @@ import collections
 
 import numpy as np
 
-from . import jit
-from .compiled import component
-from .loads import LineLoad
-from .validation import real
+from ...framework.core import jit
+from ...framework.core.compiled import component
+from ...framework.core.loads import LineLoad
+from ...framework.core.validation import real
 
 
 class AxialDamping(LineLoad):
@@ -122,7 +122,7 @@ def _axial_damping_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
 if jit.available():
     from numba.extending import overload
 
-    from .compiled import load_element, record_class
+    from ...framework.core.compiled import load_element, record_class
 
     @overload(load_element, inline="always")
     def _load_element_axial_damping(x, v, a, data, e, fe, Ke, kx, kv, ka, work):

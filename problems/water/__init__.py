@@ -1,0 +1,21 @@
+"""The water domain: what mooring lines need beyond the generic framework.
+
+- :mod:`.seabed`, :mod:`.hydrodynamics`, :mod:`.axial_damping`: the environment's loads
+  (a seabed with friction, a current, Morison drag, added mass, buoyancy, point drag) and a
+  line's internal damping, each one kernel that the numpy and the compiled routes run;
+- :mod:`.catenaries`: the closed-form catenaries (elastic, with the seabed, in segments);
+- :mod:`.line_types`: line types and the MoorPy/MoorDyn input schema, checked at the boundary;
+- :mod:`.scene`: a line's and a point's loads in a scene (MoorDyn's line and point models);
+- :mod:`.network`: lines joined at points: the node layout, the closed-form balance;
+- :mod:`.statics`: stiff lines by continuation, the start at rest in water.
+
+The mooring problems (``mooring-line``, ``mooring-bridle``, ``mooring-network``,
+``spread-mooring``) are declarations over it.
+"""
+from .axial_damping import AxialDamping
+from .catenaries import CatenarySolution, elastic_catenary, inextensible_profile, segmented_catenary
+from .hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
+from .seabed import Seabed
+
+__all__ = ["AxialDamping", "CatenarySolution", "elastic_catenary", "inextensible_profile", "segmented_catenary",
+           "AddedMass", "Buoyancy", "Current", "MorisonDrag", "PointDrag", "Seabed"]

@@ -1,0 +1,97 @@
+"""The loads of mooring lines in a scene: the static seabed, MoorDyn's line and point models in water.
+
+Each helper returns framework loads (and point-mass groups) for the groups it is given, so
+that a mooring problem declares its lines and points and gets their environment from here.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ...elements.point_mass import PointMass
+from ...framework.core.loads import Gravity
+from .axial_damping import AxialDamping
+from .hydrodynamics import AddedMass, Buoyancy, MorisonDrag, PointDrag
+from .seabed import Seabed
+
+
+#: The seabed penalty's smoothing length, in units of the penetration under the line's weight.
+SMOOTHING = 0.25
+
+
+#: The same for the line in water: a node reaches the seabed moving, within a step, and Newton
+#: needs the contact rounded over a few steps' travel (measured: 1x fails, 10x converges in
+#: about 5 modified-Newton iterations a step); the line then rests about 2 w / k above the seabed.
+SMOOTHING_IN_WATER = 10.0
+
+
+#: The sliding speed (m/s) below which the dynamic line's seabed friction fades linearly to zero.
+SLIDING_SPEED = 0.01
+
+
+def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None):
+    """The seabed of a static line of wet weight ``w`` per length and ``length``: a penalty of
+    stiffness ``stiffness w / length`` whose surface sits the penetration under the line's own
+    weight above the seabed at ``floor``, so that a grounded line rests at the seabed's height
+    (and an anchor on it carries its share of the seabed's reaction like every other grounded
+    node); the penalty's error is then confined to the touchdown. ``friction`` is MoorPy's
+    ``CB``, fully mobilised against ``direction`` (anchor towards fairlead)."""
+    k = stiffness * w / length
+    e = SMOOTHING * w / k
+    return Seabed(z=floor + Seabed.resting_depth(k, e, w), stiffness=k, friction=friction, direction=direction,
+                  smoothing=e, level=floor, groups=groups)
+
+
+def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None):
+    """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
+    seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
+    the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
+    Morison drag relative to the ``current``, the axial damping ``BA`` and the added mass
+    (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
+    ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
+    d = line["diameter"]
+    stiffness = kbot * d
+    loads = [Seabed(z=level, stiffness=stiffness, damping=cbot * d, sliding=sliding, sliding_speed=SLIDING_SPEED,
+                    smoothing=SMOOTHING_IN_WATER * line["wet_weight"] / stiffness, direction=direction,
+                    groups=[group]),
+             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group])]
+    if line["BA"] > 0.0:
+        loads.append(AxialDamping(line["BA"], groups=[group]))
+    if line["Can"] > 0.0 or line["Cat"] > 0.0:
+        loads.append(AddedMass(d, Can=line["Can"], Cat=line["Cat"], rho=rho, groups=[group]))
+    return loads
+
+
+def point_bodies(points, first, dim, rho, g, dynamic, current=None):
+    """One point mass per point of ``points`` (mappings with its ``node``, ``mass``, ``volume``,
+    ``CdA``, ``Ca``), groups ``first``, ``first + 1``, ..., and its loads: gravity and buoyancy;
+    in water (``dynamic``) also its drag ``CdA`` relative to the ``current`` and its added mass
+    ``Ca rho volume`` in its inertia, as MoorDyn's points."""
+    groups, loads = [], []
+    down = np.zeros(dim)
+    down[-1] = -g
+    for point in points:
+        k = first + len(groups)
+        added = point["Ca"] * rho * point["volume"] if dynamic else 0.0
+        groups.append(PointMass([point["node"]], m=point["mass"], volume=point["volume"], added_mass=added))
+        loads += [Gravity(down, groups=[k]), Buoyancy(rho, down, groups=[k])]
+        if dynamic and point["CdA"] > 0.0:
+            loads.append(PointDrag(point["CdA"], rho=rho, current=current, groups=[k]))
+    return groups, loads
+
+
+def grounded_length(model, x, seabeds, strings, weights, points=()):
+    """The length of line lying on the seabed at ``x`` and the seabed's total reaction: each
+    node's force from ``seabeds`` over the wet weight per length of the line about it (its
+    elements' halves, from the string groups ``strings`` of wet weights ``weights``: at a joint
+    of two line types, their mean by length); a point body ``(node, net weight)`` in ``points``
+    rests with its node's share of the line."""
+    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
+    span, weight = np.zeros(len(x)), np.zeros(len(x))
+    for g, w in zip(strings, weights):
+        half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)
+        for end in range(2):
+            np.add.at(span, g.conn[:, end], half)
+            np.add.at(weight, g.conn[:, end], w * half)
+    for node, W in points:
+        weight[node] += W
+    return float(np.sum(push * span / np.where(weight > 0, weight, 1.0))), float(np.sum(push))
