@@ -64,3 +64,42 @@ def test_the_generic_core_names_no_string_problem():
     upward = [(m, t) for m, deps in imports(mods).items() if m.startswith("framework") for t, _ in deps
               if t.split(".")[0] in ("elements", "materials", "problems")]
     assert not upward, upward
+
+
+def test_groups_and_loads_are_asked_not_probed():
+    """framework/ reads what groups, loads and models declare (``D``, ``volume``, ``ground_level``,
+    ``acts_on``, ``xi_given``), never ``getattr``/``hasattr`` on them."""
+    import re
+
+    probe = re.compile(r"\b(getattr|hasattr)\((group|g|load|ld|model|m)\b")
+    found = [(str(path.relative_to(ROOT)), k + 1) for path in (ROOT / "framework").rglob("*.py")
+             for k, line in enumerate(path.read_text().splitlines()) if probe.search(line)]
+    assert not found, found
+
+
+def test_no_water_in_the_core():
+    """The water domain is a package of problems/: no module of framework/ defines a seabed,
+    a current, drag, added mass, buoyancy or a line's axial damping."""
+    water = {"Seabed", "Current", "MorisonDrag", "AddedMass", "Buoyancy", "PointDrag", "AxialDamping"}
+    defined = [(str(path.relative_to(ROOT)), node.name) for path in (ROOT / "framework").rglob("*.py")
+               for node in ast.walk(ast.parse(path.read_text())) if isinstance(node, ast.ClassDef) and node.name in water]
+    assert not defined, defined
+    from cosserat_strings.problems import water as package
+
+    assert water <= set(package.__all__)
+
+
+def test_every_dynamic_problem_runs_the_one_template():
+    """Every registered problem that runs in time derives from TimeDependent, and no problem
+    module creates an integrator itself (each would copy the template and could drop options)."""
+    from cosserat_strings.framework.meta import registry
+    from cosserat_strings.framework.meta.problem import Dynamic
+    from cosserat_strings.framework.meta.settings import TimeDependent
+
+    loose = [name for name, cls in registry.problems.items() if issubclass(cls, Dynamic)
+             and not issubclass(cls, TimeDependent)]
+    assert not loose, loose
+    calls = [(str(path.relative_to(ROOT)), node.lineno) for path in (ROOT / "problems").glob("*.py")
+             for node in ast.walk(ast.parse(path.read_text()))
+             if isinstance(node, ast.Call) and getattr(node.func, "id", getattr(node.func, "attr", "")) == "create_integrator"]
+    assert not calls, calls

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cosserat_strings.framework import Assembler
-from cosserat_strings.problems.reports.bench import baseline_iteration, newton_iteration, tensioned_chain
+from cosserat_strings.problems.reports.bench.chains import baseline_iteration, newton_iteration, tensioned_chain
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.framework.meta.semidiscrete import solve_with_scipy
 from cosserat_strings.framework.meta.studies import work_precision

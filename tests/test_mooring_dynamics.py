@@ -123,3 +123,15 @@ def test_seabed_friction_in_dynamics_holds_the_grounded_line_back():
     assert grounded.size >= 3
     slide = {CB: np.ptp(r.x[:, grounded, 0], axis=0).max() for CB, r in runs.items()}
     assert slide[1.0] < 0.5 * slide[0.0]
+
+
+def test_the_dynamic_line_takes_every_run_setting():
+    """The mooring line runs the one dynamic template: a damping the integrator cannot take is
+    refused (it reaches the integrator, where the old copy of the solve dropped it), and the
+    run settings come back as one record."""
+    p = MooringLine(**{**LINE, "analysis": "dynamic", "n_points": 10, "t_end": 1.0, "integrator": "yoshida-4",
+                       "damping": 0.1})
+    assert p.run_settings().damping == 0.1 and p.run_settings().integrator == "yoshida-4"
+    with pytest.raises(InputError) as err:
+        p.solve()
+    assert err.value.param == "damping"

@@ -416,7 +416,7 @@ class TimeIntegrator(Solver):
         self.t = 0.0
         self.x = m.expand(m.free_part(m.x0).copy(), xp)
         self.v = m.expand(m.free_part(m.v0).copy(), vp)
-        a0 = getattr(m, "a0", None)  # a continued run: the accelerations it stopped with, to the bit
+        a0 = m.a0  # a continued run: the accelerations it stopped with, to the bit
         self.acc = m.expand(self.acceleration(self.x, 0.0, ap, self.v) if a0 is None else m.free_part(a0).copy(), ap)
         self.recorder = Recorder(self.x.shape, min(self.n_steps // self.record_every, self.max_records) + 2)
 

@@ -123,7 +123,7 @@ class Newmark(TimeIntegrator):
         self._fast = self._compiled_route()
         self._loaded = self._loaded_route() if self._fast is None else None
         self._numpy_next = False
-        resume = getattr(self.model, "resume", None)
+        resume = self.model.resume
         if resume:
             self._resume(resume)
 

@@ -1,0 +1,119 @@
+"""Bench cases of mooring dynamics against MoorDyn: one line, the spread mooring."""
+from __future__ import annotations
+
+import statistics
+
+import numpy as np
+
+from ....framework import create_integrator
+from ....framework.core.errors import SolverError
+
+from .timing import timed
+
+
+def as_accurate_and_fastest(start, problem, steps, error_md, error_of):
+    """Of the steps whose run from ``start`` has an error (``error_of(result)``) at most the
+    peer's ``error_md`` (the smallest step if none has), the fastest (one timed run each):
+    ``(dt, {dt: error})``."""
+    errors, walls = {}, {}
+    for dt in steps:
+        try:
+            walls[dt], run = timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve, 1)
+        except SolverError:
+            continue
+        errors[dt] = error_of(run)
+    accurate = [d for d, e in errors.items() if e <= error_md] or [min(errors)]
+    return min(accurate, key=walls.get), errors
+
+
+def against_peer(start, problem, dt, peer_wall, repeats):
+    """Our run from ``start`` at ``dt`` and the peer's (``peer_wall()``, its wall time), timed in
+    turns: ``(median ours, median peer, our last result)``."""
+    ours, theirs = [], []
+    for _ in range(max(repeats, 3)):
+        wall, result = timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve, 1)
+        ours.append(wall)
+        theirs.append(peer_wall())
+    return statistics.median(ours), statistics.median(theirs), result
+
+
+def peer_case(name, n_points, problem, dt, errors, error_md, wall, base, result, log, measure):
+    """The line and the record of a case timed against MoorDyn at matched accuracy."""
+    log(f"  {name}: {wall * 1e3:.1f} ms ({problem.integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2, "
+        f"dt = 5e-4 s); ratio {wall / base:.3f}; {measure} {errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
+    return [dict(name=name, n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=None,
+                 baseline="moordyn-rk2-dt5e-4", baseline_wall_time_s=base, ratio_to_baseline=wall / base, dt=dt,
+                 integrator=problem.integrator, error=errors[dt], baseline_error=error_md,
+                 errors_by_dt={str(k): v for k, v in errors.items()}, newton_iterations=result.counters.newton_iterations)]
+
+
+def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
+    """The dynamic mooring line (N = 40 segments, 30 s of surge) against MoorDyn on the same
+    line, N and motion, at MoorDyn's step 5e-4 s (RK2; its default scheme): time stepping
+    alone on both sides, the static starts left out. Skipped, with a note, without MoorDyn.
+
+    Accuracy is matched, then time compared. The error of each code is measured against a
+    converged run of this project (8 N segments, a step of 0.0125 s): the RMS error of the
+    end segments' tension histories over the steady cycles, relative to their amplitude
+    (the larger of the two ends). MoorDyn's is taken at a fine coupling
+    (:data:`~.moordyn_peer.FINE_COUPLING`), where the coupling adds none; ours at each of
+    ``steps``. Of the steps whose error is at most MoorDyn's (the smallest step if none is),
+    the fastest is the one timed against MoorDyn (a larger step needs more Newton iterations
+    a step: the largest is not always the fastest). MoorDyn is timed at its cheapest coupling
+    (every 0.1 s)."""
+    try:
+        import moordyn  # noqa: F401
+    except ImportError:
+        log("  mooring-dynamic-N40: skipped (moordyn is not installed: pip install '.[peers]')")
+        return []
+    from ...mooring_line import MooringLine
+    from ..moordyn_peer import FINE_COUPLING, run_moordyn, segment_tensions, tension_error
+
+    line = dict(analysis="dynamic", t_end=30.0, mass_per_length=28.4, EA=5e7, BA=3e5, surge_amplitude=5.0,
+                surge_period=10.0)
+    p = MooringLine(n_points=n_points, dt=0.1, **line)
+    ends = [p.length * (1.0 - 0.5 / n_points), p.length * 0.5 / n_points]  # the end segments' midpoints
+    fine = MooringLine(n_points=8 * n_points, dt=0.0125, record_every=8, **line)
+    reference = create_integrator(fine.static_start(fine.build()), p.integrator, dt=fine.dt, t_end=p.t_end,
+                                  record_every=8).solve()
+    T_ref, after = segment_tensions(reference, ends), p.ramp_time()
+    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4, record_dt=FINE_COUPLING)
+    error_md = float(tension_error(t_md, np.stack([fair_md, anchor_md], 1), reference.t, T_ref, after).max())
+    start = p.static_start(p.build())
+    dt, errors = as_accurate_and_fastest(
+        start, p, steps, error_md,
+        lambda run: float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max()))
+    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn(p, dt=5e-4)[3], repeats)
+    return peer_case(f"mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result, log,
+                      f"tension error (RMS over the amplitude, against N = {8 * n_points}, dt = {fine.dt:g})")
+
+
+def spread_case(repeats, log, n_points=20, steps=(0.25, 0.2, 0.1)):
+    """``spread-mooring-dynamic-N20``: three lines (N = 20 segments each) and a free buoy let go
+    10 m from its still-water equilibrium, two minutes of decaying swing, against MoorDyn on
+    the same system (RK2 at 5e-4 s), time stepping alone on both sides. Accuracy is matched
+    as in :func:`mooring_case`: the RMS error of the buoy's horizontal path, relative to half
+    its range, against a converged run of this project (4 N segments, a step of 0.025 s);
+    ours at the fastest of ``steps`` as accurate as MoorDyn. Skipped without MoorDyn."""
+    try:
+        import moordyn  # noqa: F401
+    except ImportError:
+        log(f"  spread-mooring-dynamic-N{n_points}: skipped (moordyn is not installed: pip install '.[peers]')")
+        return []
+    from ...spread_mooring import SpreadMooring
+    from ..moordyn_peer import run_moordyn_spread, tension_error
+
+    scene = dict(analysis="dynamic", current=0.0, buoy_offset=10.0, t_end=120.0)
+    fine = SpreadMooring(n_points=4 * n_points, dt=0.025, record_every=4, **scene)
+    reference = fine.solve()
+    x_ref = np.asarray(reference.x)[:, fine.buoy, :1]
+    p = SpreadMooring(n_points=n_points, dt=0.1, **scene)
+    t_md, pos_md, _ = run_moordyn_spread(p, dt=5e-4)
+    error_md = float(tension_error(t_md, pos_md[:, :1], reference.t, x_ref, 0.0)[0])
+    start = p.dynamic_start(p.build())
+    dt, errors = as_accurate_and_fastest(
+        start, p, steps, error_md,
+        lambda run: float(tension_error(run.t, np.asarray(run.x)[:, p.buoy, :1], reference.t, x_ref, 0.0)[0]))
+    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_spread(p, dt=5e-4)[2], repeats)
+    return peer_case(f"spread-mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result,
+                      log, f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})")
