@@ -43,21 +43,23 @@ mooring codes start their statics from catenaries; their equilibrium does not de
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import attrs
 import numpy as np
 
 from ..elements.cosserat_string import CosseratString
 from ..framework import BodyForce, Fixed, Model, NodalForce, Prescribed
-from ..framework.core.motion import Motion
 from ..framework.core.errors import InputError, SolverError
-from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
+from ..framework.core.validation import attrs_validator, boolean, finite_array, integer, one_of, positive, real
 from ..framework.meta.problem import Problem, Refinable
 from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .water.hydrodynamics import Current
-from .water.line_types import LINE_DEFAULTS, checked_lines, checked_points
+from .water.line_types import LINE_DEFAULTS, body_motion_csv, checked_lines, checked_points
+from .water.moordyn import FIXED, FREE, VESSEL, input_text, moordyn_file, network_of, read_input_cached, write_out
+from .water.vessel import RigidMotion, body_stiffness
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
 from .water.seabed import Seabed
@@ -87,7 +89,9 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
     units = {"positions": "m", "end_tensions": "N", "LBot": "m", "fixed_forces": "N", "seabed_reaction": "N",
              "t": "s", "fairlead_ends": "1 (line, end) pairs", "fairlead_tension": "N",
              "fairlead_tension_max": "N", "fairlead_tension_min": "N", "free_points": "1 (point indices)",
-             "paths": "m", "after_ramp_s": "s"}
+             "paths": "m", "after_ramp_s": "s",
+             "vessel_stiffness": "N/m, N/rad (rows: force, force, force, moment, moment, moment; columns: surge, "
+                                 "sway, heave in m, roll, pitch, yaw in rad)"}
 
     points: tuple = attrs.field(factory=_bridle_points, converter=lambda v: checked_points("points", v),
                                 validator=attrs_validator(checked_points))
@@ -109,6 +113,19 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
     heave_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
     heave_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
     ramp: float | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(real, low=0.0)))
+    sway_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    sway_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    roll_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    roll_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    pitch_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    pitch_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    yaw_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
+    yaw_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
+    motion: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(body_motion_csv)))
+    reference: tuple | None = attrs.field(default=None, converter=lambda v: None if v is None else tuple(
+        float(c) for c in finite_array("reference", v, shape=(3,))))
+    stiffness: bool = attrs.field(default=False, validator=attrs_validator(boolean))
+    moordyn: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(moordyn_file)))
     dt: float | None = RunSettings.default("dt", 0.1)
     t_end: float = RunSettings.default("t_end", 36.0)
 
@@ -141,6 +158,23 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
         "heave_amplitude": "dynamic: the vessel points' heave amplitude",
         "heave_period": "dynamic: the vessel points' heave period",
         "ramp": "dynamic: seconds over which the vessel's motion is ramped in (smoothly); None: one surge period",
+        "sway_amplitude": "dynamic: the vessel's sway (along +y) amplitude (m)",
+        "sway_period": "dynamic: the vessel's sway period (s)",
+        "roll_amplitude": "dynamic: the vessel's roll (about x) amplitude (deg)",
+        "roll_period": "dynamic: the vessel's roll period (s)",
+        "pitch_amplitude": "dynamic: the vessel's pitch (about y) amplitude (deg)",
+        "pitch_period": "dynamic: the vessel's pitch period (s)",
+        "yaw_amplitude": "dynamic: the vessel's yaw (about z) amplitude (deg)",
+        "yaw_period": "dynamic: the vessel's yaw period (s)",
+        "motion": "dynamic: a CSV file of the vessel's motion, rows t, x, y, z, roll, pitch, yaw (m, deg), in place "
+                  "of the sinusoids, or None",
+        "reference": "the vessel's reference point [x, y, z] (its rotations and the stiffness are about it); None: "
+                     "the origin at the water line of a MoorDyn file, else the vessel points' centroid",
+        "stiffness": "static: also the vessel's 6 x 6 mooring stiffness (vessel_stiffness: N/m, N/rad, N m/m, "
+                     "N m/rad), condensed from the converged tangent",
+        "moordyn": "a MoorDyn v2 input file (z from the water surface, negative down): its points, lines, line "
+                   "types and options replace points, lines, rho_water, g, kbot, cbot and the lines' CB; its "
+                   "OUTPUTS are written to <out>/<stem>.out",
         "integrator": "dynamic: time integrator (implicit Newmark: drag needs the step's own velocity)",
         "dt": "dynamic: time step",
         "t_end": "dynamic: end time of the run",
@@ -151,6 +185,9 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
     quantities = ("positions",)
 
     def __attrs_post_init__(self):
+        if self.moordyn is not None:  # the file's network and water, in this problem's frame (seabed z = 0)
+            for key, value in network_of(read_input_cached(self.moordyn)).items():
+                object.__setattr__(self, key, value)
         points, lines = self.point_list(), self.line_list()
         n = len(points)
         used = np.zeros(n, dtype=int)
@@ -271,7 +308,8 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
         fixed = [int(point_node[i]) for i, p in enumerate(points) if p["fixed"] and not (dynamic and p["vessel"])]
         constraints = [Fixed(fixed)] if fixed else []
         if dynamic:
-            constraints += [Prescribed.following(int(point_node[i]), self._vessel_motion(p["position"]))
+            body = self.vessel_body()
+            constraints += [Prescribed.following(int(point_node[i]), body.point(p["position"]))
                             for i, p in enumerate(points) if p["vessel"]]
         return groups + points_groups, loads + point_loads, constraints, X, start, xi
 
@@ -279,9 +317,30 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
         """Seconds over which the vessel's motion is ramped in: ``ramp``, or one surge period."""
         return self.surge_period if self.ramp is None else self.ramp
 
-    def _vessel_motion(self, base) -> Motion:
-        waves = [(0, self.surge_amplitude, self.surge_period), (2, self.heave_amplitude, self.heave_period)]
-        return Motion(base, harmonics=[h for h in waves if h[1] != 0.0], ramp=self.ramp_time())
+    def vessel_reference(self) -> np.ndarray:
+        """The vessel's reference point: ``reference``, the origin at the water line of a
+        MoorDyn file, or the vessel points' centroid."""
+        if self.reference is not None:
+            return np.asarray(self.reference, dtype=float)
+        if self.moordyn is not None:
+            return np.array([0.0, 0.0, read_input_cached(self.moordyn).depth])
+        vessel = [p["position"] for p in self.point_list() if p["vessel"]]
+        return np.mean(vessel, axis=0) if vessel else np.zeros(3)
+
+    def vessel_body(self) -> RigidMotion:
+        """The vessel's six motions about :meth:`vessel_reference`: the CSV ``motion``, or the
+        sinusoids of each degree of freedom, ramped in over :meth:`ramp_time`."""
+        ref = self.vessel_reference()
+        if self.motion is not None:
+            return RigidMotion.from_csv(self.motion, ref, ramp=self.ramp_time())
+        waves = [(0, self.surge_amplitude, self.surge_period), (1, self.sway_amplitude, self.sway_period),
+                 (2, self.heave_amplitude, self.heave_period), (3, self.roll_amplitude, self.roll_period),
+                 (4, self.pitch_amplitude, self.pitch_period), (5, self.yaw_amplitude, self.yaw_period)]
+        return RigidMotion(ref, harmonics=[h for h in waves if h[1] != 0.0], ramp=self.ramp_time())
+
+    def vessel_motion(self, base):
+        """The motion of the vessel's point at ``base``: rigidly with the body."""
+        return self.vessel_body().point(base)
 
     def _build_in_water(self, law=None) -> Model:
         """The network in water: each line with MoorDyn's line model on it (:func:`~cosserat_strings.problems.water.scene.loads_in_water`:
@@ -329,7 +388,30 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
             "fixed_forces": [(-pull[n]).tolist() if p["fixed"] else None
                              for n, p in zip(point_node, self.point_list())],
             "seabed_reaction": grounded_length(model, x, seabeds, [], [])[1],
+            **({"vessel_stiffness": self.vessel_stiffness(result).tolist()} if self.stiffness else {}),
         }
+
+    def vessel_stiffness(self, result) -> np.ndarray:
+        """The 6 x 6 restoring stiffness of the moorings on the vessel about :meth:`vessel_reference`
+        at the static equilibrium ``result`` (:func:`~cosserat_strings.problems.water.vessel.body_stiffness`):
+        the converged tangent with the vessel's points set free, condensed onto them."""
+        model, x = result.model, result.x
+        point_node, _ = self.layout()
+        points = self.point_list()
+        vessel = [int(point_node[i]) for i, p in enumerate(points) if p["vessel"]]
+        if not vessel:
+            raise InputError("stiffness", True, "a network with vessel points (the stiffness is the vessel's)")
+        anchors = [int(point_node[i]) for i, p in enumerate(points) if p["fixed"] and not p["vessel"]]
+        loose = Model(model.X, model.groups, constraints=[Fixed(anchors)] if anchors else [], loads=model.loads,
+                      x0=x, xi=model.xi)
+        asm = loose.assembler()
+        data = np.array(asm.internal_force_and_stiffness(x).stiffness)
+        tangent = asm.external_tangent(x, 0.0)
+        if tangent is not None:
+            data = data - tangent
+        residual = (asm.internal_force(x) - asm.external_force(x, 0.0))[loose.free]
+        rows = [loose.eq[3 * n:3 * n + 3] for n in vessel]
+        return body_stiffness(asm.csr(data), residual, rows, x[vessel], self.vessel_reference())
 
     def fairlead_ends(self) -> list:
         """``(line, end)`` of every line end at a vessel point (end 0: the line's first point)."""
@@ -358,6 +440,89 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
                 "fairlead_tension_min": T[after].min(axis=0).tolist() if ends else [],
                 "free_points": free, "paths": [np.asarray(result.x)[:, point_node[i]].tolist() for i in free],
                 "after_ramp_s": float(self.ramp_time())}
+
+    # -- MoorDyn's files ------------------------------------------------------------------------
+    def output_files(self, result, folder) -> list:
+        """With a MoorDyn file that names OUTPUTS: ``folder/<stem>.out`` in MoorDyn-C's layout
+        (:func:`~cosserat_strings.problems.water.moordyn.write_out`), one row per recorded state
+        (a static run: one row at t = 0)."""
+        if self.moordyn is None or not read_input_cached(self.moordyn).outputs:
+            return []
+        channels = read_input_cached(self.moordyn).outputs
+        times, columns = self.moordyn_channels(result, channels)
+        return [write_out(Path(folder) / (Path(self.moordyn).stem + ".out"), times, columns,
+                          {c.name: c.units for c in channels})]
+
+    def moordyn_channels(self, result, channels):
+        """``(times, {name: values})`` of MoorDyn output channels at every recorded state, in
+        MoorDyn's frame (z from the water surface): ``FairTen#``/``AnchTen#`` the tension at a
+        line's end B/A; ``Point#PX..PZ`` a point's position; ``Point#FX..FZ`` the force of the
+        lines on the point plus its own weight and buoyancy (a free point's net force less
+        its inertia; at a fixed or vessel point, the pull of the lines on its support)."""
+        model = result.model
+        asm = model.assembler()
+        dynamic = self.analysis == "dynamic"
+        times = np.asarray(result.t if dynamic else [0.0], dtype=float)
+        xs = np.asarray(result.x) if dynamic else np.asarray(result.x)[None]
+        point_node, _ = self.layout()
+        ids = [pt["id"] for pt in read_input_cached(self.moordyn).points] if self.moordyn else \
+            list(range(1, len(self.points) + 1))
+        points, lines = self.point_list(), self.line_list()
+        surface = np.array([0.0, 0.0, read_input_cached(self.moordyn).depth if self.moordyn else 0.0])
+        columns = {c.name: np.empty(times.size) for c in channels}
+        for r, t in enumerate(times):  # a loop over records, each a vectorised assembly
+            if dynamic:
+                cf = asm.contact_forces(xs[r], result.acc[r], t, result.v[r])
+            else:
+                cf = result.contact_forces
+            on_point = np.zeros((len(points), 3))
+            for k, line in enumerate(lines):
+                on_point[line["ends"][0]] -= cf[k][0, 0]
+                on_point[line["ends"][1]] -= cf[k][-1, 1]
+            for c in channels:
+                if c.kind == "fairten":
+                    value = np.linalg.norm(cf[c.index - 1][-1, 1])
+                elif c.kind == "anchten":
+                    value = np.linalg.norm(cf[c.index - 1][0, 0])
+                else:
+                    i = ids.index(c.index)
+                    q = "XYZ".index(c.quantity[1])
+                    if c.quantity[0] == "P":
+                        value = xs[r][point_node[i], q] - surface[q]
+                    else:
+                        value = on_point[i, q] - (points[i]["weight"] if q == 2 else 0.0)  # its weight less buoyancy
+                columns[c.name][r] = value
+        return times, columns
+
+    def moordyn_input(self, depth: float | None = None) -> str:
+        """This network as a MoorDyn v2 input file: each line its own line type, its points Fixed,
+        Coupled (the vessel's) or Free (with their mass, volume, CdA, Ca; a point given only a net
+        weight as a mass of that weight), z from the water surface at ``depth`` above the seabed
+        (default: the file's WtrDpth, else the highest point), this problem's water options and
+        the file's OUTPUTS. Read back (``moordyn=``), it runs to the same answer."""
+        points, lines = self.point_list(), self.line_list()
+        if depth is None:
+            depth = read_input_cached(self.moordyn).depth if self.moordyn else max(p["position"][2] for p in points)
+        kinds = [FIXED if p["fixed"] and not p["vessel"] else VESSEL if p["vessel"] else FREE for p in points]
+        rows = []
+        for p, kind in zip(points, kinds):
+            mass, volume = p["mass"], p["volume"]
+            if not mass and p["weight"]:  # a net weight alone: a mass of that weight, or a buoy's volume
+                mass, volume = max(p["weight"], 0.0) / self.g, max(-p["weight"], 0.0) / (self.rho_water * self.g)
+            rows.append({"attachment": kind, "position": p["position"] - np.array([0.0, 0.0, depth]), "mass": mass,
+                         "volume": volume, "CdA": p["CdA"], "Ca": p["Ca"]})
+        types = {f"type{k + 1}": {"diameter": ln["diameter"], "mass_per_length": ln["mass"], "EA": ln["EA"],
+                                  "BA": ln["BA"], "Cdn": ln["Cdn"], "Can": ln["Can"], "Cdt": ln["Cdt"],
+                                  "Cat": ln["Cat"]} for k, ln in enumerate(lines)}
+        line_rows = [{"type": f"type{k + 1}", "ends": ln["ends"], "length": ln["length"], "n_segments": ln["n_elems"]}
+                     for k, ln in enumerate(lines)]
+        friction = {ln["CB"] for ln in lines}
+        if len(friction) > 1:
+            raise InputError("lines", "lines of different CB", "one seabed friction for every line (MoorDyn has one)")
+        options = {"WtrDpth": float(depth), "g": float(self.g), "WtrDnsty": float(self.rho_water),
+                   "kBot": float(self.kbot), "cBot": float(self.cbot), "FrictionCoefficient": float(friction.pop())}
+        outputs = [c.name for c in read_input_cached(self.moordyn).outputs] if self.moordyn else []
+        return input_text(f"{self.name}: written by cosserat-strings", types, rows, line_rows, options, outputs)
 
     def references(self, result):
         if self.analysis == "dynamic":

@@ -90,14 +90,14 @@ def test_no_water_in_the_core():
 
 
 def test_every_dynamic_problem_runs_the_one_template():
-    """Every registered problem that runs in time derives from TimeDependent, and no problem
+    """Every built-in problem that runs in time derives from TimeDependent, and no problem
     module creates an integrator itself (each would copy the template and could drop options)."""
     from cosserat_strings.framework.meta import registry
     from cosserat_strings.framework.meta.problem import Dynamic
     from cosserat_strings.framework.meta.settings import TimeDependent
 
-    loose = [name for name, cls in registry.problems.items() if issubclass(cls, Dynamic)
-             and not issubclass(cls, TimeDependent)]
+    loose = [name for name, cls in registry.problems.items() if cls.__module__.startswith("cosserat_strings.problems")
+             and issubclass(cls, Dynamic) and not issubclass(cls, TimeDependent)]
     assert not loose, loose
     calls = [(str(path.relative_to(ROOT)), node.lineno) for path in (ROOT / "problems").glob("*.py")
              for node in ast.walk(ast.parse(path.read_text()))

@@ -1,6 +1,8 @@
 """The guides under docs/ run as written: each page's Python blocks in order, in one namespace
-(a block after ``<!-- file: NAME -->`` is written to NAME instead, to be imported)."""
+(a block after ``<!-- file: NAME -->`` is written to NAME instead, to be imported), from a
+folder that holds the repository's ``examples/`` as its root does."""
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -19,6 +21,7 @@ def test_guide_runs(page, tmp_path, monkeypatch, capsys):
     blocks = re.findall(r"(<!-- file: (\S+) -->\n)?```python\n(.*?)```", page.read_text(), flags=re.S)
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.chdir(tmp_path)
+    shutil.copytree(DOCS.parent / "examples", tmp_path / "examples")  # the guides run from the repository's root
     names = [name for _, name, _ in blocks if name]
     for _, name, code in blocks:
         if name:

@@ -29,7 +29,28 @@ def _ramp(t, T):
     return (s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2 / T, 60 * s * (1 - s) * (1 - 2 * s) / T**2)
 
 
-class Motion:
+class PointStates:
+    """What a prescribed point offers :class:`~cosserat_strings.framework.core.constraints.Prescribed`,
+    from its ``states(times) -> (positions, velocities, accelerations)``, each (n, dim)."""
+
+    def states(self, times):
+        raise NotImplementedError
+
+    def state(self, t):
+        """Position, velocity and acceleration at ``t``, each (dim,)."""
+        return tuple(c[0] for c in self.states([t]))
+
+    def position(self, t):
+        return self.state(t)[0][None, :]
+
+    def velocity(self, t):
+        return self.state(t)[1][None, :]
+
+    def acceleration(self, t):
+        return self.state(t)[2][None, :]
+
+
+class Motion(PointStates):
     """``base + ramp(t) r(t)`` for one point.
 
     Parameters
@@ -70,24 +91,9 @@ class Motion:
     def from_csv(cls, path, base, ramp=0.0):
         """A time series from a CSV file of rows ``t, x, y, z`` (a header line is skipped),
         offsets from ``base``."""
-        p = Path(path)
-        if not p.is_file():
-            raise InputError("motion", str(path), "a CSV file of rows t, x, y, z")
-        rows = []
-        with p.open(newline="") as fh:
-            for k, row in enumerate(csv.reader(fh)):
-                try:
-                    rows.append([float(c) for c in row])
-                except ValueError:
-                    if k == 0:
-                        continue  # a header
-                    raise InputError("motion", f"{path}, line {k + 1}: {row}", "numbers t, x, y, z") from None
-        data = np.asarray(rows, dtype=float)
         dim = np.asarray(base).size
-        if data.ndim != 2 or data.shape[1] != dim + 1:
-            raise InputError("motion", f"{path}: rows of {data.shape[-1] if data.ndim == 2 else 0} columns",
-                             f"rows of {dim + 1} columns: t and {dim} coordinates")
-        return cls(base, table=(data[:, 0], data[:, 1:]), ramp=ramp)
+        times, values = read_table(path, dim, "rows t, x, y, z" if dim == 3 else f"rows t and {dim} offsets")
+        return cls(base, table=(times, values), ramp=ramp)
 
     def _offset(self, t):
         """``r, r', r''`` at times ``t (n,)``, each (n, dim)."""
@@ -113,15 +119,25 @@ class Motion:
         r, dr, ddr = self._offset(t)
         return self.base + g * r, g * dr + dg * r, g * ddr + 2.0 * dg * dr + ddg * r
 
-    def state(self, t):
-        """Position, velocity and acceleration at ``t``, each (dim,)."""
-        return tuple(c[0] for c in self.states([t]))
 
-    def position(self, t):
-        return self.state(t)[0][None, :]
-
-    def velocity(self, t):
-        return self.state(t)[1][None, :]
-
-    def acceleration(self, t):
-        return self.state(t)[2][None, :]
+def read_table(path, n_values: int, what: str):
+    """``(times (n,), values (n, n_values))`` from a CSV file of rows ``t, v_1 .. v_n_values``
+    (a header line is skipped); a file that is missing or holds anything else is refused,
+    naming the line."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("motion", str(path), f"a CSV file of {what}")
+    rows = []
+    with p.open(newline="") as fh:
+        for k, row in enumerate(csv.reader(fh)):
+            try:
+                rows.append([float(c) for c in row])
+            except ValueError:
+                if k == 0:
+                    continue  # a header
+                raise InputError("motion", f"{path}, line {k + 1}: {row}", f"numbers: {what}") from None
+    data = np.asarray(rows, dtype=float)
+    if data.ndim != 2 or data.shape[1] != n_values + 1:
+        raise InputError("motion", f"{path}: rows of {data.shape[-1] if data.ndim == 2 else 0} columns",
+                         f"rows of {n_values + 1} columns: {what}")
+    return data[:, 0], data[:, 1:]

@@ -312,6 +312,7 @@ def _run_and_report(args, problem, model, note, out):
 
             written += plot_result(result, out, problem.name, exact=record["exact"], summary=record["result"])
         written += [cb.path for cb in (getattr(c, "inner", c) for c in callbacks) if hasattr(cb, "path")]
+        written += problem.output_files(result, out)
     if args.save_state:
         written.append(_save_final_state(args.save_state, problem, result, record))
     for flag in record["solver"].get("flags", []):

@@ -98,6 +98,11 @@ class Problem:
         """Named errors of a summary against the exact (and reduced) answers; empty if none."""
         return {}
 
+    def output_files(self, result, folder) -> list:
+        """Files in formats of the problem's own domain that a run with ``--out`` writes into
+        ``folder`` (a mooring network's MoorDyn ``.out``): the paths written. Default: none."""
+        return []
+
     def planar_variant(self, model=None):
         """``(problem, model, note)``: a cheaper equivalent of this problem where the scene
         allows one (a 3-D scene that lies in a plane, solved in 2-D), else ``(self, model, None)``."""

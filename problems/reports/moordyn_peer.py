@@ -270,7 +270,7 @@ def run_moordyn_network(problem, dt: float = 5e-4, record_dt: float | None = Non
     point_node, _ = problem.layout()
     start = [x0[n] for n in point_node]
     vessel = [i for i, p in enumerate(problem.point_list()) if p["vessel"]]
-    motions = [problem._vessel_motion(problem.point_list()[i]["position"]) for i in vessel]
+    motions = [problem.vessel_motion(problem.point_list()[i]["position"]) for i in vessel]
     ends = problem.fairlead_ends()
     surface = max(float(p["position"][2]) for p in problem.point_list())
 

@@ -145,3 +145,11 @@ def checked_lines(name, value):
         if missing:
             raise InputError(f"{name}[{k}]", dict(line), f"a line with its {', '.join(missing)}")
     return tuple(tuple((key, tuple(v) if key == "ends" else v) for key, v in line) for line in out)
+
+
+def body_motion_csv(name, value):
+    """a CSV file of a vessel's motion (rows t, x, y, z, roll, pitch, yaw)"""
+    if not isinstance(value, str) or not value.lower().endswith(".csv"):
+        raise InputError(name, value, "a CSV file of the vessel's motion: rows t, x, y, z, roll, pitch, yaw (m, deg)")
+    return value
+
