@@ -494,6 +494,15 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
                 columns[c.name][r] = value
         return times, columns
 
+    def export(self, path):
+        """``cosserat run mooring-network --export FILE``: :meth:`moordyn_input` written to ``path``."""
+        path = Path(path)
+        try:
+            path.write_text(self.moordyn_input())
+        except OSError as exc:
+            raise InputError("--export", str(path), f"a file that can be written ({exc.strerror})") from None
+        return path
+
     def moordyn_input(self, depth: float | None = None) -> str:
         """This network as a MoorDyn v2 input file: each line its own line type, its points Fixed,
         Coupled (the vessel's) or Free (with their mass, volume, CdA, Ca; a point given only a net

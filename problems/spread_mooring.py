@@ -50,8 +50,7 @@ from ..materials.tension_only import SlackLinear
 from .water.axial_damping import AxialDamping
 from .water.catenaries import elastic_catenary, equal_chords, inextensible_profile
 from .water.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
-from .water.scene import SMOOTHING_IN_WATER
-from .water.seabed import Seabed
+from .water.scene import seabed_in_water
 from .water.statics import at_rest
 
 #: The anchors' directions from the centre (degrees).
@@ -233,9 +232,7 @@ class SpreadMooring(Problem, TimeDependent):
                               else law, D=self.length / N)
         k = self.kbot * d
         w = self.wet_weight()
-        seabed = Seabed(z=Seabed.resting_depth(k, SMOOTHING_IN_WATER * w / k, w), stiffness=k,
-                        damping=self.cbot * d if self.analysis == "dynamic" else 0.0,
-                        smoothing=SMOOTHING_IN_WATER * w / k, level=0.0)
+        seabed = seabed_in_water(0.0, k, w, damping=self.cbot * d if self.analysis == "dynamic" else 0.0)
         flow = Current([self.current, 0.0, 0.0]) if current and self.current else None
         down = [0.0, 0.0, -self.g]
         loads = [BodyForce([0.0, 0.0, -w], groups=[0]), Gravity(down, groups=[1]),

@@ -257,11 +257,12 @@ def test_the_command_line_runs_the_file_and_writes_the_out(tmp_path, capsys):
 
 def test_moorpy_and_moordyn_agree_on_the_same_file(oc3):
     """The same file in MoorPy (quasi-static catenaries) and MoorDyn (its dynamic relaxation):
-    the fairlead tensions. MoorDyn reports a segment's tension at its end node: with 40
+    the end tensions, and MoorDyn's own .out at t = 0 against ours, column by column. Its API's
+    GetLineNodeTen reports a segment's tension at its end node: with 40
     segments its last is half a segment (11 m) below the fairlead, where the tension is lower
     by about w dz, 0.5 %."""
     mp = pytest.importorskip("moorpy", reason="MoorPy is a peer (pip install -e '.[peers]')")
-    _, _, s = oc3
+    p, result, s = oc3
     ms = mp.System(file=str(OC3))
     ms.initialize()
     ms.solveEquilibrium()
@@ -283,6 +284,13 @@ def test_moorpy_and_moordyn_agree_on_the_same_file(oc3):
             top = np.linalg.norm(moordyn.GetLineNodeTen(handle, moordyn.GetLineN(handle)))
             assert top == pytest.approx(s["end_tensions"][k][1], rel=0.01)
         moordyn.Close(system)
+        theirs = (Path(folder) / "oc3-hywind.out").read_text().splitlines()
+        mine_folder = Path(folder) / "ours"
+        mine_folder.mkdir()
+        ours = p.output_files(result, mine_folder)[0].read_text().splitlines()
+    assert theirs[:2] == ours[:2]  # the same names and units, in the same columns
+    mine, md = (np.array([float(v) for v in rows[2].split()]) for rows in (ours, theirs))
+    assert np.allclose(mine, md, rtol=1e-3, atol=0.0)  # its .out at t = 0 (after its relaxation) against ours
 
 
 def test_the_oc4_semisubmersible_agrees_with_the_closed_form_and_moorpy():
@@ -302,3 +310,11 @@ def test_the_oc4_semisubmersible_agrees_with_the_closed_form_and_moorpy():
     ms.solveEquilibrium()
     for k, line in enumerate(ms.lineList):
         assert s["end_tensions"][k][1] == pytest.approx(line.TB, rel=1e-3)
+
+
+def test_export_writes_the_network_as_a_moordyn_file(tmp_path, capsys):
+    path = tmp_path / "bridle.txt"
+    assert main(["run", "mooring-network", "--export", str(path), "--quiet"]) == 0
+    assert read_input(path).depth == pytest.approx(200.0) and len(read_input(path).lines) == 3
+    assert main(["run", "catenary", "--export", str(tmp_path / "c.txt"), "--quiet"]) == 2
+    assert "has none" in capsys.readouterr().err

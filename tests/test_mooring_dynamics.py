@@ -1,6 +1,7 @@
 """The mooring line in water (analysis=dynamic): its static start against the elastic
 catenary, the energy balance of fairlead work and dissipation, and MoorDyn as a peer."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -135,3 +136,18 @@ def test_the_dynamic_line_takes_every_run_setting():
     with pytest.raises(InputError) as err:
         p.solve()
     assert err.value.param == "damping"
+
+
+@pytest.mark.parametrize("kbot, cbot", [(1e5, 1e4), (3e6, 3e5)])
+def test_the_seabed_holds_the_line_where_moordyn_s_does(kbot, cbot):
+    """A heavy chain on MoorDyn's soft seabed and on its usual one: at rest it sinks in by the
+    penalty's w / k (MoorDyn's linear penalty, not the rounding's lift), the penetration reported
+    is that, and the fairlead tension of the dynamic start is the closed-form catenary's on a
+    rigid seabed within 1 % (MoorPy's catenary is the same closed form)."""
+    p = MooringLine(analysis="dynamic", x=400.0, z=50.0, length=410.0, EA=1.674e9, diameter=0.252,
+                    mass_per_length=390.0, kbot=kbot, cbot=cbot, n_points=82, surge_amplitude=0.0, dt=0.05,
+                    t_end=0.05, CB=0.0)
+    s = p.summary(p.solve())
+    sol = elastic_catenary(400.0, 50.0, 410.0, 1.674e9, p.wet_weight(), 0.0)
+    assert s["fairlead_tension_static"] == pytest.approx(math.hypot(sol.H, sol.VF), rel=0.01)
+    assert s["seabed_penetration"] == pytest.approx(p.wet_weight() / (kbot * 0.252), rel=0.02)

@@ -227,6 +227,10 @@ def cmd_run(args):
     tol = settings.pop("tol", None)
     graded = settings.pop("graded", False)
     problem = make_problem(args.problem, settings)
+    if args.export:  # the problem in its domain's own format, before it runs (a run that fails keeps it)
+        path = problem.export(args.export)
+        if not (args.quiet or args.json):
+            print(f"  wrote {path}")
     model, note = None, None
     if restart is not None:
         require(problem, Dynamic, "--restart")
@@ -535,6 +539,8 @@ def build_parser():
     run.add_argument("--restart", metavar="FILE",
                      help="continue a dynamic run from a state saved by --save-state, to this run's t_end")
     run.add_argument("--plot", action="store_true", help="write PNG figures of the run")
+    run.add_argument("--export", metavar="FILE", help="also write the problem in its domain's own format (a mooring "
+                     "network: a MoorDyn v2 input file)")
     run.add_argument("--workers", type=int, default=1, help="with --set tol=...: local workers for its independent "
                                                             "solves (default 1)")
     run.add_argument("--scheduler", metavar="ADDRESS", help="with --set tol=...: run its independent solves on a "

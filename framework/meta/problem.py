@@ -98,6 +98,11 @@ class Problem:
         """Named errors of a summary against the exact (and reduced) answers; empty if none."""
         return {}
 
+    def export(self, path):
+        """Write this problem in a format of its domain's own tools to ``path`` (``cosserat run
+        --export FILE``); the path written. Default: refused, there is none."""
+        raise InputError("--export", str(path), f"a problem with a format of its own to write ({self.name} has none)")
+
     def output_files(self, result, folder) -> list:
         """Files in formats of the problem's own domain that a run with ``--out`` writes into
         ``folder`` (a mooring network's MoorDyn ``.out``): the paths written. Default: none."""

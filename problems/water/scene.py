@@ -20,8 +20,14 @@ SMOOTHING = 0.25
 
 #: The same for the line in water: a node reaches the seabed moving, within a step, and Newton
 #: needs the contact rounded over a few steps' travel (measured: 1x fails, 10x converges in
-#: about 5 modified-Newton iterations a step); the line then rests about 2 w / k above the seabed.
+#: about 5 modified-Newton iterations a step). The rounded penalty's surface is raised so that a
+#: line at rest sinks in as far as MoorDyn's linear one lets it (:func:`seabed_in_water`).
 SMOOTHING_IN_WATER = 10.0
+#: ... but never over more than this length (m): on a soft seabed (MoorDyn's kBot 1e5) ten
+#: penetrations are a metre, and the rounded penalty's tail would carry the line's weight
+#: along the touchdown; measured there, the fairlead tension at rest 5.8 % low with 10 w / k,
+#: 0.2 % with 5 cm.
+SMOOTHING_LENGTH_IN_WATER = 0.05
 
 
 #: The sliding speed (m/s) below which the dynamic line's seabed friction fades linearly to zero.
@@ -41,6 +47,19 @@ def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=N
                   smoothing=e, level=floor, groups=groups)
 
 
+def seabed_in_water(level, stiffness, w, **options) -> Seabed:
+    """MoorDyn's seabed at height ``level`` under a line of wet weight ``w`` per length: a penalty
+    of ``stiffness`` per length, rounded over ``SMOOTHING_IN_WATER w / stiffness`` (at most
+    ``SMOOTHING_LENGTH_IN_WATER``) for Newton, its
+    surface raised so that the line at rest sinks in by ``w / stiffness``, as far as MoorDyn's
+    linear penalty lets it: the line rests where MoorDyn's does on any ``kBot``, and the
+    penetration measured from ``level`` is the penalty's true error. ``options``: the Seabed's
+    damping, sliding friction, direction and groups."""
+    e = min(SMOOTHING_IN_WATER * w / stiffness, SMOOTHING_LENGTH_IN_WATER)
+    surface = level + Seabed.resting_depth(stiffness, e, w) - w / stiffness
+    return Seabed(z=surface, stiffness=stiffness, smoothing=e, level=level, sliding_speed=SLIDING_SPEED, **options)
+
+
 def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None):
     """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
     seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
@@ -49,10 +68,8 @@ def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, curr
     (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
     ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
     d = line["diameter"]
-    stiffness = kbot * d
-    loads = [Seabed(z=level, stiffness=stiffness, damping=cbot * d, sliding=sliding, sliding_speed=SLIDING_SPEED,
-                    smoothing=SMOOTHING_IN_WATER * line["wet_weight"] / stiffness, direction=direction,
-                    groups=[group]),
+    loads = [seabed_in_water(level, kbot * d, line["wet_weight"], damping=cbot * d, sliding=sliding,
+                             direction=direction, groups=[group]),
              MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group])]
     if line["BA"] > 0.0:
         loads.append(AxialDamping(line["BA"], groups=[group]))
