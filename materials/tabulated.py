@@ -6,7 +6,6 @@ from pathlib import Path
 
 import attrs
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from ..framework.core.errors import InputError
 from . import compiled
@@ -38,7 +37,7 @@ class Tabulated(Material):
 
     stretch: np.ndarray = attrs.field(converter=lambda v: _as_table("stretch", v))
     g: np.ndarray = attrs.field(converter=lambda v: _as_table("g", v))
-    _spline: PchipInterpolator = attrs.field(init=False, repr=False)
+    _spline: object = attrs.field(init=False, repr=False)  # a scipy PchipInterpolator
 
     name = "tabulated"
     description = "monotone interpolation of measured stretch-force data"
@@ -59,6 +58,8 @@ class Tabulated(Material):
                              "non-decreasing force (a string stiffens or holds as it stretches)")
         if np.any(s <= 0):
             raise InputError("stretch", s[s <= 0][0], "stretches > 0")
+        from scipy.interpolate import PchipInterpolator  # scipy.interpolate costs 0.2 s to import: when a table is made
+
         object.__setattr__(self, "_spline", PchipInterpolator(s, g, extrapolate=False))
 
     @classmethod

@@ -51,13 +51,13 @@ import numpy as np
 from ..elements.cosserat_string import CosseratString
 from ..framework import BodyForce, Fixed, Model, NodalForce, Prescribed
 from ..framework.core.errors import InputError, SolverError
-from ..framework.core.validation import attrs_validator, boolean, finite_array, integer, one_of, positive, real
+from ..framework.core.validation import attrs_validator, boolean, integer, one_of, positive, real
 from ..framework.meta.problem import Problem, Refinable
 from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .water.hydrodynamics import Current
-from .water.line_types import LINE_DEFAULTS, body_motion_csv, checked_lines, checked_points
+from .water.line_types import LINE_DEFAULTS, body_motion_csv, checked_lines, checked_point, checked_points
 from .water.moordyn import FIXED, FREE, VESSEL, input_text, moordyn_file, network_of, read_input_cached, write_out
 from .water.vessel import RigidMotion, body_stiffness
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
@@ -122,8 +122,8 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
     yaw_amplitude: float = attrs.field(default=0.0, validator=attrs_validator(real))
     yaw_period: float = attrs.field(default=12.0, validator=attrs_validator(positive))
     motion: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(body_motion_csv)))
-    reference: tuple | None = attrs.field(default=None, converter=lambda v: None if v is None else tuple(
-        float(c) for c in finite_array("reference", v, shape=(3,))))
+    reference: tuple | None = attrs.field(default=None, converter=lambda v: None if v is None else checked_point(
+        "reference", v), validator=attrs.validators.optional(attrs_validator(checked_point)))
     stiffness: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     moordyn: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(moordyn_file)))
     dt: float | None = RunSettings.default("dt", 0.1)

@@ -14,7 +14,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import scipy.interpolate
 
 from .errors import InputError
 from .validation import finite_array, real
@@ -84,6 +83,8 @@ class Motion(PointStates):
                     or np.any(np.diff(times) <= 0) or not np.all(np.isfinite(offsets)):
                 raise InputError("motion", f"a table of {times.size} times and offsets of shape {offsets.shape}",
                                  f"at least two strictly increasing times, each with {dim} finite offsets")
+            import scipy.interpolate  # 0.2 s to import: only where a table is given
+
             self._spline = scipy.interpolate.CubicSpline(times, offsets, bc_type="clamped")
             self._t_end = float(times[-1])
 

@@ -47,7 +47,12 @@ class Registry:
         return sorted(self._items)
 
     def get(self, name: str):
-        self._load()
+        if name not in self._items and not self._loaded:  # that one entry point alone: a run imports its own
+            for ep in entry_points(group=self.group, name=name):
+                self._items[name] = ep.load()
+                break
+        if name not in self._items:
+            self._load()
         try:
             return self._items[name]
         except KeyError:

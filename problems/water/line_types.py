@@ -153,3 +153,8 @@ def body_motion_csv(name, value):
         raise InputError(name, value, "a CSV file of the vessel's motion: rows t, x, y, z, roll, pitch, yaw (m, deg)")
     return value
 
+
+
+def checked_point(name, value):
+    """a point [x, y, z]: three finite numbers"""
+    return tuple(float(c) for c in finite_array(name, value, shape=(3,)))

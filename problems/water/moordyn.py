@@ -400,8 +400,7 @@ def network_of(spec: MoorDynInput) -> dict:
 
 
 def moordyn_file(name, value):
-    """a MoorDyn v2 input file, read now: a file that cannot be read is bad input, named by its
-    line and column"""
+    """a MoorDyn v2 input file (read now: one that cannot be read is refused, by line and column)"""
     if not isinstance(value, str):
         raise InputError(name, value, "the path of a MoorDyn v2 input file")
     read_input_cached(value)
