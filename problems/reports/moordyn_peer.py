@@ -193,6 +193,55 @@ def tension_error(t, T, t_ref, T_ref, after: float) -> np.ndarray:
     return np.array(out)
 
 
+def statistics_after(t, histories, after: float) -> np.ndarray:
+    """Mean, largest and smallest value of each history (columns of ``histories``) over
+    ``t >= after``, shape (3, k)."""
+    keep = np.asarray(t) >= after - 1e-9
+    h = np.asarray(histories, dtype=float)[keep]
+    return np.stack([h.mean(axis=0), h.max(axis=0), h.min(axis=0)])
+
+
+def cheapest_step(run, after: float, dt0: float = 5e-4, rtol: float = 1e-3, bisections: int = 4, swing=False):
+    """MoorDyn's cheapest stable, accurate step for a case, as a user would find it: the
+    largest ``dtM`` whose run stays finite and whose statistics after ``after`` (mean, max,
+    min of each history: :func:`statistics_after`) agree with those at ``dtM / 2`` to ``rtol``
+    of the histories' mean (``swing``: of their range, for a path that swings about zero). ``run(dt) -> (t, histories)``; a run that raises or returns a
+    non-finite value is unstable. Doubles from ``dt0`` while the step is good, then bisects (in
+    the logarithm) between the last good step and the first bad one. Returns ``(dt, {dt:
+    good})``."""
+    tried, stats = {}, {}
+
+    def statistics(dt):
+        if dt not in stats:
+            try:
+                t, h = run(dt)
+                s = statistics_after(t, h, after)
+                stats[dt] = s if np.all(np.isfinite(s)) else None
+            except Exception:  # noqa: BLE001 - MoorDyn reports a blown-up run by raising
+                stats[dt] = None
+        return stats[dt]
+
+    def good(dt):
+        if dt not in tried:
+            coarse, fine = statistics(dt), statistics(dt / 2)
+            scale = None if fine is None else (fine[1] - fine[2] if swing else np.abs(fine[0]))
+            tried[dt] = coarse is not None and fine is not None and float(np.max(np.abs(coarse - fine) / scale)) <= rtol
+        return tried[dt]
+
+    if not good(dt0):
+        return dt0, tried
+    lo, hi = dt0, None
+    while hi is None and lo < 1.0:
+        if good(2 * lo):
+            lo *= 2
+        else:
+            hi = 2 * lo
+    for _ in range(bisections if hi is not None else 0):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if good(mid) else (lo, mid)
+    return lo, tried
+
+
 def spread_input(problem, dt: float, height: float | None = None) -> str:
     """MoorDyn's v2 input file for a :class:`~cosserat_strings.problems.spread_mooring.SpreadMooring`
     released from ``buoy_offset``: three fixed anchors, the buoy a free point (its mass and

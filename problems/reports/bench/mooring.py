@@ -37,20 +37,27 @@ def against_peer(start, problem, dt, peer_wall, repeats):
     return statistics.median(ours), statistics.median(theirs), result
 
 
-def peer_case(name, n_points, problem, dt, errors, error_md, wall, base, result, log, measure):
-    """The line and the record of a case timed against MoorDyn at matched accuracy."""
-    log(f"  {name}: {wall * 1e3:.1f} ms ({problem.integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2, "
-        f"dt = 5e-4 s); ratio {wall / base:.3f}; {measure} {errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
+def peer_case(name, n_points, problem, dt, errors, error_md, wall, base, result, log, measure, dt_md, tried):
+    """The line and the record of a case timed against MoorDyn at matched accuracy, MoorDyn at
+    its cheapest stable, accurate step ``dt_md`` (:func:`~..moordyn_peer.cheapest_step`, the
+    steps ``tried``)."""
+    log(f"  {name}: {wall * 1e3:.1f} ms ({problem.integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2 at "
+        f"its cheapest stable, accurate step dtM = {dt_md:.3g} s); ratio {wall / base:.3f}; {measure} "
+        f"{errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
     return [dict(name=name, n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=None,
-                 baseline="moordyn-rk2-dt5e-4", baseline_wall_time_s=base, ratio_to_baseline=wall / base, dt=dt,
-                 integrator=problem.integrator, error=errors[dt], baseline_error=error_md,
-                 errors_by_dt={str(k): v for k, v in errors.items()}, newton_iterations=result.counters.newton_iterations)]
+                 baseline="moordyn-rk2-cheapest-step", baseline_dt=dt_md,
+                 baseline_steps_tried={f"{k:.4g}": bool(v) for k, v in tried.items()}, baseline_wall_time_s=base,
+                 ratio_to_baseline=wall / base, dt=dt, integrator=problem.integrator, error=errors[dt],
+                 baseline_error=error_md, errors_by_dt={str(k): v for k, v in errors.items()},
+                 newton_iterations=result.counters.newton_iterations)]
 
 
 def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     """The dynamic mooring line (N = 40 segments, 30 s of surge) against MoorDyn on the same
-    line, N and motion, at MoorDyn's step 5e-4 s (RK2; its default scheme): time stepping
-    alone on both sides, the static starts left out. Skipped, with a note, without MoorDyn.
+    line, N and motion, MoorDyn at its cheapest stable, accurate step (RK2, its default scheme;
+    found by :func:`~..moordyn_peer.cheapest_step` as a user would: the largest dtM whose
+    tension statistics after the ramp agree with dtM / 2 to 0.1 %): time stepping alone on both
+    sides, the static starts left out. Skipped, with a note, without MoorDyn.
 
     Accuracy is matched, then time compared. The error of each code is measured against a
     converged run of this project (8 N segments, a step of 0.0125 s): the RMS error of the
@@ -67,7 +74,7 @@ def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
         log("  mooring-dynamic-N40: skipped (moordyn is not installed: pip install '.[peers]')")
         return []
     from ...mooring_line import MooringLine
-    from ..moordyn_peer import FINE_COUPLING, run_moordyn, segment_tensions, tension_error
+    from ..moordyn_peer import FINE_COUPLING, cheapest_step, run_moordyn, segment_tensions, tension_error
 
     line = dict(analysis="dynamic", t_end=30.0, mass_per_length=28.4, EA=5e7, BA=3e5, surge_amplitude=5.0,
                 surge_period=10.0)
@@ -77,21 +84,29 @@ def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
     reference = create_integrator(fine.static_start(fine.build()), p.integrator, dt=fine.dt, t_end=p.t_end,
                                   record_every=8).solve()
     T_ref, after = segment_tensions(reference, ends), p.ramp_time()
-    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=5e-4, record_dt=FINE_COUPLING)
+
+    def moordyn_at(dt):
+        t, fair, anchor, _ = run_moordyn(p, dt=dt)
+        return t, np.stack([fair, anchor], 1)
+
+    dt_md, tried = cheapest_step(moordyn_at, after)
+    t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=dt_md, record_dt=FINE_COUPLING)
     error_md = float(tension_error(t_md, np.stack([fair_md, anchor_md], 1), reference.t, T_ref, after).max())
     start = p.static_start(p.build())
     dt, errors = as_accurate_and_fastest(
         start, p, steps, error_md,
         lambda run: float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max()))
-    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn(p, dt=5e-4)[3], repeats)
+    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn(p, dt=dt_md)[3], repeats)
     return peer_case(f"mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result, log,
-                      f"tension error (RMS over the amplitude, against N = {8 * n_points}, dt = {fine.dt:g})")
+                     f"tension error (RMS over the amplitude, against N = {8 * n_points}, dt = {fine.dt:g})",
+                     dt_md, tried)
 
 
 def spread_case(repeats, log, n_points=20, steps=(0.25, 0.2, 0.1)):
     """``spread-mooring-dynamic-N20``: three lines (N = 20 segments each) and a free buoy let go
     10 m from its still-water equilibrium, two minutes of decaying swing, against MoorDyn on
-    the same system (RK2 at 5e-4 s), time stepping alone on both sides. Accuracy is matched
+    the same system (RK2 at its cheapest stable, accurate step, the buoy's path statistics
+    agreeing with dtM / 2 to 0.1 % of its swing), time stepping alone on both sides. Accuracy is matched
     as in :func:`mooring_case`: the RMS error of the buoy's horizontal path, relative to half
     its range, against a converged run of this project (4 N segments, a step of 0.025 s);
     ours at the fastest of ``steps`` as accurate as MoorDyn. Skipped without MoorDyn."""
@@ -101,19 +116,25 @@ def spread_case(repeats, log, n_points=20, steps=(0.25, 0.2, 0.1)):
         log(f"  spread-mooring-dynamic-N{n_points}: skipped (moordyn is not installed: pip install '.[peers]')")
         return []
     from ...spread_mooring import SpreadMooring
-    from ..moordyn_peer import run_moordyn_spread, tension_error
+    from ..moordyn_peer import cheapest_step, run_moordyn_spread, tension_error
 
     scene = dict(analysis="dynamic", current=0.0, buoy_offset=10.0, t_end=120.0)
     fine = SpreadMooring(n_points=4 * n_points, dt=0.025, record_every=4, **scene)
     reference = fine.solve()
     x_ref = np.asarray(reference.x)[:, fine.buoy, :1]
     p = SpreadMooring(n_points=n_points, dt=0.1, **scene)
-    t_md, pos_md, _ = run_moordyn_spread(p, dt=5e-4)
+    def moordyn_at(dt):
+        t, pos, _ = run_moordyn_spread(p, dt=dt)
+        return t, pos[:, :1]  # the buoy's path along its release (its other coordinates stay put)
+
+    dt_md, tried = cheapest_step(moordyn_at, 0.0, swing=True)
+    t_md, pos_md, _ = run_moordyn_spread(p, dt=dt_md)
     error_md = float(tension_error(t_md, pos_md[:, :1], reference.t, x_ref, 0.0)[0])
     start = p.dynamic_start(p.build())
     dt, errors = as_accurate_and_fastest(
         start, p, steps, error_md,
         lambda run: float(tension_error(run.t, np.asarray(run.x)[:, p.buoy, :1], reference.t, x_ref, 0.0)[0]))
-    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_spread(p, dt=5e-4)[2], repeats)
+    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_spread(p, dt=dt_md)[2], repeats)
     return peer_case(f"spread-mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result,
-                      log, f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})")
+                     log, f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})",
+                     dt_md, tried)
