@@ -58,7 +58,8 @@ from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .water.hydrodynamics import Current
 from .water.line_types import LINE_DEFAULTS, body_motion_csv, checked_lines, checked_point, checked_points
-from .water.moordyn import FIXED, FREE, VESSEL, input_text, moordyn_file, network_of, read_input_cached, write_out
+from .water.moordyn import FIXED, FREE, VESSEL, input_text, write_out
+from .water.system_files import moordyn_file, network_of, read_input_cached
 from .water.vessel import RigidMotion, body_stiffness
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
@@ -172,9 +173,9 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
                      "the origin at the water line of a MoorDyn file, else the vessel points' centroid",
         "stiffness": "static: also the vessel's 6 x 6 mooring stiffness (vessel_stiffness: N/m, N/rad, N m/m, "
                      "N m/rad), condensed from the converged tangent",
-        "moordyn": "a MoorDyn v2 input file (z from the water surface, negative down): its points, lines, line "
-                   "types and options replace points, lines, rho_water, g, kbot, cbot and the lines' CB; its "
-                   "OUTPUTS are written to <out>/<stem>.out",
+        "moordyn": "a MoorDyn v2 input file, or MoorPy's YAML (.yaml; z from the water surface, negative down): "
+                   "its points, lines, line types and options replace points, lines, rho_water, g, kbot, cbot and "
+                   "the lines' CB; a MoorDyn file's OUTPUTS are written to <out>/<stem>.out",
         "integrator": "dynamic: time integrator (implicit Newmark: drag needs the step's own velocity)",
         "dt": "dynamic: time step",
         "t_end": "dynamic: end time of the run",

@@ -12,7 +12,8 @@ import pytest
 from cosserat_strings.framework import InputError
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.problems.mooring_network import MooringNetwork
-from cosserat_strings.problems.water.moordyn import network_of, read_input
+from cosserat_strings.problems.water.moordyn import read_input
+from cosserat_strings.problems.water.system_files import network_of
 from cosserat_strings.problems.water.vessel import RigidMotion
 
 OC3 = Path(__file__).resolve().parents[1] / "examples" / "oc3-hywind.txt"
@@ -318,3 +319,44 @@ def test_export_writes_the_network_as_a_moordyn_file(tmp_path, capsys):
     assert read_input(path).depth == pytest.approx(200.0) and len(read_input(path).lines) == 3
     assert main(["run", "catenary", "--export", str(tmp_path / "c.txt"), "--quiet"]) == 2
     assert "has none" in capsys.readouterr().err
+
+
+OC3_YAML = """
+water_depth: 320
+rho: 1025
+line_types:
+  - {name: chain, diameter: 0.09, mass_density: 77.7066, stiffness: 384.243e6, transverse_drag: 1.6,
+     tangential_drag: 0.1, transverse_added_mass: 1.0, tangential_added_mass: 0.0}
+points:
+  - {name: anchor1, type: fixed, location: [853.87, 0.0, -320.0]}
+  - {name: anchor2, type: fixed, location: [-426.935, 739.4732, -320.0]}
+  - {name: anchor3, type: fixed, location: [-426.935, -739.4732, -320.0]}
+  - {name: fair1, type: vessel, location: [5.2, 0.0, -70.0]}
+  - {name: fair2, type: vessel, location: [-2.6, 4.5033, -70.0]}
+  - {name: fair3, type: vessel, location: [-2.6, -4.5033, -70.0]}
+lines:
+  - {endA: anchor1, endB: fair1, type: chain, length: 902.2, NumSegs: 40}
+  - {endA: anchor2, endB: fair2, type: chain, length: 902.2, NumSegs: 40}
+  - {endA: anchor3, endB: fair3, type: chain, length: 902.2, NumSegs: 40}
+"""
+
+
+def test_moorpy_yaml_reads_to_the_moordyn_file_s_answer(tmp_path):
+    """MoorPy's YAML of the OC3 system: the same network, to the bit, as the MoorDyn file with
+    MoorPy's g (9.81, where the file says 9.80665); the MoorDyn file itself is held to MoorPy
+    above (MoorPy's own YAML reader leaves its lines unsolved: its docstring says it is work in
+    progress)."""
+    path = tmp_path / "oc3.yaml"
+    path.write_text(OC3_YAML)
+    q = MooringNetwork(moordyn=str(path))
+    assert q.g == 9.81 and q.line_list()[0]["n_elems"] == 40
+    same = MooringNetwork(moordyn=str(OC3), g=9.81)
+    p = MooringNetwork(**{**network_of(read_input(OC3)), "g": 9.81})
+    s = q.summary(q.solve())
+    assert np.allclose(s["end_tensions"], p.summary(p.solve())["end_tensions"], rtol=1e-9)
+    assert same.g == 9.80665  # a file's own g wins over a --set g
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(OC3_YAML.replace("type: fixed, location: [853.87", "type: body1, location: [853.87"))
+    with pytest.raises(InputError) as err:
+        MooringNetwork(moordyn=str(bad))
+    assert "points[0].type" in err.value.value and "bodies" in err.value.expected

@@ -231,12 +231,16 @@ class StaticSolver(Solver):
     def _result(self, wall_time_s):
         asm, x = self.asm, self.x
         v, a = self._frame_motion(x)
+        if np.any(v):  # a state at rest in a moving frame: its momenta through the mass
+            kinetic, linear, angular = asm.kinetic_energy(v), asm.linear_momentum(v), asm.angular_momentum(x, v)
+        else:  # at rest: no momentum, and no mass to assemble for it (a third of a 1000-point catenary's solve)
+            kinetic, linear, angular = 0.0, np.zeros(self.model.dim), np.zeros(3)
         return StaticResult(
             model=self.model, x=x, velocity=v, acceleration=a,
             contact_forces=asm.contact_forces(x, a, self.t),
             load_factors=tuple(self._factors), newton_results=tuple(self._newton_results),
-            strain_energy=asm.strain_energy(x), kinetic_energy=asm.kinetic_energy(v),
-            linear_momentum=asm.linear_momentum(v), angular_momentum=asm.angular_momentum(x, v),
+            strain_energy=asm.strain_energy(x), kinetic_energy=kinetic,
+            linear_momentum=linear, angular_momentum=angular,
             counters=self.counters, wall_time_s=wall_time_s, flags=self.check_state(x),
             strategy=self.strategy)
 
