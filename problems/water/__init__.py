@@ -2,12 +2,17 @@
 
 - :mod:`.seabed`, :mod:`.hydrodynamics`, :mod:`.axial_damping`: the environment's loads
   (a seabed with friction, a current, Morison drag, added mass, buoyancy, point drag) and a
-  line's internal damping, each one kernel that the numpy and the compiled routes run;
+  line's internal damping, each with its numpy route and its compiled kernel (the tests hold
+  the one to the other and both to finite differences);
 - :mod:`.catenaries`: the closed-form catenaries (elastic, with the seabed, in segments);
 - :mod:`.line_types`: line types and the MoorPy/MoorDyn input schema, checked at the boundary;
 - :mod:`.scene`: a line's and a point's loads in a scene (MoorDyn's line and point models);
 - :mod:`.network`: lines joined at points: the node layout, the closed-form balance;
-- :mod:`.statics`: stiff lines by continuation, the start at rest in water.
+- :mod:`.statics`: stiff lines by continuation, the start at rest in water;
+- :mod:`.vessel`: the vessel as one rigid body (six motions, the points it carries) and its
+  mooring stiffness;
+- :mod:`.moordyn`, :mod:`.moorpy_yaml`, :mod:`.system_files`: MoorDyn's input and output
+  files, MoorPy's YAML, and a system's file made a network.
 
 The mooring problems (``mooring-line``, ``mooring-bridle``, ``mooring-network``,
 ``spread-mooring``) are declarations over it.
