@@ -34,7 +34,8 @@ from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .base import PlanarScene, dim_field
-from .water.catenaries import elastic_catenary, equal_chords, inextensible_profile, segmented_catenary, segmented_profile
+from .water.catenaries import (elastic_catenary, equal_chords, inextensible_profile, segmented_catenary,
+                               segmented_profile, sloped_catenary, sloped_profile)
 from .water.hydrodynamics import Current
 from .water.line_types import SEGMENT_KEYS, checked_junctions, checked_segments, damping_from_ratio, motion_csv
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
@@ -65,6 +66,7 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
     CB: float = attrs.field(default=0.0, validator=attrs_validator(real))
     n_points: int = attrs.field(default=40, validator=attrs_validator(integer, low=2))
     seabed_stiffness: float = attrs.field(default=1e7, validator=attrs_validator(positive))
+    seabed_slope: float = attrs.field(default=0.0, validator=attrs_validator(real, low=-30.0, high=30.0))
     alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
     dim: int = dim_field()
     analysis: str = attrs.field(default="static", validator=attrs_validator(one_of, options=("static", "dynamic")))
@@ -105,6 +107,8 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
         "n_points": "number of Cosserat points from the anchor to the fairlead",
         "seabed_stiffness": "seabed penalty stiffness relative to w / length: the penetration is about "
                             "length / seabed_stiffness",
+        "seabed_slope": "the seabed as a plane through the anchor's foot rising at this many degrees from the anchor "
+                        "towards the fairlead (negative: falling); its force along its normal; no friction on it",
         "alpha": "director inertia y11 = alpha/12 (no effect on a static line)",
         "dim": "space dimension: 3, or 2 (the line lies in a vertical plane: chosen for you unless set)",
         "analysis": "static (the catenary; MoorPy's case) or dynamic (the line in water under fairlead motion, "
@@ -174,8 +178,21 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
         if self.analysis == "dynamic" and self.wet_weight() <= 0.0:
             raise InputError("mass_per_length", self.mass_per_length,
                              f"a line heavier than the water it displaces (> {self._displaced():.6g} per length)")
-        if self.z < -self.seabed_height() - 1e-12 * self.length:
-            raise InputError("z", self.z, f"a fairlead at or above the seabed (z >= {-self.seabed_height():g})")
+        if self.seabed_slope and self.CB > 0.0:
+            raise InputError("seabed_slope", self.seabed_slope, "0 with CB > 0 (friction on a sloped seabed is not "
+                             "modelled), or CB = 0")
+        if self.seabed_slope and self.segments is not None:
+            raise InputError("seabed_slope", self.seabed_slope, "0 with segments (a sloped seabed takes one line type)")
+        if self.seabed_slope > 0.0 and self.segments is None:
+            held = sloped_catenary(self.x, self.z + self.seabed_height(), self.length, self.EA, self.wet_weight(),
+                                   self.seabed_slope)
+            if held["LBot"] > 0.0 and held["fAH"] == 0.0:
+                raise InputError("seabed_slope", self.seabed_slope, "a slope on which the grounded line stays taut "
+                                 "to the anchor (on this one it lies slack from the anchor, and a frictionless slope "
+                                 "cannot hold it there): a gentler slope, or a line pulled tighter")
+        floor_at_fairlead = -self.seabed_height() + self.x * math.tan(math.radians(self.seabed_slope))
+        if self.z < floor_at_fairlead - 1e-12 * self.length:
+            raise InputError("z", self.z, f"a fairlead at or above the seabed (z >= {floor_at_fairlead:g})")
         if math.hypot(self.x, self.z) > self.length * (1.0 + 0.5):
             raise InputError("length", self.length, f"a line that reaches the fairlead without a stretch over 50 % "
                              f"(the ends are {math.hypot(self.x, self.z):.6g} apart)")
@@ -268,7 +285,16 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
         d = np.zeros(self.dim)
         d[0] = 1.0
         w = max(seg["w"] for seg in self.segment_list())
-        return static_seabed(w, self.length, self.seabed_stiffness, self.friction(), d, floor=-self.seabed_height())
+        return static_seabed(w, self.length, self.seabed_stiffness, self.friction(), d, floor=-self.seabed_height(),
+                             slope=self.gradient())
+
+    def gradient(self) -> float:
+        """The seabed's rise per unit horizontal distance from the anchor towards the fairlead."""
+        return math.tan(math.radians(self.seabed_slope))
+
+    def seabed_under(self, x) -> np.ndarray:
+        """The seabed's height under horizontal positions ``x`` (from the anchor)."""
+        return -self.seabed_height() + self.gradient() * np.asarray(x, dtype=float)
 
     def n_elems(self) -> int:
         """Elements from the anchor to the fairlead (``n_points``, or the segments' together)."""
@@ -339,7 +365,7 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
         loads = self._weights(dynamic=True)
         for k, seg in enumerate(self.segment_list()):
             loads += loads_in_water(seg, k, self.rho_water, self.kbot, self.cbot, -self.seabed_height(), self.sliding(),
-                                    np.eye(self.dim)[0], current)
+                                    np.eye(self.dim)[0], current, slope=self.gradient())
         points, point_loads = self._point_groups(len(groups), dynamic=True, current=current)
         fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
         return Model(self._ends(), groups + points, constraints=[Fixed([0]), fairlead], loads=loads + point_loads,
@@ -367,10 +393,14 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
             except ConvergenceError:
                 pass  # the line's own inextensible catenary
         stretch = 1.0 + min(1e-4, 0.5 * self.w * self.length / self.EA)
-        xs, zs = inextensible_profile(self.x, self.z, self.length * stretch, floor)
+        if self.seabed_slope:  # along the sloped plane, then the catenary: the sloped closed form's shape
+            xs, zs = sloped_profile(self.x, self.z - floor, self.length * stretch, self.w, self.seabed_slope)
+            zs = zs + floor
+        else:
+            xs, zs = inextensible_profile(self.x, self.z, self.length * stretch, floor)
         px, pz, _ = equal_chords(xs, zs, self.n_elems())
         guess = self._ends()
-        guess[:, 0], guess[:, -1] = px, pz
+        guess[:, 0], guess[:, -1] = px, np.maximum(pz, self.seabed_under(px))  # on a sloped seabed: lifted onto it
         return guess
 
     def _joint_weights(self) -> list:
@@ -432,7 +462,7 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
             "fAH": float(-fA[0]), "fAV": float(-fA[-1]), "fBH": float(-fB[0]), "fBV": float(-fB[-1]),
             "LBot": float(grounded),
             "seabed_reaction": float(reaction),
-            "seabed_penetration": float(max(0.0, -self.seabed_height() - x[:, -1].min())),
+            "seabed_penetration": self._penetration(x),
             "xi": model.xi.tolist(), "x": x[:, 0].tolist(), "z": x[:, -1].tolist(), "tension": tension.tolist(),
         }
 
@@ -447,7 +477,13 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
                 "fairlead_tension_max": float(fair[after].max()), "fairlead_tension_min": float(fair[after].min()),
                 "anchor_tension_max": float(anchor[after].max()), "anchor_tension_min": float(anchor[after].min()),
                 "fairlead_tension_static": float(fair[0]), "after_ramp_s": float(ramp),
-                "seabed_penetration": float(max(0.0, -self.seabed_height() - np.asarray(result.x)[..., -1].min()))}
+                "seabed_penetration": self._penetration(np.asarray(result.x))}
+
+    def _penetration(self, x) -> float:
+        """The deepest any node (of any state in ``x``) lies below the seabed, along its normal."""
+        x = np.asarray(x)
+        depth = (self.seabed_under(x[..., 0]) - x[..., -1]) * math.cos(math.radians(self.seabed_slope))
+        return float(max(0.0, float(depth.max())))
 
     def references(self, result):
         if self.analysis == "dynamic":
@@ -464,6 +500,9 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
             segs = [(seg["length"], seg["EA"], seg["w"]) for seg in self.segment_list()]
             H, VF, VA, LB = segmented_catenary(self.x, self.z, segs, self.CB, self._joint_weights())
             return {"fAH": H, "fAV": VA, "fBH": -H, "fBV": -VF, "LBot": LB}
+        if self.seabed_slope:
+            return sloped_catenary(self.x, self.z + self.seabed_height(), self.length, self.EA, self.w,
+                                   self.seabed_slope)
         sol = elastic_catenary(self.x, self.z, self.length, self.EA, self.w, self.CB)
         s = np.linspace(0.0, self.length, 201)
         px, pz, T = sol.profile(s)

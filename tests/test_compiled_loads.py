@@ -202,3 +202,52 @@ def test_compiled_steps_of_a_spread_mooring_with_a_dragged_buoy_match_the_numpy_
     assert np.ptp(reference.x[:, p.buoy, 0]) > 0.1  # the current pushed the buoy
     np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-7)
     np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_sloped_seabed_pushes_along_its_normal(compiled):
+    """A plane seabed rising 0.2 along x and 0.1 along y: its force on each end is along the
+    plane's normal, its tangent and damping are the central differences of its force, and the
+    compiled kernel gives the numpy route's force, tangent and damping to round-off."""
+    model, x, v, a = _line_in_water(None)
+    flat = next(ld for ld in model.loads if isinstance(ld, Seabed))
+    x[:4, -1] = flat.z + 0.2 * x[:4, 0] + 0.1 * x[:4, 1] + np.array([-0.3, 0.1, -0.2, 0.4])
+    slope = Seabed(z=flat.z, stiffness=flat.stiffness, smoothing=0.5, damping=2e4, slope=(0.2, 0.1))
+    model = model.with_loads([ld for ld in model.loads if not isinstance(ld, Seabed)] + [slope])
+    group = model.groups[0]
+    f = slope.forces(group, x, 0.0, v)
+    n = np.array([-0.2, -0.1, 1.0]) / np.linalg.norm([-0.2, -0.1, 1.0])
+    pushed = np.linalg.norm(f, axis=-1) > 0
+    assert pushed.any() and np.allclose(np.cross(f[pushed], n), 0.0, atol=1e-9 * np.abs(f).max())
+    K, C = slope.tangents(group, x, 0.0, v), slope.element_damping(group, x, 0.0, v)
+    h = 1e-6
+    for node in range(1, 5):  # free nodes (a held end, the anchor, rests as its neighbour does)
+        for q in range(3):
+            dx = np.zeros_like(x)
+            dx[node, q] = h
+            dK = (slope.forces(group, x + dx, 0.0, v) - slope.forces(group, x - dx, 0.0, v)) / (2 * h)
+            dC = -(slope.forces(group, x, 0.0, v + dx) - slope.forces(group, x, 0.0, v - dx)) / (2 * h)
+            for e, end in zip(*np.nonzero(group.conn == node)):
+                col = end * 3 + q
+                rows = [r for r in range(2) if group.conn[e, r] != 0]  # not the held anchor's rows
+                for r in rows:
+                    np.testing.assert_allclose(K[e, 3 * r:3 * r + 3, col], dK[e, r], rtol=1e-5,
+                                               atol=1e-6 * np.abs(K).max())
+                    np.testing.assert_allclose(C[e, 3 * r:3 * r + 3, col], dC[e, r], rtol=1e-5,
+                                               atol=1e-6 * np.abs(C).max())
+    if not compiled:
+        return
+    if not jit.available():
+        pytest.skip("numba is not installed")
+    asm = model.assembler(storage="banded")
+    varying = [ld for ld in model.loads if not ld.constant_force]
+    records = tuple(ld.compiled(group) for ld in varying)
+    w, kv, ka = 0.9, 37.0, 410.0
+    layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
+    f_int, f_ext, Kc = np.zeros(model.n_dofs), asm.constant_external_force(), np.zeros(asm.size + 1)
+    add_step_system(x, v, a, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv, ka), f_int, f_ext, Kc)
+    reference = asm.external_force(x, 0.0, v, a)
+    np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
+    share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, 0.0, v, a)) \
+        + kv * asm.external_damping(x, 0.0, v) + ka * asm.external_inertia(x, 0.0)
+    np.testing.assert_allclose(Kc[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())

@@ -274,3 +274,43 @@ def test_a_buoy_at_a_joint_in_water_starts_at_rest_in_its_equilibrium():
     assert buoy.conn.ravel().tolist() == [40] and buoy.mass()[0, 0, 0] == pytest.approx(1000.0 + 1025.0 * 3.0)
     T = np.asarray(p.summary(traj)["fairlead_tension"])
     assert np.abs(traj.v).max() < 1e-6 and np.ptp(T) < 1e-6 * T[0]
+
+
+@pytest.mark.parametrize("slope", [5.0, -5.0])
+def test_the_closed_form_on_a_slope_is_moorpys(slope):
+    """The elastic catenary on a plane seabed (grounded straight along it, leaving it tangentially),
+    written here independently, against MoorPy's catenary(alpha=...)."""
+    from cosserat_strings.problems.water.catenaries import sloped_catenary
+
+    mp = pytest.importorskip("moorpy.Catenary", reason="MoorPy is a peer (pip install -e '.[peers]')")
+    ours = sloped_catenary(400.0, 200.0, 500.0, 7.51e8, 200.0, slope)
+    fAH, fAV, fBH, fBV, info = mp.catenary(400.0, 200.0, 500.0, 7.51e8, 200.0, CB=0.0, alpha=slope)
+    theirs = {"fAH": fAH, "fAV": fAV, "fBH": fBH, "fBV": fBV, "LBot": info["LBot"]}
+    for key, value in theirs.items():
+        assert ours[key] == pytest.approx(value, rel=1e-9, abs=1e-9 * abs(fBV))
+
+
+@pytest.mark.parametrize("slope", [5.0, -5.0])
+def test_a_line_on_a_sloped_seabed_converges_to_the_closed_form(slope):
+    """The seabed as a plane through the anchor rising (falling) 5 degrees towards the fairlead:
+    the Cosserat line's end forces and grounded length close on the closed form at second
+    order, within 1e-3 at N = 200 (the issue's target)."""
+    errors = []
+    for n in (50, 100, 200):
+        p = MooringLine(seabed_slope=slope, n_points=n, CB=0.0)
+        result = p.solve()
+        assert not result.flags
+        errors.append(max(p.errors(p.summary(result), p.exact(), None).values()))
+    assert errors[-1] < 1e-3
+    assert errors[0] / errors[1] > 3.0 and errors[1] / errors[2] > 3.0
+
+
+def test_a_sloped_seabed_refuses_what_it_does_not_model():
+    with pytest.raises(InputError) as err:
+        MooringLine(seabed_slope=5.0, CB=0.5)
+    assert err.value.param == "seabed_slope" and "friction" in err.value.expected
+    with pytest.raises(InputError) as err:
+        MooringLine(seabed_slope=10.0)  # the grounded line would lie slack from the anchor
+    assert "slack" in err.value.expected
+    with pytest.raises(InputError):
+        MooringLine(seabed_slope=45.0)

@@ -151,3 +151,15 @@ def test_the_seabed_holds_the_line_where_moordyn_s_does(kbot, cbot):
     sol = elastic_catenary(400.0, 50.0, 410.0, 1.674e9, p.wet_weight(), 0.0)
     assert s["fairlead_tension_static"] == pytest.approx(math.hypot(sol.H, sol.VF), rel=0.01)
     assert s["seabed_penetration"] == pytest.approx(p.wet_weight() / (kbot * 0.252), rel=0.02)
+
+
+@pytest.mark.parametrize("slope", [5.0, -5.0])
+def test_the_line_in_water_rests_on_a_sloped_seabed(slope):
+    """In water, on a plane seabed, the dynamic start is the closed-form catenary on the slope
+    (within 0.5 %) and a surge runs."""
+    p = MooringLine(**{**LINE, "BA": 0.0}, seabed_slope=slope, n_points=40, CB=0.0, surge_amplitude=5.0,
+                    surge_period=10.0, t_end=5.0, dt=0.1)
+    s = p.summary(p.solve())
+    exact = MooringLine(seabed_slope=slope, n_points=40, CB=0.0, EA=p.EA, w=p.wet_weight()).exact()
+    assert s["fairlead_tension_static"] == pytest.approx(math.hypot(exact["fBH"], exact["fBV"]), rel=5e-3)
+    assert s["fairlead_tension_max"] > s["fairlead_tension_static"]

@@ -320,3 +320,59 @@ def elastic_catenary(XF, ZF, L, EA, w, CB=0.0) -> CatenarySolution:
         raise ConvergenceError("the elastic catenary with seabed contact did not solve")
     LB = L - VF / w
     return CatenarySolution(H, VF, max(H - mu * w * LB, 0.0), 0.0, LB, EA, w, mu, L)
+
+
+def sloped_catenary(XF, ZF, L, EA, w, slope) -> dict:
+    """The elastic catenary from an anchor (origin) on a plane seabed rising at ``slope`` degrees
+    towards the fairlead ``(XF, ZF)``, without friction: ``{"fAH", "fAV", "fBH", "fBV", "LBot"}``
+    in MoorPy's signs (the line's forces on its ends).
+
+    The grounded part lies straight along the plane from the anchor, its tension growing by
+    ``w sin(slope)`` per length up the slope (from zero, where the slope is steep enough that
+    the line lies slack from the anchor); it leaves the plane tangentially at the
+    touchdown, where the suspended catenary starts with a vertical force ``H tan(slope)``.
+    Two unknowns, ``H`` and the grounded length ``L_B``, close the two ends; a line that does
+    not reach the plane is the suspended elastic catenary."""
+    a = math.radians(slope)
+    c, s, t = math.cos(a), math.sin(a), math.tan(a)
+
+    def ends(H, LB):
+        T_td = H / c
+        if s <= 0.0 or T_td >= w * s * LB:  # taut to the anchor
+            grounded = LB + (T_td * LB - 0.5 * w * s * LB * LB) / EA  # stretched length along the plane
+        else:  # slack from the anchor up to where the weight along the plane has taken the tension
+            grounded = LB + T_td * T_td / (2.0 * w * s * EA)
+        Ls = L - LB
+        V0 = H * t
+        VF = V0 + w * Ls
+        xs = H / w * (math.asinh(VF / H) - math.asinh(V0 / H)) + H * Ls / EA
+        zs = H / w * (math.sqrt(1 + (VF / H) ** 2) - math.sqrt(1 + (V0 / H) ** 2)) + (V0 * Ls + 0.5 * w * Ls * Ls) / EA
+        return grounded * c + xs - XF, grounded * s + zs - ZF
+
+    flat = elastic_catenary(XF, ZF, L, EA, w, 0.0)
+
+    def f(p):
+        return np.array(ends(math.exp(p[0]), p[1])) / max(L, 1.0)
+
+    sol = scipy.optimize.root(f, [math.log(flat.H), max(flat.LB, 0.1 * L)], method="hybr", tol=1e-14)
+    H, LB = math.exp(sol.x[0]), float(sol.x[1])
+    if not (sol.success or max(abs(v) for v in ends(H, LB)) < 1e-9 * L) or not 0.0 < LB < L:
+        suspended = elastic_catenary(XF, ZF, L, EA, w, -1e-12 * L)  # clear of the plane: as if none
+        return {"fAH": suspended.HA, "fAV": suspended.VA, "fBH": -suspended.H, "fBV": -suspended.VF, "LBot": 0.0}
+    T_anchor = max(H / c - w * s * LB, 0.0)
+    return {"fAH": T_anchor * c, "fAV": T_anchor * s, "fBH": -H, "fBV": -(H * t + w * (L - LB)), "LBot": LB}
+
+
+def sloped_profile(XF, ZF, L, w, slope, samples=4001):
+    """A dense polyline ``(x, z)`` of the inextensible line of :func:`sloped_catenary` (its shape
+    for a stiff line): straight along the plane to the touchdown, the catenary after it."""
+    sol = sloped_catenary(XF, ZF, L, 1e6 * w * L, w, slope)
+    a = math.radians(slope)
+    H, LB = -sol["fBH"], sol["LBot"]
+    V0 = H * math.tan(a) if LB > 0.0 else sol["fAV"]
+    s = np.linspace(0.0, L, samples)
+    sigma = np.maximum(s - LB, 0.0)
+    on = np.minimum(s, LB)
+    x = on * math.cos(a) + H / w * (np.arcsinh((V0 + w * sigma) / H) - math.asinh(V0 / H))
+    z = on * math.sin(a) + H / w * (np.sqrt(1.0 + ((V0 + w * sigma) / H) ** 2) - math.sqrt(1.0 + (V0 / H) ** 2))
+    return x, z

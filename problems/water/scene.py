@@ -34,17 +34,38 @@ SMOOTHING_LENGTH_IN_WATER = 0.05
 SLIDING_SPEED = 0.01
 
 
-def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None):
+def gradient(slope) -> np.ndarray:
+    """A plane's rise per horizontal distance as (along x, along y): ``slope`` one number (along
+    x) or two; None: flat."""
+    g = np.zeros(2)
+    if slope is not None:
+        given = np.atleast_1d(np.asarray(slope, dtype=float))
+        g[:given.size] = given
+    return g
+
+
+def _rest(stiffness, e, w, slope, sink=0.0):
+    """The height above a plane rising ``slope`` (a gradient) of a penalty surface on which a
+    line of weight ``w`` per length rests ``sink`` (a normal depth) into the plane: the normal
+    load there is ``w cos``, the surface is raised by the resting depth along the normal."""
+    c = 1.0 / float(np.sqrt(1.0 + np.dot(slope, slope)))
+    return (Seabed.resting_depth(stiffness, e, w * c) - sink * c) / c
+
+
+def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None, slope=None):
     """The seabed of a static line of wet weight ``w`` per length and ``length``: a penalty of
     stiffness ``stiffness w / length`` whose surface sits the penetration under the line's own
     weight above the seabed at ``floor``, so that a grounded line rests at the seabed's height
     (and an anchor on it carries its share of the seabed's reaction like every other grounded
     node); the penalty's error is then confined to the touchdown. ``friction`` is MoorPy's
-    ``CB``, fully mobilised against ``direction`` (anchor towards fairlead)."""
+    ``CB``, fully mobilised against ``direction`` (anchor towards fairlead). ``slope``: the
+    plane's gradient (rise per horizontal distance along x, y) through height ``floor`` at the
+    origin."""
     k = stiffness * w / length
     e = SMOOTHING * w / k
-    return Seabed(z=floor + Seabed.resting_depth(k, e, w), stiffness=k, friction=friction, direction=direction,
-                  smoothing=e, level=floor, groups=groups)
+    g = gradient(slope)
+    return Seabed(z=floor + _rest(k, e, w, g), stiffness=k, friction=friction, direction=direction,
+                  smoothing=e, level=floor, groups=groups, slope=g)
 
 
 def seabed_in_water(level, stiffness, w, **options) -> Seabed:
@@ -56,11 +77,14 @@ def seabed_in_water(level, stiffness, w, **options) -> Seabed:
     penetration measured from ``level`` is the penalty's true error. ``options``: the Seabed's
     damping, sliding friction, direction and groups."""
     e = min(SMOOTHING_IN_WATER * w / stiffness, SMOOTHING_LENGTH_IN_WATER)
-    surface = level + Seabed.resting_depth(stiffness, e, w) - w / stiffness
-    return Seabed(z=surface, stiffness=stiffness, smoothing=e, level=level, sliding_speed=SLIDING_SPEED, **options)
+    g = gradient(options.pop("slope", None))
+    c = 1.0 / float(np.sqrt(1.0 + g @ g))
+    surface = level + _rest(stiffness, e, w, g, sink=w * c / stiffness)
+    return Seabed(z=surface, stiffness=stiffness, smoothing=e, level=level, sliding_speed=SLIDING_SPEED, slope=g,
+                  **options)
 
 
-def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None):
+def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None, slope=None):
     """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
     seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
     the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
@@ -69,7 +93,7 @@ def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, curr
     ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
     d = line["diameter"]
     loads = [seabed_in_water(level, kbot * d, line["wet_weight"], damping=cbot * d, sliding=sliding,
-                             direction=direction, groups=[group]),
+                             direction=direction, groups=[group], slope=slope),
              MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group])]
     if line["BA"] > 0.0:
         loads.append(AxialDamping(line["BA"], groups=[group]))
@@ -102,7 +126,8 @@ def grounded_length(model, x, seabeds, strings, weights, points=()):
     elements' halves, from the string groups ``strings`` of wet weights ``weights``: at a joint
     of two line types, their mean by length); a point body ``(node, net weight)`` in ``points``
     rests with its node's share of the line."""
-    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] for ld in seabeds)
+    # each seabed's vertical force over cos^2 of its slope: the normal load at rest, w cos, seen vertically
+    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] / ld.normal(x.shape[1])[-1] ** 2 for ld in seabeds)
     span, weight = np.zeros(len(x)), np.zeros(len(x))
     for g, w in zip(strings, weights):
         half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)

@@ -50,15 +50,28 @@ class Seabed(LineLoad):
     ground_label = "seabed"
 
     def __init__(self, z=0.0, stiffness=1e6, friction=0.0, direction=(1.0, 0.0, 0.0), smoothing=0.0, level=None,
-                 damping=0.0, sliding=0.0, sliding_speed=0.01, groups=None):
+                 damping=0.0, sliding=0.0, sliding_speed=0.01, slope=None, groups=None):
         self.select(groups)
         self.z = real("z", z)
+        #: The plane's rise per unit horizontal distance along x (and y): the surface is at height
+        #: ``z + slope . (x, y)``; its penetration and its force are along its normal.
+        self.slope = np.zeros(2)
+        if slope is not None:
+            given = np.atleast_1d(np.asarray(slope, dtype=float))
+            if given.ndim != 1 or given.size not in (1, 2) or not np.all(np.isfinite(given)):
+                raise InputError("slope", slope, "the seabed's rise per unit horizontal distance along x (and y): "
+                                 "one or two finite numbers")
+            self.slope[:given.size] = given
+        if np.any(self.slope) and (friction or sliding):
+            raise InputError("friction", friction or sliding, "0 on a sloped seabed (friction on a slope is not "
+                             "modelled: its tangent plane is not horizontal)")
         self.damping = real("damping", damping, low=0.0)
         self.sliding = real("sliding", sliding, low=0.0)
         self.sliding_speed = real("sliding_speed", sliding_speed, low=0.0, low_open=True)
         self.velocity_dependent = self.damping > 0.0 or self.sliding > 0.0
-        #: Where plots draw the seabed (the penalty surface ``z`` may sit a resting depth above it).
-        self.ground_level = self.z if level is None else real("level", level)
+        #: Where plots draw the seabed (the penalty surface ``z`` may sit a resting depth above it);
+        #: a sloped one is not drawn as a level.
+        self.ground_level = None if np.any(self.slope) else self.z if level is None else real("level", level)
         self.stiffness = real("stiffness", stiffness, low=0.0, low_open=True)
         self.smoothing = real("smoothing", smoothing, low=0.0)
         self.friction = real("friction", friction, low=0.0)
@@ -109,13 +122,26 @@ class Seabed(LineLoad):
         r = load_per_length / (k * e)
         return e * (r + math.log(-math.expm1(-r)))  # e log(exp(r) - 1), without overflow
 
+    def normal(self, dim: int) -> np.ndarray:
+        """The surface's unit normal, up, in ``dim`` coordinates."""
+        n = np.zeros(dim)
+        n[:dim - 1] = -self.slope[:dim - 1]
+        n[-1] = 1.0
+        return n / np.linalg.norm(n)
+
+    def _depth(self, x):
+        """The depth below the surface along its normal, for positions ``x (..., dim)``."""
+        dim = x.shape[-1]
+        n = self.normal(dim)
+        return n[-1] * self.z - x @ n
+
     def penetration(self, x) -> float:
-        """The largest depth of a node below the seabed (0 if none): the penalty's error."""
-        return float(max(0.0, self.z - float(np.min(x[:, -1]))))
+        """The largest depth of a node below the seabed, along its normal (0 if none): the penalty's error."""
+        return float(max(0.0, float(np.max(self._depth(x)))))
 
     def _parts(self, group, x):
         D = self._lengths(group)
-        depth = self.z - x[group.conn, -1]  # (n_elems, 2)
+        depth = self._depth(x[group.conn])  # (n_elems, 2)
         if self._held is not None and len(self._held) == x.shape[0]:
             held = self._held[group.conn]
             depth = np.where(held, depth[:, ::-1], depth)  # a held end rests as its neighbour does
@@ -126,10 +152,10 @@ class Seabed(LineLoad):
         if self._lengths(group) is None:
             return None
         D, depth, normal, dnormal = self._parts(group, x)
-        f = np.zeros((group.n_elems, 2, group.dim))
-        f[:, :, -1] = normal
+        n = self.normal(group.dim)
+        f = normal[..., None] * n
         if self.damping > 0.0 and v is not None:
-            f[:, :, -1] -= self._damping_share(dnormal) * v[group.conn, -1]
+            f -= (self._damping_share(dnormal) * (v[group.conn] @ n))[..., None] * n
         if self.sliding > 0.0 and v is not None:
             u, root = self._sliding_parts(group, v)
             f[:, :, :-1] -= (self.sliding * normal / root)[..., None] * u
@@ -157,9 +183,10 @@ class Seabed(LineLoad):
         _, _, normal, dnormal = self._parts(group, x)
         c = self._damping_share(dnormal)
         dim = group.dim
+        nn = np.outer(self.normal(dim), self.normal(dim))
         out = np.zeros((group.n_elems, 2 * dim, 2 * dim))
         for a in range(2):
-            out[:, a * dim + dim - 1, a * dim + dim - 1] = c[:, a]
+            out[:, a * dim:(a + 1) * dim, a * dim:(a + 1) * dim] = c[:, a, None, None] * nn
         if self.sliding > 0.0 and v is not None:  # -d f / d u = mu N (I / r - u u^T / r^3)
             u, root = self._sliding_parts(group, v)
             h = dim - 1
@@ -174,9 +201,11 @@ class Seabed(LineLoad):
             return None
         dim = group.dim
         D, depth, normal, dnormal = self._parts(group, x)
+        n = self.normal(dim)
+        nn = np.outer(n, n)
         K = np.zeros((group.n_elems, 2 * dim, 2 * dim))
-        for a in range(2):  # d normal / d z = -d normal / d depth
-            K[:, a * dim + dim - 1, a * dim + dim - 1] = -dnormal[:, a]
+        for a in range(2):  # d (normal n) / d x = -(d normal / d depth) n n^T
+            K[:, a * dim:(a + 1) * dim, a * dim:(a + 1) * dim] = -dnormal[:, a, None, None] * nn
         if self.sliding > 0.0 and v is not None:  # through N: d f_u / d z = mu (d N / d depth) u / r
             u, root = self._sliding_parts(group, v)
             for a in range(2):
@@ -187,7 +216,8 @@ class Seabed(LineLoad):
             r = 0.5 * depth / self.smoothing
             dc = 0.5 * self.damping * D[:, None] * 0.25 * (1.0 - np.tanh(r) ** 2) / self.smoothing
             for a in range(2):
-                K[:, a * dim + dim - 1, a * dim + dim - 1] += dc[:, a] * v[group.conn[:, a], -1]
+                K[:, a * dim:(a + 1) * dim, a * dim:(a + 1) * dim] += (dc[:, a] * (v[group.conn[:, a]] @ n))[:, None, None] \
+                    * nn
         if self.friction > 0.0:
             h = self._horizontal(dim)
             T = group.tension(x)
@@ -217,22 +247,31 @@ class Seabed(LineLoad):
         if self._held is not None:
             held = self._held[conn]
             rests_on = np.ascontiguousarray(np.where(held, conn[:, ::-1], conn))  # as in _parts
+        n = self.normal(group.dim)  # (nx, ny, nz); a planar model's (nx, nz)
         return SeabedData(conn, rests_on, D, self.z, self.stiffness, self.smoothing, self.damping, self.sliding,
-                          self.sliding_speed)
+                          self.sliding_speed, n[0], n[1] if group.dim == 3 else 0.0, n[-1])
 
     def point_data(self, model, x, t, v=None) -> dict:
         """``seabed_force``: the seabed's force on each node (normal, damping and friction), for ParaView."""
         return {"seabed_force": self.nodal_sum(model, x, t, v)}
 
     def in_plane(self, axis):
-        return axis != len(self.direction) - 1 and self.direction[axis] == 0.0
+        return axis != len(self.direction) - 1 and self.direction[axis] == 0.0 and (axis > 1 or self.slope[axis] == 0.0)
 
 
 #: What the compiled seabed needs (:meth:`Seabed.compiled`): the group's connectivity, the node
 #: whose depth each element end takes (its own, or a held end's neighbour), the natural
 #: lengths, the surface, the penalty and its smoothing, the damping, the sliding friction.
 SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z", "k", "smoothing", "damping",
-                                                 "sliding", "sliding_speed"])
+                                                 "sliding", "sliding_speed", "nx", "ny", "nz"])
+
+
+@jit.jit(inline=True)
+def _normal(data, q, z):
+    """Component ``q`` of the seabed's unit normal (x, then y in 3-D, then the vertical ``z``)."""
+    if q == 0:
+        return data.nx
+    return data.nz if q == z else data.ny
 
 
 @jit.jit(inline=True)
@@ -247,7 +286,10 @@ def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     half = 0.5 * data.D[e]
     tangent = kx != 0.0 or kv != 0.0
     for end in range(2):
-        d = data.z - x[data.rests_on[e, end], z]
+        rest = data.rests_on[e, end]
+        d = data.z * data.nz
+        for q in range(dim):
+            d -= _normal(data, q, z) * x[rest, q]
         if eps == 0.0:
             if not d > 0.0:
                 continue
@@ -260,8 +302,11 @@ def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
             dp = k * 0.5 * (1.0 + np.tanh(0.5 * r))
         node = data.conn[e, end]
         c = (data.damping / k) * half * dp
-        vz = v[node, z]
-        fe[end, z] += half * p - c * vz
+        vn = 0.0
+        for q in range(dim):
+            vn += _normal(data, q, z) * v[node, q]
+        for q in range(dim):
+            fe[end, q] += (half * p - c * vn) * _normal(data, q, z)
         i = end * dim + z
         if data.sliding > 0.0:  # -mu N u / r on the horizontal velocity u, r = sqrt(|u|^2 + c^2)
             u = (v[node, 0], component(v, node, 1, z))  # the horizontal components (one in a plane)
@@ -282,10 +327,13 @@ def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
                                                                    - u[q] * u[m] / (r * r * r))
         if not tangent:
             continue
-        Ke[i, i] += kx * half * dp + kv * c  # -kx d f_z / d z + kv (-d f_z / d v_z)
+        g = kx * half * dp + kv * c  # -kx d f / d x + kv (-d f / d v), along n n^T
         if data.damping > 0.0 and eps > 0.0:
             th = np.tanh(0.5 * d / eps)
-            Ke[i, i] -= kx * 0.5 * data.damping * data.D[e] * 0.25 * (1.0 - th * th) / eps * vz
+            g -= kx * 0.5 * data.damping * data.D[e] * 0.25 * (1.0 - th * th) / eps * vn
+        for q in range(dim):
+            for m in range(dim):
+                Ke[end * dim + q, end * dim + m] += g * _normal(data, q, z) * _normal(data, m, z)
 
 
 if jit.available():
