@@ -4,6 +4,7 @@ elements), against the bridle and spread-mooring problems built by hand, and aga
 MoorPy's quasi-static System."""
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -275,3 +276,25 @@ def test_the_closed_form_says_what_it_does_not_cover():
              {"ends": [1, 2], "length": 400.0, "EA": 4e7, "w": 50.0}]
     with pytest.raises(SolverError, match="resting on the seabed"):
         MooringNetwork(points=points, lines=lines).exact()
+
+
+def test_a_long_network_run_keeps_its_stack(tmp_path):
+    """3000 compiled steps of the surging bridle in one process: the compiled loop's stack grows
+    with the steps of one call (about 0.9 kB a step a group), and one call of all 3000 overflowed
+    the default 8 MB stack (a segmentation fault after about 2250 steps); the loaded route now
+    takes them in bounded batches. Run in a subprocess, so that a crash fails this test alone."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "long_run.py"
+    script.write_text(
+        "import sys\n"
+        f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "from test_mooring_network import BRIDLE_LINES, BRIDLE_POINTS\n"
+        "from cosserat_strings.problems.mooring_network import MooringNetwork\n"
+        "p = MooringNetwork(points=BRIDLE_POINTS, lines=BRIDLE_LINES, analysis='dynamic', n_points=20, dt=0.05,\n"
+        "                   t_end=150.0, surge_amplitude=3.0, surge_period=10.0)\n"
+        "print(len(p.solve().t))\n")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[-1] == "3001"

@@ -387,13 +387,22 @@ class Newmark(TimeIntegrator):
         return dict(system=system, mass=(np.zeros((0, 0)), mass, none, none, np.zeros(0)),
                     band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
 
+    #: Steps one compiled call of the loaded route takes at most, over the number of element
+    #: groups it visits. Its compiled loop's stack grows with each step it takes (measured: about
+    #: 0.9 kB a step per group; the surging bridle's four groups overflowed the default 8 MB
+    #: stack after about 2250 steps, a segmentation fault, and ran with a 64 MB one): batches of
+    #: at most ``LOADED_STACK_STEPS / groups`` steps keep it under about 1 MB, one Python call each.
+    LOADED_STACK_STEPS = 1024
+
     def _loaded_run(self, n_steps):
         """Up to ``n_steps`` compiled steps of ``dt`` under varying loads and moving supports
-        (:func:`.compiled.newmark_loaded_run`); returns how many were taken (0: the next step
-        needs the numpy route). The supports' motion is tabulated for the run first."""
+        (:func:`.compiled.newmark_loaded_run`; in batches, :attr:`LOADED_STACK_STEPS`); returns
+        how many were taken (0: the next step needs the numpy route). The supports' motion is
+        tabulated for the batch first."""
         from .compiled import newmark_loaded_run
 
         m, s, asm, route = self.model, self.scheme, self.asm, self._loaded
+        n_steps = min(n_steps, max(8, self.LOADED_STACK_STEPS // max(1, len(route["system"][0]))))
         dt = self.dt
         c = 1.0 / (s.beta * dt * dt)
         first = self.step_index

@@ -30,13 +30,16 @@ Cases (medians over repeats; the machine is shared and noisy):
   each way a user gives a law, against the built-in ``linear`` law it equals (:func:`law_cases`).
 - ``catenary-N1000``: the catenary problem solved against a minimal banded Newton from a
   tensioned parabola (:func:`.peers.catenary_newton`).
+- ``mooring-dynamic-N40``, ``spread-mooring-dynamic-N20``, ``bridle-dynamic-N40``: a line, a
+  spread mooring and a bridle network in water against MoorDyn at its cheapest stable,
+  accurate step, at matched accuracy (:mod:`.mooring`).
 """
 from __future__ import annotations
 
 import time
 
 from .chains import chain_cases, peak_memory_newton, ring_newton_case
-from .mooring import mooring_case, spread_case
+from .mooring import bridle_case, mooring_case, spread_case
 from .rings import reduced_ring_case, ring_cases, ring_work_precision, tolerance_case
 from .statics import catenary_case
 from .steps import integrator_step_cases, law_cases, step_cases
@@ -47,7 +50,7 @@ CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-pr
          "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
          "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40", "spread-mooring-dynamic-N20",
          "law-expression-explicit", "law-table-explicit", "law-callable-explicit", "law-expression-implicit",
-         "law-table-implicit", "law-callable-implicit", "step-N8-integrators")
+         "law-table-implicit", "law-callable-implicit", "step-N8-integrators", "bridle-dynamic-N40")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -100,6 +103,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += mooring_case(min(repeats, 3), log)
     if wanted("spread-mooring-dynamic-N20"):
         out["cases"] += spread_case(min(repeats, 3), log)
+    if wanted("bridle-dynamic-N40"):
+        out["cases"] += bridle_case(min(repeats, 3), log)
     out["wall_time_s"] = time.perf_counter() - start
     log(f"  bench finished in {out['wall_time_s']:.0f} s")
     return out

@@ -1,4 +1,4 @@
-"""Bench cases of mooring dynamics against MoorDyn: one line, the spread mooring."""
+"""Bench cases of mooring dynamics against MoorDyn: one line, the spread mooring, a bridle network."""
 from __future__ import annotations
 
 import statistics
@@ -137,4 +137,57 @@ def spread_case(repeats, log, n_points=20, steps=(0.25, 0.2, 0.1)):
     wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_spread(p, dt=dt_md)[2], repeats)
     return peer_case(f"spread-mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result,
                      log, f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})",
+                     dt_md, tried)
+
+
+#: The surging bridle: a main line from a raised anchor to a bridle point carrying a body
+#: (mass, volume, drag, added mass), two legs to two vessel points.
+BRIDLE_POINTS = ({"position": [0.0, 0.0, 30.0], "fixed": True},
+                 {"position": [370.0, 0.0, 150.0], "mass": 2000.0, "volume": 0.5, "CdA": 1.0, "Ca": 0.5},
+                 {"position": [400.0, 20.0, 200.0], "vessel": True}, {"position": [400.0, -20.0, 200.0], "vessel": True})
+BRIDLE_LINES = ({"ends": [0, 1], "length": 420.0, "EA": 5e8, "mass_per_length": 60.0, "diameter": 0.1, "BA": 1e5},
+                {"ends": [1, 2], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4},
+                {"ends": [1, 3], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4})
+
+
+def bridle_case(repeats, log, n_points=40, steps=(0.2, 0.1, 0.05)):
+    """``bridle-dynamic-N40``: the surging bridle network (3 m of surge over 10 s, 40 s), against
+    MoorDyn on the same network (its segments ours, started from our static start) at its
+    cheapest stable, accurate step, time stepping alone on both sides. Accuracy is matched as
+    in :func:`mooring_case` on the tension at the first vessel point, against a converged run
+    of this project (4 N, a step of 0.0125 s). Skipped without MoorDyn."""
+    try:
+        import moordyn  # noqa: F401
+    except ImportError:
+        log(f"  bridle-dynamic-N{n_points}: skipped (moordyn is not installed: pip install '.[peers]')")
+        return []
+    from ...mooring_network import MooringNetwork
+    from ..moordyn_peer import FINE_COUPLING, cheapest_step, run_moordyn_network, tension_error
+
+    scene = dict(points=BRIDLE_POINTS, lines=BRIDLE_LINES, analysis="dynamic", t_end=40.0, surge_amplitude=3.0,
+                 surge_period=10.0)
+    p = MooringNetwork(n_points=n_points, dt=0.1, **scene)
+    after = p.ramp_time()
+
+    def vessel_tension(problem, run):
+        return np.asarray(problem.summary(run)["fairlead_tension"][0])[:, None]
+
+    fine = MooringNetwork(n_points=4 * n_points, dt=0.0125, record_every=4, **scene)
+    reference = fine.solve()
+    T_ref = vessel_tension(fine, reference)
+
+    def moordyn_at(dt):
+        t, T, _ = run_moordyn_network(p, dt=dt)
+        return t, T[:, :1]
+
+    dt_md, tried = cheapest_step(moordyn_at, after)
+    t_md, T_md, _ = run_moordyn_network(p, dt=dt_md, record_dt=FINE_COUPLING)
+    error_md = float(tension_error(t_md, T_md[:, :1], reference.t, T_ref, after)[0])
+    start = p.static_start(p.build())
+    dt, errors = as_accurate_and_fastest(
+        start, p, steps, error_md,
+        lambda run: float(tension_error(run.t, vessel_tension(p, run), reference.t, T_ref, after)[0]))
+    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_network(p, dt=dt_md)[2], repeats)
+    return peer_case(f"bridle-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result, log,
+                     f"vessel-end tension error (RMS over the amplitude, against N = {4 * n_points}, dt = {fine.dt:g})",
                      dt_md, tried)
