@@ -11,7 +11,7 @@ from ...elements.point_mass import PointMass
 from ...framework.core.loads import Gravity
 from .axial_damping import AxialDamping
 from .hydrodynamics import AddedMass, Buoyancy, MorisonDrag, PointDrag
-from .seabed import Seabed
+from .seabed import Seabed, gradient
 
 
 #: The seabed penalty's smoothing length, in units of the penetration under the line's weight.
@@ -32,16 +32,6 @@ SMOOTHING_LENGTH_IN_WATER = 0.05
 
 #: The sliding speed (m/s) below which the dynamic line's seabed friction fades linearly to zero.
 SLIDING_SPEED = 0.01
-
-
-def gradient(slope) -> np.ndarray:
-    """A plane's rise per horizontal distance as (along x, along y): ``slope`` one number (along
-    x) or two; None: flat."""
-    g = np.zeros(2)
-    if slope is not None:
-        given = np.atleast_1d(np.asarray(slope, dtype=float))
-        g[:given.size] = given
-    return g
 
 
 def _rest(stiffness, e, w, slope, sink=0.0):

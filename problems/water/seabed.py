@@ -17,6 +17,19 @@ from ...framework.core.loads import LineLoad
 from ...framework.core.validation import finite_array, real
 
 
+def gradient(slope) -> np.ndarray:
+    """A plane's rise per unit horizontal distance as (along x, along y): ``slope`` one number
+    (along x) or two; None: flat."""
+    g = np.zeros(2)
+    if slope is not None:
+        given = np.atleast_1d(np.asarray(slope, dtype=float))
+        if given.ndim != 1 or given.size not in (1, 2) or not np.all(np.isfinite(given)):
+            raise InputError("slope", slope, "the seabed's rise per unit horizontal distance along x (and y): "
+                             "one or two finite numbers")
+        g[:given.size] = given
+    return g
+
+
 class Seabed(LineLoad):
     """A flat seabed at height ``z`` (the last coordinate is up): one-sided contact by a penalty,
     and, for statics, Coulomb friction fully mobilised, as MoorPy and FAST model it.
@@ -55,13 +68,7 @@ class Seabed(LineLoad):
         self.z = real("z", z)
         #: The plane's rise per unit horizontal distance along x (and y): the surface is at height
         #: ``z + slope . (x, y)``; its penetration and its force are along its normal.
-        self.slope = np.zeros(2)
-        if slope is not None:
-            given = np.atleast_1d(np.asarray(slope, dtype=float))
-            if given.ndim != 1 or given.size not in (1, 2) or not np.all(np.isfinite(given)):
-                raise InputError("slope", slope, "the seabed's rise per unit horizontal distance along x (and y): "
-                                 "one or two finite numbers")
-            self.slope[:given.size] = given
+        self.slope = gradient(slope)
         if np.any(self.slope) and (friction or sliding):
             raise InputError("friction", friction or sliding, "0 on a sloped seabed (friction on a slope is not "
                              "modelled: its tangent plane is not horizontal)")

@@ -22,9 +22,6 @@ import scipy.sparse.linalg
 
 from ...framework.core.motion import Motion, PointStates, read_table
 
-DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
-
-
 def _axis_factor(axis: int, a):
     """``R_axis(a)`` and its first two derivatives in ``a``, each (n, 3, 3), for angles ``a (n,)``."""
     c, s = np.cos(a), np.sin(a)
@@ -36,12 +33,6 @@ def _axis_factor(axis: int, a):
     dR[:, i, i], dR[:, i, j], dR[:, j, i], dR[:, j, j] = -s, -c, c, -s
     ddR[:, i, i], ddR[:, i, j], ddR[:, j, i], ddR[:, j, j] = -c, s, -s, -c
     return R, dR, ddR
-
-
-def rotation(angles) -> np.ndarray:
-    """``Rx(roll) Ry(pitch) Rz(yaw)`` for ``angles (3,)`` in radians (MoorDyn's convention)."""
-    a = np.asarray(angles, dtype=float).reshape(1, 3)
-    return rotation_states(a, np.zeros_like(a), np.zeros_like(a))[0][0]
 
 
 def rotation_states(a, da, dda):
