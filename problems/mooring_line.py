@@ -39,12 +39,13 @@ from .water.catenaries import (elastic_catenary, equal_chords, inextensible_prof
 from .water.hydrodynamics import Current
 from .water.line_types import SEGMENT_KEYS, checked_junctions, checked_segments, damping_from_ratio, motion_csv
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
+from .water.sea_state import SeaState, wave_elevation
 from .water.seabed import Seabed
 from .water.statics import at_rest, solve_stiff_lines
 
 
 @attrs.frozen
-class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
+class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
     """A mooring line, anchor to fairlead, partly on the seabed (MoorPy's catenary() inputs);
     with ``analysis=dynamic``, the same line in water under fairlead motion (MoorDyn's line-type
     inputs), started from its static equilibrium."""
@@ -56,7 +57,7 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
              "seabed_penetration": "m", "xi": "m", "x": "m", "z": "m", "tension": "N", "t": "s",
              "fairlead_tension": "N", "anchor_tension": "N", "fairlead_tension_max": "N",
              "fairlead_tension_min": "N", "anchor_tension_max": "N", "anchor_tension_min": "N",
-             "fairlead_tension_static": "N", "after_ramp_s": "s"}
+             "fairlead_tension_static": "N", "after_ramp_s": "s", "wave_elevation": "m"}
 
     x: float = attrs.field(default=400.0, validator=attrs_validator(positive))
     z: float = attrs.field(default=200.0, validator=attrs_validator(real))
@@ -234,11 +235,16 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
         """A point's weight less its buoyancy (negative for a buoy)."""
         return (point["mass"] - self.rho_water * point["volume"]) * self.g
 
-    def _point_groups(self, first: int, dynamic: bool, current=None):
+    def _point_groups(self, first: int, dynamic: bool, current=None, waves=None):
         """One point mass per junction point (groups ``first``, ``first + 1``, ...) and its loads
         (:func:`point_bodies`)."""
         return point_bodies([p for p in self.junction_list() if p is not None], first, self.dim, self.rho_water,
-                            self.g, dynamic, current)
+                            self.g, dynamic, current, waves)
+
+    def sea_here(self):
+        """The waves (:meth:`SeaState.sea`): the mean water level at the fairlead's height, the
+        seabed under the anchor, the phase measured from the fairlead."""
+        return self.sea(self.z + self.seabed_height(), self.z, (self.x, 0.0), self.g)
 
     def seabed_height(self) -> float:
         """The anchor's height above the seabed."""
@@ -355,7 +361,7 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
     def _build_in_water(self, law=None) -> Model:
         """The line in water, one group per segment (the line itself is one) with each segment's
         loads on it: its mass and added mass (``Can``, ``Cat``), the wet weight, Morison drag
-        relative to the current, axial damping ``BA``, a seabed of MoorDyn's stiffness and
+        relative to the current and the waves (and the waves' push), axial damping ``BA``, a seabed of MoorDyn's stiffness and
         damping (per unit area, times the diameter) with the sliding friction; the anchor fixed
         and the fairlead moving."""
         groups, xi = self._segment_groups(self.law() if law is None else law, dynamic=True)
@@ -363,10 +369,11 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
         flow[0] = self.current
         current = Current(flow) if self.current else None
         loads = self._weights(dynamic=True)
+        sea = self.sea_here()
         for k, seg in enumerate(self.segment_list()):
             loads += loads_in_water(seg, k, self.rho_water, self.kbot, self.cbot, -self.seabed_height(), self.sliding(),
-                                    np.eye(self.dim)[0], current, slope=self.gradient())
-        points, point_loads = self._point_groups(len(groups), dynamic=True, current=current)
+                                    np.eye(self.dim)[0], current, slope=self.gradient(), waves=sea)
+        points, point_loads = self._point_groups(len(groups), dynamic=True, current=current, waves=sea)
         fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
         return Model(self._ends(), groups + points, constraints=[Fixed([0]), fairlead], loads=loads + point_loads,
                      x0=self.guess(), xi=xi)
@@ -477,7 +484,8 @@ class MooringLine(PlanarScene, Problem, Refinable, TimeDependent):
                 "fairlead_tension_max": float(fair[after].max()), "fairlead_tension_min": float(fair[after].min()),
                 "anchor_tension_max": float(anchor[after].max()), "anchor_tension_min": float(anchor[after].min()),
                 "fairlead_tension_static": float(fair[0]), "after_ramp_s": float(ramp),
-                "seabed_penetration": self._penetration(np.asarray(result.x))}
+                "seabed_penetration": self._penetration(np.asarray(result.x)),
+                **wave_elevation(self.sea_here(), (self.x, 0.0), t)}
 
     def _penetration(self, x) -> float:
         """The deepest any node (of any state in ``x``) lies below the seabed, along its normal."""

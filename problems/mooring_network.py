@@ -57,12 +57,14 @@ from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .water.hydrodynamics import Current
-from .water.line_types import LINE_DEFAULTS, body_motion_csv, checked_lines, checked_point, checked_points
+from .water.line_types import (LINE_DEFAULTS, body_motion_csv, checked_lines, checked_point, checked_points,
+                               damping_from_ratio)
 from .water.moordyn import FIXED, FREE, VESSEL, input_text, write_out
 from .water.system_files import moordyn_file, network_of, read_input_cached
 from .water.vessel import RigidMotion, body_stiffness
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
+from .water.sea_state import SeaState, wave_elevation
 from .water.seabed import Seabed
 from .water.statics import at_rest, solve_stiff_lines
 
@@ -79,7 +81,7 @@ def _bridle_lines():
 
 
 @attrs.frozen
-class MooringNetwork(Problem, Refinable, TimeDependent):
+class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
     """Mooring lines of their own line types joined at fixed and free points, over a flat seabed;
     with ``analysis=dynamic``, in water, the vessel's points moving."""
 
@@ -90,7 +92,7 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
     units = {"positions": "m", "end_tensions": "N", "LBot": "m", "fixed_forces": "N", "seabed_reaction": "N",
              "t": "s", "fairlead_ends": "1 (line, end) pairs", "fairlead_tension": "N",
              "fairlead_tension_max": "N", "fairlead_tension_min": "N", "free_points": "1 (point indices)",
-             "paths": "m", "after_ramp_s": "s",
+             "paths": "m", "after_ramp_s": "s", "wave_elevation": "m",
              "vessel_stiffness": "N/m, N/rad (rows: force, force, force, moment, moment, moment; columns: surge, "
                                  "sway, heave in m, roll, pitch, yaw in rad)"}
 
@@ -175,7 +177,8 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
                      "N m/rad), condensed from the converged tangent",
         "moordyn": "a MoorDyn v2 input file, or MoorPy's YAML (.yaml; z from the water surface, negative down): "
                    "its points, lines, line types and options replace points, lines, rho_water, g, kbot, cbot and "
-                   "the lines' CB; a MoorDyn file's OUTPUTS are written to <out>/<stem>.out",
+                   "the lines' CB (WaveKin 7: waves, from wave_frequencies.txt beside it, as MoorDyn reads it); a "
+                   "MoorDyn file's OUTPUTS are written to <out>/<stem>.out",
         "integrator": "dynamic: time integrator (implicit Newmark: drag needs the step's own velocity)",
         "dt": "dynamic: time step",
         "t_end": "dynamic: end time of the run",
@@ -246,6 +249,8 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
             item.update(ends=tuple(int(e) for e in line["ends"]), length=float(line["length"]), EA=float(line["EA"]),
                         w=w, wet_weight=w, mass_per_length=mpl, mass=float(mpl) if mpl is not None else w / self.g + displaced,
                         CB=float(line.get("CB", 0.0)), n_elems=int(n))
+            # BA < 0: a damping ratio of a segment's axial mode, as MoorDyn takes it (N s from here on)
+            item["BA"] = damping_from_ratio(item["BA"], item["length"] / item["n_elems"], item["EA"], item["mass"])
             out.append(item)
         return out
 
@@ -282,6 +287,7 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
         X, start, xi = np.zeros((n_nodes, 3)), np.zeros((n_nodes, 3)), np.zeros(n_nodes)
         groups, loads = [], []
         flow = Current([self.current, 0.0, 0.0]) if dynamic and self.current else None
+        sea = self.sea_here() if dynamic else None
         for k, (line, nodes) in enumerate(zip(lines, line_nodes)):
             a, b = (points[e]["position"] for e in line["ends"])
             X[nodes] = a + np.outer(np.linspace(0.0, 1.0, nodes.size), b - a)
@@ -293,7 +299,8 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
             direction = vertical_plane(a, b)[4]  # friction: against the way from the lower end to the upper
             loads.append(BodyForce([0.0, 0.0, -line["w"]], groups=[k]))
             if dynamic:
-                loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow)
+                loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow,
+                                        waves=sea)
             else:
                 loads.append(static_seabed(line["w"], line["length"], self.seabed_stiffness, line["CB"], direction,
                                            groups=[k]))
@@ -305,7 +312,7 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
                 bodies.append({"node": node, **{key: point[key] for key in ("mass", "volume", "CdA", "Ca")}})
             elif point["weight"]:
                 loads.append(NodalForce([node], [0.0, 0.0, -point["weight"]]))
-        points_groups, point_loads = point_bodies(bodies, len(groups), 3, self.rho_water, self.g, dynamic, flow)
+        points_groups, point_loads = point_bodies(bodies, len(groups), 3, self.rho_water, self.g, dynamic, flow, sea)
         fixed = [int(point_node[i]) for i, p in enumerate(points) if p["fixed"] and not (dynamic and p["vessel"])]
         constraints = [Fixed(fixed)] if fixed else []
         if dynamic:
@@ -313,6 +320,18 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
             constraints += [Prescribed.following(int(point_node[i]), body.point(p["position"]))
                             for i, p in enumerate(points) if p["vessel"]]
         return groups + points_groups, loads + point_loads, constraints, X, start, xi
+
+    def water_depth(self) -> float:
+        """The water's depth over the seabed at z = 0: a MoorDyn file's WtrDpth, else the highest point's height."""
+        if self.moordyn is not None:
+            return read_input_cached(self.moordyn).depth
+        return float(max(p["position"][2] for p in self.point_list()))
+
+    def sea_here(self):
+        """The waves (:meth:`SeaState.sea`) in :meth:`water_depth`, the phase measured from the
+        vessel's reference point (a MoorDyn file's origin)."""
+        depth = self.water_depth()
+        return self.sea(depth, depth, tuple(self.vessel_reference()[:2]), self.g)
 
     def ramp_time(self) -> float:
         """Seconds over which the vessel's motion is ramped in: ``ramp``, or one surge period."""
@@ -440,7 +459,7 @@ class MooringNetwork(Problem, Refinable, TimeDependent):
                 "fairlead_tension_max": T[after].max(axis=0).tolist() if ends else [],
                 "fairlead_tension_min": T[after].min(axis=0).tolist() if ends else [],
                 "free_points": free, "paths": [np.asarray(result.x)[:, point_node[i]].tolist() for i in free],
-                "after_ramp_s": float(self.ramp_time())}
+                "after_ramp_s": float(self.ramp_time()), **wave_elevation(self.sea_here(), self.vessel_reference(), t)}
 
     # -- MoorDyn's files ------------------------------------------------------------------------
     def output_files(self, result, folder) -> list:

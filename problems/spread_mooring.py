@@ -49,7 +49,9 @@ from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .water.axial_damping import AxialDamping
 from .water.catenaries import elastic_catenary, equal_chords, inextensible_profile
-from .water.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
+from .water.hydrodynamics import (AddedMass, Buoyancy, Current, EmergedBuoyancy, MorisonDrag, PointDrag,
+                                 PointWaveInertia, WaveInertia)
+from .water.sea_state import SeaState, wave_elevation
 from .water.scene import seabed_in_water
 from .water.statics import at_rest
 
@@ -58,14 +60,14 @@ HEADINGS = (0.0, 120.0, 240.0)
 
 
 @attrs.frozen
-class SpreadMooring(Problem, TimeDependent):
+class SpreadMooring(Problem, SeaState, TimeDependent):
     """Three lines at 120 degrees from anchors on the seabed to a free buoy, in a current."""
 
     name = "spread-mooring"
     description = "three mooring lines at 120 deg meeting at a free buoy, in a current (statics, then dynamics)"
     #: The unit of each result key (SI).
     units = {"t": "s", "buoy_x": "m", "buoy_y": "m", "buoy_z": "m", "buoy_tension": "N", "anchor_tension": "N",
-             "buoy_x_final": "m", "buoy_z_final": "m", "buoy_speed_final": "m/s"}
+             "buoy_x_final": "m", "buoy_z_final": "m", "buoy_speed_final": "m/s", "wave_elevation": "m"}
 
     radius: float = attrs.field(default=400.0, validator=attrs_validator(positive))
     depth: float = attrs.field(default=200.0, validator=attrs_validator(positive))
@@ -234,19 +236,29 @@ class SpreadMooring(Problem, TimeDependent):
         w = self.wet_weight()
         seabed = seabed_in_water(0.0, k, w, damping=self.cbot * d if self.analysis == "dynamic" else 0.0)
         flow = Current([self.current, 0.0, 0.0]) if current and self.current else None
+        sea = self.sea_here() if self.analysis == "dynamic" else None
         down = [0.0, 0.0, -self.g]
         loads = [BodyForce([0.0, 0.0, -w], groups=[0]), Gravity(down, groups=[1]),
                  Buoyancy(self.rho_water, down, groups=[1]), seabed,
-                 MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water, current=flow),
+                 MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water, current=flow, waves=sea),
                  AddedMass(d, Can=self.Can, Cat=self.Cat, rho=self.rho_water)]
+        if sea is not None:  # the waves' push on the lines and the buoy, and the buoyancy they leave dry
+            loads += [WaveInertia(d, sea, Can=self.Can, Cat=self.Cat, rho=self.rho_water, groups=[0]),
+                      EmergedBuoyancy(d, sea, rho=self.rho_water, g=self.g, groups=[0]),
+                      PointWaveInertia(sea, rho=self.rho_water, groups=[1])]
         if self.BA > 0.0:
             loads.append(AxialDamping(self.BA))
         if self.buoy_cda > 0.0:
-            loads.append(PointDrag(self.buoy_cda, rho=self.rho_water, current=flow))
+            loads.append(PointDrag(self.buoy_cda, rho=self.rho_water, current=flow, waves=sea))
         buoy = PointMass([self.buoy], m=self.buoy_mass, volume=self.buoy_volume,
                          added_mass=self.buoy_ca * self.rho_water * self.buoy_volume)
         return Model(start, [line, buoy], constraints=[Fixed(self.anchors())],
                      loads=loads, x0=start, xi=self.arc_lengths())
+
+    def sea_here(self):
+        """The waves (:meth:`SeaState.sea`): the mean water level at ``depth`` over the seabed, the
+        phase measured from the centre above the anchors."""
+        return self.sea(self.depth, self.depth, (0.0, 0.0), self.g)
 
     # -- solving --------------------------------------------------------------------------------
     def _equilibrium(self, current: bool, held=None):
@@ -299,7 +311,8 @@ class SpreadMooring(Problem, TimeDependent):
         pos = np.asarray(result.x)[:, self.buoy]
         return {"t": np.asarray(result.t).tolist(), "buoy_x": pos[:, 0].tolist(), "buoy_y": pos[:, 1].tolist(),
                 "buoy_z": pos[:, 2].tolist(), "buoy_x_final": float(pos[-1, 0]), "buoy_z_final": float(pos[-1, 2]),
-                "buoy_speed_final": float(np.linalg.norm(np.asarray(result.v)[-1, self.buoy]))}
+                "buoy_speed_final": float(np.linalg.norm(np.asarray(result.v)[-1, self.buoy])),
+                **wave_elevation(self.sea_here(), (0.0, 0.0), np.asarray(result.t))}
 
     def exact(self) -> dict | None:
         """Still water only: the buoy on the axis at :meth:`buoy_height_still`, each line the

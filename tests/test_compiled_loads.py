@@ -70,8 +70,8 @@ def test_compiled_loads_match_their_numpy_forces_tangents_and_damping(current):
     w, kv, ka = 0.9, 37.0, 410.0
     layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
     f_int, f_ext, K = np.zeros(model.n_dofs), asm.constant_external_force(), np.zeros(asm.size + 1)
-    assert add_step_system(x, v, a, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv, ka),
-                           f_int, f_ext, K) == -1
+    assert add_step_system((x, v, a, 0.0), group.compiled_force(), records, (group.conn, model.eq, layout),
+                           (w, kv, ka), (f_int, f_ext), K) == -1
     np.testing.assert_allclose(f_int, asm.internal_force(x), rtol=0, atol=1e-12 * np.abs(f_int).max())
     reference = asm.external_force(x, 0.0, v, a)
     np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
@@ -80,8 +80,8 @@ def test_compiled_loads_match_their_numpy_forces_tangents_and_damping(current):
     np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
     # the force alone (no matrix asked for) is the same
     f_int2, f_ext2 = np.zeros(model.n_dofs), asm.constant_external_force()
-    add_step_system(x, v, a, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv, ka), f_int2,
-                    f_ext2, np.zeros(0))
+    add_step_system((x, v, a, 0.0), group.compiled_force(), records, (group.conn, model.eq, layout), (w, kv, ka),
+                    (f_int2, f_ext2), np.zeros(0))
     np.testing.assert_array_equal(f_ext2, f_ext)
     np.testing.assert_allclose(f_int2, f_int, rtol=0, atol=1e-12 * np.abs(f_int).max())
 
@@ -175,8 +175,8 @@ def test_compiled_point_drag_matches_its_numpy_force_tangent_and_damping(current
     w, kv = 0.9, 37.0
     layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
     f_int, f_ext, K = np.zeros(model.n_dofs), np.zeros(model.n_dofs), np.zeros(asm.size + 1)
-    assert add_step_system(x, v, a, NoForce(group.n_elems), (drag.compiled(group),), group.conn, model.eq, layout,
-                           (w, kv, 0.0), f_int, f_ext, K) == -1
+    assert add_step_system((x, v, a, 0.0), NoForce(group.n_elems), (drag.compiled(group),),
+                           (group.conn, model.eq, layout), (w, kv, 0.0), (f_int, f_ext), K) == -1
     assert not f_int.any()
     reference = asm.external_force(x, 0.0, v)
     np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
@@ -245,7 +245,8 @@ def test_a_sloped_seabed_pushes_along_its_normal(compiled):
     w, kv, ka = 0.9, 37.0, 410.0
     layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
     f_int, f_ext, Kc = np.zeros(model.n_dofs), asm.constant_external_force(), np.zeros(asm.size + 1)
-    add_step_system(x, v, a, group.compiled_force(), records, group.conn, model.eq, layout, (w, kv, ka), f_int, f_ext, Kc)
+    add_step_system((x, v, a, 0.0), group.compiled_force(), records, (group.conn, model.eq, layout), (w, kv, ka),
+                    (f_int, f_ext), Kc)
     reference = asm.external_force(x, 0.0, v, a)
     np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
     share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, 0.0, v, a)) \

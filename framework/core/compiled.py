@@ -155,12 +155,12 @@ def _tangent_pass(x, data, conn, eq, layout, f, K, scale, fe, Ke, dofs, free):
     return -1
 
 
-def load_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+def load_element(state, data, e, fe, Ke, coef, work):
     """Add the load described by ``data`` on element ``e`` of the group it was compiled for:
-    its nodal forces into ``fe (n_nodes_e, dim)`` and, where ``kx``, ``kv`` or ``ka`` is
+    its nodal forces into ``fe (n_nodes_e, dim)`` and, where one of ``coef = (kx, kv, ka)`` is
     nonzero, ``-kx d f / d x + kv (-d f / d v) + ka (-d f / d a)`` into ``Ke (n_nodes_e dim,
-    n_nodes_e dim)`` (the load's share of an implicit step's matrix) at positions ``x``,
-    velocities ``v`` and accelerations ``a`` (n_nodes, dim).
+    n_nodes_e dim)`` (the load's share of an implicit step's matrix) in the state ``state =
+    (x, v, a, t)``: positions, velocities and accelerations (n_nodes, dim) at the time ``t``.
     ``work (8, dim, dim)`` is scratch space the kernel may overwrite (an allocation per
     element would cost more than the arithmetic).
 
@@ -168,7 +168,7 @@ def load_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
     route returns a record of its own type from :meth:`Load.compiled` and registers the
     implementation for that type with ``numba.extending.overload(load_element)``. Its
     :meth:`Load.element_forces`, :meth:`Load.element_tangents` and :meth:`Load.element_damping`
-    are the reference. Such a load does not depend on the time.
+    are the reference.
     """
     raise NotImplementedError("no compiled load is registered for this load data")
 
@@ -189,32 +189,39 @@ except ImportError:  # pragma: no cover
 
 
 @jit.jit
-def add_step_system(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, K):
-    """One pass over the elements of the group ``data`` and the loads on them, at positions
-    ``x``, velocities ``v`` and accelerations ``a``: the internal force into ``f_int
-    (n_dofs,)``, the loads' force into ``f_ext (n_dofs,)`` and, where ``K`` is not empty, an
-    implicit step's stiffness share ``w (K_int - d f_ext / d x) + kv (-d f_ext / d v) + ka
-    (-d f_ext / d a)`` into the flat free-dof matrix data ``K`` (``layout`` as in
-    :func:`add_element_tangent`; ``coef = (w, kv, ka)``).
+def add_step_system(state, data, loads, numbering, coef, forces, K):
+    """One pass over the elements of the group ``data`` and the loads on them in the state
+    ``state = (x, v, a, t)`` (positions, velocities, accelerations, time): the internal force
+    into ``f_int (n_dofs,)``, the loads' force into ``f_ext (n_dofs,)`` (``forces = (f_int,
+    f_ext)``) and, where ``K`` is not empty, an implicit step's stiffness share ``w (K_int -
+    d f_ext / d x) + kv (-d f_ext / d v) + ka (-d f_ext / d a)`` into the flat free-dof matrix
+    data ``K`` (``coef = (w, kv, ka)``; ``numbering = (conn, eq, layout)``: the group's
+    connectivity, the dof numbering, and ``layout`` as in :func:`add_element_tangent`).
 
     ``loads`` is a tuple of compiled load records on the group's elements (see
     :func:`load_element`). Returns the first element outside its domain, or -1.
     """
+    x = state[0]
+    conn = numbering[0]
     n_n, dim = conn.shape[1], x.shape[1]
     nd = n_n * dim
     if K.size == 0:
-        bad = element_force(x, data, f_int.reshape(x.shape))
+        bad = element_force(x, data, forces[0].reshape(x.shape))
         if bad >= 0:
             return bad
-    return _step_system_pass(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, K,
-                             np.empty((n_n, dim)), np.empty((n_n, dim)), np.zeros((nd, nd)), np.empty((8, dim, dim)),
-                             np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64))
+    work = (np.empty((n_n, dim)), np.empty((n_n, dim)), np.zeros((nd, nd)), np.empty((8, dim, dim)),
+            np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64))
+    return _step_system_pass(state, data, loads, numbering, coef, forces, K, work)
 
 
 @jit.jit(refcounts=False)
-def _step_system_pass(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext, K, fe, fl, Ke, work, dofs, free):
-    """The element loop of :func:`add_step_system`, in the work arrays ``fe``, ``fl``, ``Ke``,
-    ``work``, ``dofs`` and ``free`` (no reference counts: the kernels are inlined here)."""
+def _step_system_pass(state, data, loads, numbering, coef, forces, K, work_arrays):
+    """The element loop of :func:`add_step_system`, in the work arrays ``(fe, fl, Ke, work,
+    dofs, free)`` (no reference counts: the kernels are inlined here)."""
+    x = state[0]
+    conn, eq, layout = numbering
+    f_int, f_ext = forces
+    fe, fl, Ke, work, dofs, free = work_arrays
     kind, n, u, keys = layout
     w, kv, ka = coef
     n_e, n_n = conn.shape
@@ -231,7 +238,7 @@ def _step_system_pass(x, v, a, data, loads, conn, eq, layout, coef, f_int, f_ext
                     Ke[i, j] *= w
         fl[:] = 0.0
         for ld in literal_unroll(loads):  # a tuple of mixed record types, unrolled when compiled
-            load_element(x, v, a, ld, e, fl, Ke, w if want else 0.0, kv if want else 0.0, ka if want else 0.0, work)
+            load_element(state, ld, e, fl, Ke, (w, kv, ka) if want else (0.0, 0.0, 0.0), work)
         for end in range(n_n):
             for p in range(dim):
                 i = end * dim + p

@@ -186,8 +186,10 @@ class Problem:
 
 
 def _ordered(cls) -> list:
-    """``cls``'s attrs fields, the physics first, then how it is run (fields marked as run settings)."""
-    return sorted(attrs.fields(cls), key=lambda f: bool(f.metadata.get("run_setting")))
+    """``cls``'s attrs fields, the physics first (a field's metadata ``rank``, default 0, orders
+    groups of them, such as a scene's environment after its own), then how it is run (fields
+    marked as run settings)."""
+    return sorted(attrs.fields(cls), key=lambda f: (bool(f.metadata.get("run_setting")), f.metadata.get("rank", 0)))
 
 
 def _accepted(field) -> str:

@@ -320,13 +320,13 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
 
 
 @jit.jit
-def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, coupling, old, mass, cM, K, fi, fe, r, work):
+def _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, mass, cM, K, fi, fe, r, work):
     """The Newmark residual ``w (f_int - f_ext) + M c (q - x_pred) + coupling - old`` at free
     positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``
     and acceleration ``c (q - x_pred)``, set into the work state ``(xw, vw, aw)``; ``K``
     receives the step matrix (``c M`` plus the stiffness share). The free internal and
     external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
-    the residual's largest entry and squared norm."""
+    the residual's largest entry and squared norm. ``t``: the time at the step's end."""
     parts, eq, layout, f_const, free = system
     K[:] = cM.reshape(-1)
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
@@ -340,8 +340,8 @@ def _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, coupling,
     bad = -1
     for part in literal_unroll(parts):  # each group with the loads on it (a tuple of mixed types, unrolled)
         if bad < 0:
-            bad = add_step_system(xw, vw, aw, part[0], part[2], part[1], eq, layout, (w, w * gdt * c, w * c), f_int,
-                                  f_ext, K)
+            bad = add_step_system((xw, vw, aw, t), part[0], part[2], (part[1], eq, layout), (w, w * gdt * c, w * c),
+                                  (f_int, f_ext), K)
     if bad >= 0:
         return bad, np.inf, np.inf
     matvec(mass, work, r)
@@ -428,7 +428,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             fmax = max(fmax, abs(f_int[i]), abs(f_ext[i]))
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
-        bad, norm, l2 = _loaded_residual(xw, vw, aw, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM, K,
+        t = (offset + s) * dt  # the step's end
+        bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM, K,
                                          fi, fe, r, work)
         if bad >= 0:
             return DOMAIN, s - 1
@@ -452,7 +453,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                 for i in range(nf):
                     trial[i] = q[i] - lam * dq[i]
-                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, trial, x_pred, v_pred, c, gdt, w, system, coupling,
+                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system, coupling,
                                                        old, M, cM, K, fi_t, fe_t, r_t, work)
                 if bad >= 0:
                     return DOMAIN, s - 1

@@ -45,15 +45,18 @@ def _silenced():
 
 
 @contextlib.contextmanager
-def _system(text: str):
+def _system(text: str, beside=()):
     """MoorDyn's system for the input file ``text``, created in a temporary working directory
-    (MoorDyn writes its output files there), silenced, and closed after."""
+    (MoorDyn writes its output files there) with copies of the files ``beside`` (a wave
+    components file: MoorDyn reads it from beside the input), silenced, and closed after."""
     import moordyn
 
     here = os.getcwd()
     with tempfile.TemporaryDirectory() as tmp, _silenced():
         os.chdir(tmp)
         try:
+            for f in beside:
+                (Path(tmp) / Path(f).name).write_bytes(Path(f).read_bytes())
             path = Path(tmp) / "system.dat"
             path.write_text(text)
             system = moordyn.Create(str(path))
@@ -340,5 +343,37 @@ def run_moordyn_network(problem, dt: float = 5e-4, record_dt: float | None = Non
         for k in range(1, times.size):
             moordyn.Step(system, *coupled(times[k]), float(times[k - 1]), float(record_dt))
             T[k] = [_tension(moordyn, h, n) for h, n in zip(handles, nodes)]
+        wall = time.perf_counter() - begin
+    return times, T, wall
+
+
+def run_moordyn_file(path, dt: float, t_end: float, scheme: str = "RK2", record_dt: float = 0.1):
+    """MoorDyn on its own input file ``path`` (with the ``wave_frequencies.txt`` beside it, where
+    there is one), its step ``dtM`` and scheme ``tScheme`` set to ``dt`` and ``scheme``, the
+    vessel's points held where the file puts them, its own static start. Returns ``(t,
+    tension, wall_time_s)``: the tension of the first line's end B (MoorDyn's FairTen1, the
+    end segment's tension) every ``record_dt`` to ``t_end``."""
+    import re
+
+    from ..water.moordyn import VESSEL, read_input
+
+    spec = read_input(path)
+    text = Path(path).read_text()
+    text = re.sub(r"(?im)^\s*\S+(\s+)dtM\b.*$", f"{dt!r}  dtM", text)
+    text = re.sub(r"(?im)^\s*\S+(\s+)tScheme\b.*$", "", text)
+    text = re.sub(r"(?im)^(\s*\S+\s+dtM)", rf"{scheme}  tScheme\n\1", text, count=1)
+    waves = Path(path).parent / "wave_frequencies.txt"
+    held = [c for pt in spec.points if pt["attachment"] == VESSEL for c in pt["position"]]
+    with _system(text, [waves] if waves.is_file() else []) as (moordyn, system):
+        moordyn.Init(system, held, [0.0] * len(held))
+        line = moordyn.GetLine(system, 1)
+        node = moordyn.GetLineN(line)
+        times = np.arange(0.0, t_end + 0.5 * record_dt, record_dt)
+        T = np.empty(times.size)
+        T[0] = _tension(moordyn, line, node)
+        begin = time.perf_counter()
+        for k in range(1, times.size):
+            moordyn.Step(system, held, [0.0] * len(held), float(times[k - 1]), float(record_dt))
+            T[k] = _tension(moordyn, line, node)
         wall = time.perf_counter() - begin
     return times, T, wall

@@ -1,7 +1,10 @@
 """The water domain: what mooring lines need beyond the generic framework.
 
+- :mod:`.waves`, :mod:`.sea_state`: linear wave kinematics (regular, JONSWAP, MoorDyn's
+  components), and the sea-state keys of the mooring problems;
 - :mod:`.seabed`, :mod:`.hydrodynamics`, :mod:`.axial_damping`: the environment's loads
-  (a seabed with friction, a current, Morison drag, added mass, buoyancy, point drag) and a
+  (a seabed with friction, a current and waves, Morison drag, added mass, the waves' push,
+  buoyancy, point drag) and a
   line's internal damping, each with its numpy route and its compiled kernel (the tests hold
   the one to the other and both to finite differences);
 - :mod:`.catenaries`: the closed-form catenaries (elastic, with the seabed, in segments);
@@ -19,8 +22,11 @@ The mooring problems (``mooring-line``, ``mooring-bridle``, ``mooring-network``,
 """
 from .axial_damping import AxialDamping
 from .catenaries import CatenarySolution, elastic_catenary, inextensible_profile, segmented_catenary
-from .hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag
+from .hydrodynamics import (AddedMass, Buoyancy, Current, EmergedBuoyancy, MorisonDrag, PointDrag, PointWaveInertia,
+                            WaveInertia)
 from .seabed import Seabed
+from .waves import Sea
 
 __all__ = ["AxialDamping", "CatenarySolution", "elastic_catenary", "inextensible_profile", "segmented_catenary",
-           "AddedMass", "Buoyancy", "Current", "MorisonDrag", "PointDrag", "Seabed"]
+           "AddedMass", "Buoyancy", "Current", "EmergedBuoyancy", "MorisonDrag", "PointDrag", "PointWaveInertia",
+           "WaveInertia", "Seabed", "Sea"]

@@ -83,9 +83,11 @@ AxialDampingData = collections.namedtuple("AxialDampingData", ["conn", "c"])
 
 
 @jit.jit(inline=True)
-def _axial_damping_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+def _axial_damping_element(state, data, e, fe, Ke, coef, work):
     """:meth:`AxialDamping.element_forces`, ``element_tangents`` and ``element_damping`` of
     element ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`)."""
+    x, v, a, t = state
+    kx, kv, ka = coef
     dim = x.shape[1]
     i0, i1 = data.conn[e, 0], data.conn[e, 1]
     c = data.c[e]
@@ -125,6 +127,6 @@ if jit.available():
     from ...framework.core.compiled import load_element, record_class
 
     @overload(load_element, inline="always")
-    def _load_element_axial_damping(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+    def _load_element_axial_damping(state, data, e, fe, Ke, coef, work):
         kernel = {AxialDampingData: _axial_damping_element}.get(record_class(data))
         return None if kernel is None else kernel.py_func

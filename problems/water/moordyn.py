@@ -60,7 +60,10 @@ ASIDE = {"writelog", "tscheme", "cfl", "dtic", "icdt", "tmaxic", "ictmax", "cdsc
          "icthresh", "gendynamicic", "icgendynamic", "fileic", "icfile", "dtwave", "writeunits", "fricdamp",
          "statdynfricscale", "disableoutput", "disableouttime", "unifycurrentgrid", "inertialf", "inertialf_rampt"}
 #: Options that would ask for physics this project does not model where they are not zero.
-ZERO_ONLY = {"wavekin": "wave kinematics", "currents": "current kinematics", "seafloorfile": "a seafloor file"}
+ZERO_ONLY = {"currents": "current kinematics", "seafloorfile": "a seafloor file"}
+#: The values of WaveKin read here: still water, and the sum of the components in
+#: ``wave_frequencies.txt`` beside the input file, evaluated at the nodes.
+WAVEKIN = {0: "still water", 7: "the components of wave_frequencies.txt beside the input file"}
 
 #: MoorDyn's own values of the options a file may leave out.
 MOORDYN_DEFAULTS = {"g": 9.80665, "rho_water": 1025.0, "kbot": 3.0e6, "cbot": 3.0e5, "friction": 0.0}
@@ -240,6 +243,17 @@ def read_input(path) -> MoorDynInput:
         key = f[1][0].lower()
         if key in ASIDE:
             aside.append(f[1][0])
+            continue
+        if key == "wavekin":
+            kind = _number(p, k, line, f[0], f[1][0])
+            if kind not in WAVEKIN:
+                raise InputError("moordyn", _where(p, k, f[0][1], line),
+                                 "WaveKin " + " or ".join(f"{c} ({what})" for c, what in WAVEKIN.items()))
+            if kind == 7 and not (p.parent / "wave_frequencies.txt").is_file():
+                raise InputError("moordyn", _where(p, k, f[0][1], line),
+                                 f"WaveKin 7 with its components file {p.parent / 'wave_frequencies.txt'} beside the "
+                                 "input file (rows omega re im [beta])")
+            options["wavekin"] = int(kind)
             continue
         if key in ZERO_ONLY:
             if _number(p, k, line, f[0], f[1][0]) != 0.0:

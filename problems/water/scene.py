@@ -10,7 +10,8 @@ import numpy as np
 from ...elements.point_mass import PointMass
 from ...framework.core.loads import Gravity
 from .axial_damping import AxialDamping
-from .hydrodynamics import AddedMass, Buoyancy, MorisonDrag, PointDrag
+from .hydrodynamics import (AddedMass, Buoyancy, EmergedBuoyancy, MorisonDrag, PointDrag, PointWaveInertia,
+                            WaveInertia)
 from .seabed import Seabed, gradient
 
 
@@ -74,17 +75,21 @@ def seabed_in_water(level, stiffness, w, **options) -> Seabed:
                   **options)
 
 
-def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None, slope=None):
+def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None, slope=None, waves=None):
     """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
     seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
     the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
-    Morison drag relative to the ``current``, the axial damping ``BA`` and the added mass
-    (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
+    Morison drag relative to the ``current`` and the ``waves`` (a :class:`~.waves.Sea`; with the
+    waves' push on the line, :class:`~.hydrodynamics.WaveInertia`), the axial damping ``BA``
+    and the added mass (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
     ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
     d = line["diameter"]
     loads = [seabed_in_water(level, kbot * d, line["wet_weight"], damping=cbot * d, sliding=sliding,
                              direction=direction, groups=[group], slope=slope),
-             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group])]
+             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group], waves=waves)]
+    if waves is not None:
+        loads += [WaveInertia(d, waves, Can=line["Can"], Cat=line["Cat"], rho=rho, groups=[group]),
+                  EmergedBuoyancy(d, waves, rho=rho, g=waves.g, groups=[group])]
     if line["BA"] > 0.0:
         loads.append(AxialDamping(line["BA"], groups=[group]))
     if line["Can"] > 0.0 or line["Cat"] > 0.0:
@@ -92,11 +97,12 @@ def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, curr
     return loads
 
 
-def point_bodies(points, first, dim, rho, g, dynamic, current=None):
+def point_bodies(points, first, dim, rho, g, dynamic, current=None, waves=None):
     """One point mass per point of ``points`` (mappings with its ``node``, ``mass``, ``volume``,
     ``CdA``, ``Ca``), groups ``first``, ``first + 1``, ..., and its loads: gravity and buoyancy;
     in water (``dynamic``) also its drag ``CdA`` relative to the ``current`` and its added mass
-    ``Ca rho volume`` in its inertia, as MoorDyn's points."""
+    ``Ca rho volume`` in its inertia, as MoorDyn's points; in ``waves``, their drag on the velocity
+    relative to the water and their push on the point, ``(1 + Ca) rho volume a_w``."""
     groups, loads = [], []
     down = np.zeros(dim)
     down[-1] = -g
@@ -106,7 +112,9 @@ def point_bodies(points, first, dim, rho, g, dynamic, current=None):
         groups.append(PointMass([point["node"]], m=point["mass"], volume=point["volume"], added_mass=added))
         loads += [Gravity(down, groups=[k]), Buoyancy(rho, down, groups=[k])]
         if dynamic and point["CdA"] > 0.0:
-            loads.append(PointDrag(point["CdA"], rho=rho, current=current, groups=[k]))
+            loads.append(PointDrag(point["CdA"], rho=rho, current=current, groups=[k], waves=waves))
+        if dynamic and waves is not None and point["volume"] > 0.0:
+            loads.append(PointWaveInertia(waves, rho=rho, groups=[k]))
     return groups, loads
 
 

@@ -282,11 +282,13 @@ def _normal(data, q, z):
 
 
 @jit.jit(inline=True)
-def _seabed_element(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+def _seabed_element(state, data, e, fe, Ke, coef, work):
     """:meth:`Seabed.element_forces`, ``element_tangents`` and ``element_damping`` of element
     ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`).
     An end more than 36 smoothing lengths above the surface feels nothing: the smooth
     penalty there is below ``3e-16`` of its value at the surface, round-off."""
+    x, v, a, t = state
+    kx, kv, ka = coef
     dim = x.shape[1]
     z = dim - 1
     k, eps = data.k, data.smoothing
@@ -349,6 +351,6 @@ if jit.available():
     from ...framework.core.compiled import load_element, record_class
 
     @overload(load_element, inline="always")
-    def _load_element_seabed(x, v, a, data, e, fe, Ke, kx, kv, ka, work):
+    def _load_element_seabed(state, data, e, fe, Ke, coef, work):
         kernel = {SeabedData: _seabed_element}.get(record_class(data))
         return None if kernel is None else kernel.py_func

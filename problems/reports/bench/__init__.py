@@ -33,6 +33,8 @@ Cases (medians over repeats; the machine is shared and noisy):
 - ``mooring-dynamic-N40``, ``spread-mooring-dynamic-N20``, ``bridle-dynamic-N40``: a line, a
   spread mooring and a bridle network in water against MoorDyn at its cheapest stable,
   accurate step, at matched accuracy (:mod:`.mooring`).
+- ``wavekin-7``: a chain in an irregular sea (MoorDyn's ``wavekin_7`` case) through the MoorDyn
+  reader, against MoorDyn on the same file at its cheapest stable, accurate step (:mod:`.waves`).
 """
 from __future__ import annotations
 
@@ -44,13 +46,14 @@ from .rings import reduced_ring_case, ring_cases, ring_work_precision, tolerance
 from .statics import catenary_case
 from .steps import integrator_step_cases, law_cases, step_cases
 from .sweeps import sweep_cases
+from .waves import wavekin_case
 
 
 CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-precision-1e-6", "step-N8-implicit",
          "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
          "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40", "spread-mooring-dynamic-N20",
          "law-expression-explicit", "law-table-explicit", "law-callable-explicit", "law-expression-implicit",
-         "law-table-implicit", "law-callable-implicit", "step-N8-integrators", "bridle-dynamic-N40")
+         "law-table-implicit", "law-callable-implicit", "step-N8-integrators", "bridle-dynamic-N40", "wavekin-7")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -105,6 +108,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += spread_case(min(repeats, 3), log)
     if wanted("bridle-dynamic-N40"):
         out["cases"] += bridle_case(min(repeats, 3), log)
+    if wanted("wavekin-7"):
+        out["cases"] += wavekin_case(min(repeats, 3), log)
     out["wall_time_s"] = time.perf_counter() - start
     log(f"  bench finished in {out['wall_time_s']:.0f} s")
     return out
