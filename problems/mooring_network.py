@@ -515,13 +515,28 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         return times, columns
 
     def export(self, path):
-        """``cosserat run mooring-network --export FILE``: :meth:`moordyn_input` written to ``path``."""
+        """``cosserat run mooring-network --export FILE``: :meth:`moordyn_input` written to ``path``
+        and, in waves, their components (:meth:`wave_components`) to ``wave_frequencies.txt``
+        beside it, where MoorDyn reads them."""
         path = Path(path)
+        sea = self.sea_here()
         try:
             path.write_text(self.moordyn_input())
+            if sea is not None:
+                (path.parent / "wave_frequencies.txt").write_text(self.wave_components(sea))
         except OSError as exc:
             raise InputError("--export", str(path), f"a file that can be written ({exc.strerror})") from None
         return path
+
+    def wave_components(self, sea) -> str:
+        """The sea as MoorDyn's ``WaveKin 7`` components: rows ``omega re im beta``, the phase
+        moved from the vessel's reference point to MoorDyn's origin, a first row at omega 0."""
+        x0, y0 = sea.origin
+        phi = sea.phi + sea.k * (x0 * np.cos(sea.beta) + y0 * np.sin(sea.beta))
+        rows = [(w, a * math.cos(f), a * math.sin(f), b) for w, a, f, b in zip(sea.omega, sea.A, phi, sea.beta)]
+        if not rows or rows[0][0] != 0.0:
+            rows.insert(0, (0.0, 0.0, 0.0, 0.0))
+        return "".join(" ".join(repr(float(c)) for c in row) + "\n" for row in rows)
 
     def moordyn_input(self, depth: float | None = None) -> str:
         """This network as a MoorDyn v2 input file: each line its own line type, its points Fixed,
@@ -550,6 +565,8 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
             raise InputError("lines", "lines of different CB", "one seabed friction for every line (MoorDyn has one)")
         options = {"WtrDpth": float(depth), "g": float(self.g), "WtrDnsty": float(self.rho_water),
                    "kBot": float(self.kbot), "cBot": float(self.cbot), "FrictionCoefficient": float(friction.pop())}
+        if self.sea_here() is not None:
+            options["WaveKin"] = 7  # the components beside the file (:meth:`export` writes them)
         outputs = [c.name for c in read_input_cached(self.moordyn).outputs] if self.moordyn else []
         return input_text(f"{self.name}: written by cosserat-strings", types, rows, line_rows, options, outputs)
 

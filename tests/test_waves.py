@@ -3,6 +3,7 @@ conditions linear theory must meet, Wheeler stretching, JONSWAP seas, MoorDyn's
 components file, and the wave loads (compiled against numpy, tangents against finite
 differences, a fluid particle's orbit, the mooring problems' keys)."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -348,3 +349,16 @@ def test_the_wavekin_7_example_is_the_bench_case(tmp_path):
     example = Path(__file__).resolve().parents[1] / "examples" / "wavekin-7"
     assert path.read_text() == (example / "wavekin-7.txt").read_text()
     assert (tmp_path / "wave_frequencies.txt").read_text() == (example / "wave_frequencies.txt").read_text()
+
+
+def test_a_network_in_waves_exports_its_components_and_reads_back_the_same_sea(tmp_path):
+    src = Path(__file__).resolve().parents[1] / "examples" / "oc3-hywind.txt"
+    net = MooringNetwork(moordyn=str(src), analysis="dynamic", waves="jonswap", Hs=4.0, Tp=9.0, n_components=20,
+                         reference=(3.0, -2.0, 320.0))
+    out = tmp_path / "exported.txt"
+    net.export(out)
+    assert "WaveKin" in out.read_text()
+    back = MooringNetwork(moordyn=str(out), analysis="dynamic")
+    a, b = net.sea_here(), back.sea_here()
+    for x, y, t in ((0.0, 0.0, 3.0), (-500.0, 200.0, 17.0)):  # the same surface, wherever and whenever
+        assert b.elevation(x, y, t) == pytest.approx(a.elevation(x, y, t), abs=1e-12)
