@@ -196,7 +196,7 @@ BAD = [
     ("---- RODS ----\nID RodType\n(#) (-)\n1 r1 0 0 0\n", "rods", 4),
     ("4 Body1 5.2 0 -70 0 0 0 0\n", "6-DOF bodies", None),
     ("chain 0.09 77.7 384.2e6 -0.8 1e4 1.6 1.0 0.1 0.0\n", "EI = 0", None),
-    ("1 WaveKin\n", "wave kinematics", None),
+    ("1 WaveKin\n", "WaveKin 0 (still water) or 7", None),
     ("3 Fancy\n", "an option MoorDyn v2 documents", None),
     ("1 chain 1 4 nine 40 -\n", "a number for UnstrLen", None),
     ("Point9FX\n", "the ID of a point", None),
@@ -214,7 +214,8 @@ def _with(row, where):
 
 
 @pytest.mark.parametrize("row, where, expected", [
-    (BAD[1][0], "points", "6-DOF bodies"), (BAD[2][0], "types", "EI = 0"), (BAD[3][0], "options", "wave kinematics"),
+    (BAD[1][0], "points", "6-DOF bodies"), (BAD[2][0], "types", "EI = 0"),
+    (BAD[3][0], "options", "WaveKin 0 (still water) or 7"),
     (BAD[4][0], "options", "an option MoorDyn v2 documents"), (BAD[5][0], "lines", "a number for UnstrLen"),
     (BAD[6][0], "outputs", "the ID of a point"),
 ])

@@ -186,6 +186,7 @@ def test_a_neutrally_buoyant_point_without_drag_follows_the_waters_orbit():
 
 
 def _wave_line(dim, waves_on):
+    """A short line in waves with the wave loads ``waves_on`` (names) on it, at a state off its rest."""
     p = MooringLine(n_points=10, x=400.0, z=200.0, surge_amplitude=2.0, dim=dim, analysis="dynamic",
                     mass_per_length=28.4, diameter=0.09, EA=5e7, BA=3e5)
     base = p.build()
@@ -194,41 +195,45 @@ def _wave_line(dim, waves_on):
     keep = [ld for ld in base.loads if not isinstance(ld, (MorisonDrag, Seabed, AddedMass)) and ld.constant_force]
     current = Current(profile=[[0.0, 0.3, 0.1, 0.0], [150.0, 0.8, -0.2, 0.05], [200.0, 1.0, 0.0, 0.0]])
     loads = {"drag": MorisonDrag(0.09, Cdn=1.2, Cdt=0.3, waves=sea),
-             "drag in a current": MorisonDrag(0.09, Cdn=1.2, Cdt=0.3, waves=sea, current=current),
-             "push": WaveInertia(0.09, sea, Can=1.1, Cat=0.4), "emerged": EmergedBuoyancy(0.09, sea)}[waves_on]
-    model = base.with_loads(keep + [loads])
+             "drag in a current": MorisonDrag(0.09, Cdn=1.7, Cdt=0.1, waves=sea, current=current),
+             "push": WaveInertia(0.09, sea, Can=1.1, Cat=0.4), "emerged": EmergedBuoyancy(0.09, sea)}
+    model = base.with_loads(keep + [loads[name] for name in waves_on])
     rng = np.random.default_rng(7)
     x = model.X + rng.normal(scale=0.3, size=model.X.shape)
     return model, x, rng.normal(scale=0.5, size=x.shape), rng.normal(scale=0.2, size=x.shape)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-@pytest.mark.parametrize("load", ["drag", "drag in a current", "push", "emerged"])
-def test_wave_loads_compiled_equal_numpy_and_their_tangents_finite_differences(dim, load):
-    model, x, v, a = _wave_line(dim, load)
+@pytest.mark.parametrize("load", ["drag", "drag in a current", "push"])
+def test_wave_load_tangents_are_the_finite_differences_of_their_forces(dim, load):
+    """On a line wholly under water (the wet part's own change with the positions is left out of
+    the tangents; the lost buoyancy has none): through the direction and the water's gradient."""
+    model, x, v, a = _wave_line(dim, [load])
+    asm = model.assembler(storage="banded")
+    t, fr, h = 7.3, model.free, 1e-4  # central differences: truncation 1e-8 of the largest entry, round-off below
+    x[:, -1] -= 12.0
+    fd = np.zeros((fr.size, fr.size))
+    for j in range(fr.size):
+        xp, xm = x.reshape(-1).copy(), x.reshape(-1).copy()
+        xp[fr[j]] += h
+        xm[fr[j]] -= h
+        fd[:, j] = ((asm.external_force(xp.reshape(x.shape), t, v, a)
+                     - asm.external_force(xm.reshape(x.shape), t, v, a)) / (2 * h))[fr]
+    K = asm.as_matrix(asm.external_tangent(x, t, v, a))
+    K = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
+    np.testing.assert_allclose(K, fd, rtol=0, atol=1e-7 * np.abs(fd).max())
+
+
+@needs_numba
+@pytest.mark.parametrize("dim", [2, 3])
+def test_wave_loads_compiled_equal_numpy_where_the_line_leaves_the_water(dim):
+    """Every wave load on one line (one compiled pass), its top elements partly out of the water."""
+    model, x, v, a = _wave_line(dim, ["drag", "drag in a current", "push", "emerged"])
     asm = model.assembler(storage="banded")
     t = 7.3
-    fr = model.free
-    x[:, -1] -= 12.0  # wholly under water (the wet part's own change with x is left out of the tangents)
-    Kt = asm.external_tangent(x, t, v, a)
-    if load != "emerged":  # (its tangent is left out) d f / d x is exact
-        h = 1e-4  # central differences: truncation 1e-8 of the largest entry here, round-off below it
-        fd = np.zeros((fr.size, fr.size))
-        for j in range(fr.size):
-            xp, xm = x.reshape(-1).copy(), x.reshape(-1).copy()
-            xp[fr[j]] += h
-            xm[fr[j]] -= h
-            fd[:, j] = ((asm.external_force(xp.reshape(x.shape), t, v, a)
-                         - asm.external_force(xm.reshape(x.shape), t, v, a)) / (2 * h))[fr]
-        K = asm.as_matrix(Kt)
-        K = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
-        np.testing.assert_allclose(K, fd, rtol=0, atol=1e-7 * np.abs(fd).max())
-    if not jit.available():
-        return
-    x[-3:, -1] = 199.0 + np.array([-0.8, 0.5, 1.7])  # the top elements partly out of the water
+    x[-3:, -1] = 199.0 + np.array([-0.8, 0.5, 1.7])
     wet = model.loads[-1].waves.wet_fraction(x[-4:-1], x[-3:], t)
     assert np.any((wet > 0.0) & (wet < 1.0))
-    Kt = asm.external_tangent(x, t, v, a)
     group = model.groups[0]
     records = tuple(ld.compiled(group) for ld in model.loads if not ld.constant_force)
     layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
@@ -238,9 +243,8 @@ def test_wave_loads_compiled_equal_numpy_and_their_tangents_finite_differences(d
                     (f_int, f_ext), K)
     reference = asm.external_force(x, t, v, a)
     np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
-    share = w * (asm.internal_force_and_stiffness(x).stiffness - (0.0 if Kt is None else Kt))
-    damping = asm.external_damping(x, t, v)
-    share = share + (0.0 if damping is None else kv * damping)
+    share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, t, v, a)) \
+        + kv * asm.external_damping(x, t, v)
     np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
 
 
@@ -249,21 +253,18 @@ def test_point_loads_in_waves_compiled_equal_numpy():
     sea = Sea.regular(3.0, 8.0, 40.0, depth=60.0, surface=60.0, g=G)
     X = np.array([[0.0, 0.0, 50.0], [10.0, 5.0, 40.0], [20.0, -3.0, 58.0]])
     group = PointMass([0, 1, 2], m=[10.0, 20.0, 5.0], volume=[0.01, 0.02, 0.005], added_mass=[5.0, 8.0, 2.0])
-    for load in (PointDrag(3.5, current=Current([0.3, 0.1, 0.0]), waves=sea), PointWaveInertia(sea)):
-        model = Model(X, [group], loads=[load])
-        asm = model.assembler(storage="banded")
-        rng = np.random.default_rng(2)
-        v = rng.normal(scale=0.7, size=X.shape)
-        layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
-        f_int, f_ext, K = np.zeros(model.n_dofs), np.zeros(model.n_dofs), np.zeros(asm.size + 1)
-        add_step_system((X, v, np.zeros_like(X), 3.1), NoForce(group.n_elems), (load.compiled(group),),
-                        (group.conn, model.eq, layout), (0.9, 37.0, 0.0), (f_int, f_ext), K)
-        reference = asm.external_force(X, 3.1, v)
-        np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
-        share = -0.9 * asm.external_tangent(X, 3.1, v)
-        damping = asm.external_damping(X, 3.1, v)
-        share = share + (0.0 if damping is None else 37.0 * damping)
-        np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
+    loads = [PointDrag(3.5, current=Current([0.3, 0.1, 0.0]), waves=sea), PointWaveInertia(sea)]
+    model = Model(X, [group], loads=loads)
+    asm = model.assembler(storage="banded")
+    v = np.random.default_rng(2).normal(scale=0.7, size=X.shape)
+    layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
+    f_int, f_ext, K = np.zeros(model.n_dofs), np.zeros(model.n_dofs), np.zeros(asm.size + 1)
+    add_step_system((X, v, np.zeros_like(X), 3.1), NoForce(group.n_elems), tuple(ld.compiled(group) for ld in loads),
+                    (group.conn, model.eq, layout), (0.9, 37.0, 0.0), (f_int, f_ext), K)
+    reference = asm.external_force(X, 3.1, v)
+    np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
+    share = -0.9 * asm.external_tangent(X, 3.1, v) + 37.0 * asm.external_damping(X, 3.1, v)
+    np.testing.assert_allclose(K[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
 
 
 def test_a_mooring_line_in_a_regular_wave_pulls_at_the_wave_period():

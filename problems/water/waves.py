@@ -309,7 +309,7 @@ def _phase_gradient(dH, dV, cb, sb, dpx, dpy):
     return dH * cb * dpx, dH * cb * dpy, dH * sb * dpx, dH * sb * dpy, dV * dpx, dV * dpy
 
 
-@jit.jit(inline=True)
+@jit.jit
 def sea_kinematics(sea, px, py, pz, t, gradient):
     """:meth:`Sea.kinematics` at one point ``(px, py, pz)`` (``py = 0`` in a plane): the water's
     velocity and local acceleration as 3-tuples (x, y, z) and, where ``gradient``, their
@@ -384,7 +384,7 @@ def _planar(G):
     return (G[0], G[2], 0.0, G[6], G[8], 0.0, 0.0, 0.0, 0.0)
 
 
-@jit.jit(inline=True)
+@jit.jit
 def sea_at_node(sea, x, node, t, gradient):
     """:func:`sea_kinematics` at node ``node`` of the positions ``x (n_nodes, dim)``, as tuples
     in the model's own order of components (a planar model's are x, z and a 0)."""
@@ -403,7 +403,7 @@ def _elevation(sea, px, py, t):
     return zeta
 
 
-@jit.jit(inline=True)
+@jit.jit
 def sea_wet_fraction(sea, x, i0, i1, t):
     """:meth:`Sea.wet_fraction` of the chord from node ``i0`` to ``i1`` of ``x``, compiled (1 at
     once where both ends lie deeper than any trough)."""
