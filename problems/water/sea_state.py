@@ -25,8 +25,7 @@ def _field(default, validator):
 
 
 def wave_kind(name, value):
-    """None (a regular wave where wave_height > 0, else still water), regular, jonswap, or the
-    path of a wave components file (MoorDyn's WaveKin 7 format: rows omega re im [beta])"""
+    """None, regular, jonswap, or a wave components file (rows omega re im [beta])"""
     if value is None or value in ("regular", "jonswap"):
         return value
     if not isinstance(value, str) or not Path(value).is_file():
