@@ -49,10 +49,9 @@ from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .water.axial_damping import AxialDamping
 from .water.catenaries import elastic_catenary, equal_chords, inextensible_profile
-from .water.hydrodynamics import (AddedMass, Buoyancy, Current, EmergedBuoyancy, MorisonDrag, PointDrag,
-                                 PointWaveInertia, WaveInertia)
+from .water.hydrodynamics import AddedMass, Buoyancy, Current, MorisonDrag, PointDrag, PointWaveInertia
 from .water.sea_state import SeaState, wave_elevation
-from .water.scene import seabed_in_water
+from .water.scene import seabed_in_water, waves_on_line
 from .water.statics import at_rest
 
 #: The anchors' directions from the centre (degrees).
@@ -242,10 +241,9 @@ class SpreadMooring(Problem, SeaState, TimeDependent):
                  Buoyancy(self.rho_water, down, groups=[1]), seabed,
                  MorisonDrag(d, Cdn=self.Cdn, Cdt=self.Cdt, rho=self.rho_water, current=flow, waves=sea),
                  AddedMass(d, Can=self.Can, Cat=self.Cat, rho=self.rho_water)]
-        if sea is not None:  # the waves' push on the lines and the buoy, and the buoyancy they leave dry
-            loads += [WaveInertia(d, sea, Can=self.Can, Cat=self.Cat, rho=self.rho_water, groups=[0]),
-                      EmergedBuoyancy(d, sea, rho=self.rho_water, g=self.g, groups=[0]),
-                      PointWaveInertia(sea, rho=self.rho_water, groups=[1])]
+        loads += waves_on_line(d, sea, self.Can, self.Cat, self.rho_water, [0])
+        if sea is not None:  # the waves' push on the buoy
+            loads.append(PointWaveInertia(sea, rho=self.rho_water, groups=[1]))
         if self.BA > 0.0:
             loads.append(AxialDamping(self.BA))
         if self.buoy_cda > 0.0:

@@ -363,3 +363,31 @@ def test_a_network_in_waves_exports_its_components_and_reads_back_the_same_sea(t
     a, b = net.sea_here(), back.sea_here()
     for x, y, t in ((0.0, 0.0, 3.0), (-500.0, 200.0, 17.0)):  # the same surface, wherever and whenever
         assert b.elevation(x, y, t) == pytest.approx(a.elevation(x, y, t), abs=1e-12)
+
+
+@needs_numba
+def test_the_compiled_field_meets_the_textbook_wave_and_its_own_finite_differences():
+    """The compiled kinematics held to oracles of their own, not only to the numpy field: the
+    textbook Airy wave at its zero crossings, and its gradient against finite differences of itself."""
+    H, T, h, surface = 2.0, 8.0, 30.0, 30.0
+    sea = Sea.regular(H, T, depth=h, surface=surface, g=G)
+    rec = sea.compiled()
+    w, k = 2 * math.pi / T, sea.k[0]
+    for z, t in ((-25.0, 0.0), (-1.0, 5.9)):
+        x = (w * t + math.pi / 2) / k
+        _, u, a = _airy(H, T, h, x, z, t)
+        cu, ca, _, _ = sea_kinematics(rec, x, 0.0, z + surface, t, False)
+        np.testing.assert_allclose([cu[0], cu[2]], u, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose([ca[0], ca[2]], a, rtol=1e-12, atol=1e-12)
+    irregular = Sea.jonswap_sea(5.0, 9.0, n_components=12, direction=20.0, depth=60.0, surface=60.0, g=G).compiled()
+    p, t, d = np.array([5.0, 3.0, 58.0]), 7.3, 1e-5
+    _, _, Gu, Ga = sea_kinematics(irregular, *p, t, True)
+    for q in range(3):
+        step = np.zeros(3)
+        step[q] = d
+        up, ap, _, _ = sea_kinematics(irregular, *(p + step), t, False)
+        um, am, _, _ = sea_kinematics(irregular, *(p - step), t, False)
+        np.testing.assert_allclose(np.array(Gu).reshape(3, 3)[:, q], (np.array(up) - np.array(um)) / (2 * d),
+                                   rtol=0, atol=1e-7 * np.abs(Gu).max())
+        np.testing.assert_allclose(np.array(Ga).reshape(3, 3)[:, q], (np.array(ap) - np.array(am)) / (2 * d),
+                                   rtol=0, atol=1e-7 * np.abs(Ga).max())

@@ -87,14 +87,22 @@ def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, curr
     loads = [seabed_in_water(level, kbot * d, line["wet_weight"], damping=cbot * d, sliding=sliding,
                              direction=direction, groups=[group], slope=slope),
              MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group], waves=waves)]
-    if waves is not None:
-        loads += [WaveInertia(d, waves, Can=line["Can"], Cat=line["Cat"], rho=rho, groups=[group]),
-                  EmergedBuoyancy(d, waves, rho=rho, g=waves.g, groups=[group])]
+    loads += waves_on_line(d, waves, line["Can"], line["Cat"], rho, [group])
     if line["BA"] > 0.0:
         loads.append(AxialDamping(line["BA"], groups=[group]))
     if line["Can"] > 0.0 or line["Cat"] > 0.0:
         loads.append(AddedMass(d, Can=line["Can"], Cat=line["Cat"], rho=rho, groups=[group]))
     return loads
+
+
+def waves_on_line(diameter, waves, Can, Cat, rho, groups) -> list:
+    """The loads ``waves`` (a :class:`~.waves.Sea`, or None: none) put on a line of ``diameter``
+    in the string groups ``groups`` beyond its drag: their push (:class:`~.hydrodynamics.WaveInertia`)
+    and the buoyancy a trough leaves dry (:class:`~.hydrodynamics.EmergedBuoyancy`)."""
+    if waves is None:
+        return []
+    return [WaveInertia(diameter, waves, Can=Can, Cat=Cat, rho=rho, groups=groups),
+            EmergedBuoyancy(diameter, waves, rho=rho, g=waves.g, groups=groups)]
 
 
 def point_bodies(points, first, dim, rho, g, dynamic, current=None, waves=None):
