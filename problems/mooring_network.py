@@ -62,11 +62,19 @@ from .water.line_types import (LINE_DEFAULTS, body_motion_csv, checked_lines, ch
 from .water.moordyn import FIXED, FREE, VESSEL, input_text, write_out
 from .water.system_files import moordyn_file, network_of, read_input_cached
 from .water.vessel import RigidMotion, body_stiffness
+from .water.failures import LineFailure, check_against, checked_failures, network_after
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
 from .water.sea_state import SeaState, wave_elevation
 from .water.seabed import Seabed
 from .water.statics import at_rest, solve_stiff_lines
+
+
+def _ends_at_points(lines, kept, n_points):
+    """Each line's ends as points of the network before its failures (-1: a failure's new point),
+    from a network after them (:func:`~cosserat_strings.problems.water.failures.network_after`)."""
+    original = {int(v): j for j, v in enumerate(kept) if v >= 0}
+    return [[original[e] if original[e] < n_points else -1 for e in ln["ends"]] for ln in lines]
 
 
 def _bridle_points():
@@ -93,6 +101,7 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
              "t": "s", "fairlead_ends": "1 (line, end) pairs", "fairlead_tension": "N",
              "fairlead_tension_max": "N", "fairlead_tension_min": "N", "free_points": "1 (point indices)",
              "paths": "m", "after_ramp_s": "s", "wave_elevation": "m",
+             "failures": "s (t), N (tension); point and lines: indices",
              "vessel_stiffness": "N/m, N/rad (rows: force, force, force, moment, moment, moment; columns: surge, "
                                  "sway, heave in m, roll, pitch, yaw in rad)"}
 
@@ -129,6 +138,8 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         "reference", v), validator=attrs.validators.optional(attrs_validator(checked_point)))
     stiffness: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     moordyn: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(moordyn_file)))
+    failures: tuple = attrs.field(default=(), converter=lambda v: checked_failures("failures", v),
+                                  validator=attrs_validator(checked_failures))
     dt: float | None = RunSettings.default("dt", 0.1)
     t_end: float = RunSettings.default("t_end", 36.0)
 
@@ -179,6 +190,10 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
                    "its points, lines, line types and options replace points, lines, rho_water, g, kbot, cbot and "
                    "the lines' CB (WaveKin 7: waves, from wave_frequencies.txt beside it, as MoorDyn reads it); a "
                    "MoorDyn file's OUTPUTS are written to <out>/<stem>.out",
+        "failures": "dynamic: lines that break, as MoorDyn-F's FAILURE rows: mappings with a point (index), the "
+                    "lines (indices) it releases, and a time (s) and/or a tension (N; of a released line's end "
+                    "segment there) at which they break, whichever comes first; the lines released stay joined at "
+                    "a new free point. A MoorDyn file's FAILURE section sets them",
         "integrator": "dynamic: time integrator (implicit Newmark: drag needs the step's own velocity)",
         "dt": "dynamic: time step",
         "t_end": "dynamic: end time of the run",
@@ -218,6 +233,10 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
                                  "a line heavier than the water it displaces")
         if all(not p["fixed"] for p in points):
             raise InputError("points", "no fixed point", "at least one fixed point (an anchor)")
+        check_against(self.failures, points, lines)
+        if self.failures and self.analysis != "dynamic":
+            raise InputError("failures", [dict(f) for f in self.failures], "no failures in a static analysis (a line "
+                             "breaks in time: analysis=dynamic), or analysis=dynamic")
 
     # -- the scene ------------------------------------------------------------------------------
     def point_list(self) -> list[dict]:
@@ -273,16 +292,18 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         groups, loads, constraints, X, start, xi = self._scene(dynamic=False, law=Linear())
         return Model(X, groups, constraints=constraints, loads=loads, x0=start, xi=xi)
 
-    def _scene(self, dynamic: bool, law):
-        """The groups, loads, constraints, reference positions, start and arc lengths."""
-        points, lines = self.point_list(), self.line_list()
-        if self.start == "catenary":
+    def _scene(self, dynamic: bool, law, network=None):
+        """The groups, loads, constraints, reference positions, start and arc lengths; of the
+        network ``(points, lines)`` after failures (:func:`~cosserat_strings.problems.water.failures.network_after`)
+        where given, else of this one."""
+        points, lines = (self.point_list(), self.line_list()) if network is None else network
+        if self.start == "catenary" and network is None:
             try:
                 for point, position in zip(points, self.exact()["positions"]):
                     point["position"] = np.asarray(position)
             except SolverError:
                 pass  # the given starts
-        point_node, line_nodes = self.layout()
+        point_node, line_nodes = layout(len(points), lines)
         n_nodes = int(max(nodes.max() for nodes in line_nodes)) + 1
         X, start, xi = np.zeros((n_nodes, 3)), np.zeros((n_nodes, 3)), np.zeros(n_nodes)
         groups, loads = [], []
@@ -370,6 +391,39 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         groups, loads, constraints, X, start, xi = self._scene(dynamic=True, law=SlackLinear() if law is None else law)
         return Model(X, groups, constraints=constraints, loads=loads, x0=start, xi=xi)
 
+    def after_failures(self, applied):
+        """``(points, lines, kept)`` of the network after the failures of indices ``applied``
+        (:func:`~cosserat_strings.problems.water.failures.network_after`)."""
+        return network_after(self.point_list(), self.line_list(), [self.failures[i] for i in applied])
+
+    def rebuild(self, applied, build=True):
+        """The model in water after the failures of indices ``applied``, and its layout
+        ``(point_node, line_nodes)`` (``build=False``: the layout alone)."""
+        points, lines, _ = self.after_failures(applied)
+        where = layout(len(points), lines)
+        if not build:
+            return where
+        groups, loads, constraints, X, start, xi = self._scene(True, SlackLinear(), (points, lines))
+        return Model(X, groups, constraints=constraints, loads=loads, x0=start, xi=xi), where
+
+    def events(self, model) -> list:
+        """Each failure as an event of the run (:class:`~cosserat_strings.problems.water.failures.LineFailure`)."""
+        lines = self.line_list()
+        out = []
+        for i, f in enumerate(self.failures):
+            f = dict(f)
+            ends = [(k, 0 if lines[k]["ends"][0] == f["point"] else -1) for k in f["lines"]]
+            out.append(LineFailure(i, f, ends, self.rebuild))
+        return out
+
+    def stages(self, result):
+        """For each recorded state, how many of the run's failures had happened by then, and
+        the networks ``(points, lines, kept)`` after each count."""
+        done = [r["failure"] for r in getattr(result, "events", ())]
+        t = np.asarray(result.t if self.analysis == "dynamic" else [0.0])
+        stage = np.searchsorted(np.asarray([r["t"] for r in getattr(result, "events", ())]), t, side="right")
+        return stage, [self.after_failures(done[:n]) for n in range(len(done) + 1)]
+
     # -- solving --------------------------------------------------------------------------------
     def _weight_and_stiffest(self):
         lines = self.line_list()
@@ -453,12 +507,15 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         after = t >= self.ramp_time()
         if not after.any():
             after = np.ones_like(t, dtype=bool)
-        point_node, _ = self.layout()
+        _, networks = self.stages(result)
+        points, lines, kept = networks[-1]  # the states are in the last network's nodes
+        point_node = layout(len(points), lines)[0]
         free = [i for i, p in enumerate(self.point_list()) if not p["fixed"]]
-        return {"t": t.tolist(), "fairlead_ends": [list(end) for end in ends], "fairlead_tension": T.T.tolist(),
+        failures = {"failures": [dict(r) for r in result.events]} if self.failures else {}
+        return {**failures,"t": t.tolist(), "fairlead_ends": [list(end) for end in ends], "fairlead_tension": T.T.tolist(),
                 "fairlead_tension_max": T[after].max(axis=0).tolist() if ends else [],
                 "fairlead_tension_min": T[after].min(axis=0).tolist() if ends else [],
-                "free_points": free, "paths": [np.asarray(result.x)[:, point_node[i]].tolist() for i in free],
+                "free_points": free, "paths": [np.asarray(result.x)[:, point_node[kept[i]]].tolist() for i in free],
                 "after_ramp_s": float(self.ramp_time()), **wave_elevation(self.sea_here(), self.vessel_reference(), t)}
 
     # -- MoorDyn's files ------------------------------------------------------------------------
@@ -470,8 +527,11 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
             return []
         channels = read_input_cached(self.moordyn).outputs
         times, columns = self.moordyn_channels(result, channels)
-        return [write_out(Path(folder) / (Path(self.moordyn).stem + ".out"), times, columns,
-                          {c.name: c.units for c in channels})]
+        units = {c.name: c.units for c in channels}
+        for r in getattr(result, "events", ()):  # FAIL<n>: 0 until the failure, then the tension it broke at
+            name = f"FAIL{r['failure'] + 1}"
+            columns[name], units[name] = np.where(times >= r["t"] - 1e-9, r["tension"], 0.0), "(N)"
+        return [write_out(Path(folder) / (Path(self.moordyn).stem + ".out"), times, columns, units)]
 
     def moordyn_channels(self, result, channels):
         """``(times, {name: values})`` of MoorDyn output channels at every recorded state, in
@@ -484,11 +544,16 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         dynamic = self.analysis == "dynamic"
         times = np.asarray(result.t if dynamic else [0.0], dtype=float)
         xs = np.asarray(result.x) if dynamic else np.asarray(result.x)[None]
-        point_node, _ = self.layout()
         ids = [pt["id"] for pt in read_input_cached(self.moordyn).points] if self.moordyn else \
             list(range(1, len(self.points) + 1))
-        points, lines = self.point_list(), self.line_list()
+        points = self.point_list()
+        stage, networks = self.stages(result)
+        final = networks[-1]
+        point_node = layout(len(final[0]), final[1])[0]
+        ends = [_ends_at_points(lines, kept, len(points)) for _, lines, kept in networks]
         surface = np.array([0.0, 0.0, read_input_cached(self.moordyn).depth if self.moordyn else 0.0])
+        gone = {i: self.vessel_body().point(p["position"]).states(times)[0] if p["vessel"] else
+                np.tile(p["position"], (times.size, 1)) for i, p in enumerate(points) if final[2][i] < 0}
         columns = {c.name: np.empty(times.size) for c in channels}
         for r, t in enumerate(times):  # a loop over records, each a vectorised assembly
             if dynamic:
@@ -496,9 +561,11 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
             else:
                 cf = result.contact_forces
             on_point = np.zeros((len(points), 3))
-            for k, line in enumerate(lines):
-                on_point[line["ends"][0]] -= cf[k][0, 0]
-                on_point[line["ends"][1]] -= cf[k][-1, 1]
+            for k, (a, b) in enumerate(ends[stage[r]]):
+                if a >= 0:
+                    on_point[a] -= cf[k][0, 0]
+                if b >= 0:
+                    on_point[b] -= cf[k][-1, 1]
             for c in channels:
                 if c.kind == "fairten":
                     value = np.linalg.norm(cf[c.index - 1][-1, 1])
@@ -508,7 +575,8 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
                     i = ids.index(c.index)
                     q = "XYZ".index(c.quantity[1])
                     if c.quantity[0] == "P":
-                        value = xs[r][point_node[i], q] - surface[q]
+                        at = gone[i][r] if i in gone else xs[r][point_node[final[2][i]]]
+                        value = at[q] - surface[q]
                     else:
                         value = on_point[i, q] - (points[i]["weight"] if q == 2 else 0.0)  # its weight less buoyancy
                 columns[c.name][r] = value

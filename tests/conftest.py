@@ -3,6 +3,16 @@ import numpy as np
 import pytest
 
 
+#: A suspended bridle in water: a raised anchor, a free bridle point with a body (mass, volume,
+#: drag, added mass), two legs to the vessel's two points, which surge.
+BRIDLE_POINTS = [{"position": [0.0, 0.0, 30.0], "fixed": True},
+                 {"position": [370.0, 0.0, 150.0], "mass": 2000.0, "volume": 0.5, "CdA": 1.0, "Ca": 0.5},
+                 {"position": [400.0, 20.0, 200.0], "vessel": True}, {"position": [400.0, -20.0, 200.0], "vessel": True}]
+BRIDLE_LINES = [{"ends": [0, 1], "length": 420.0, "EA": 5e8, "mass_per_length": 60.0, "diameter": 0.1, "BA": 1e5},
+                {"ends": [1, 2], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4},
+                {"ends": [1, 3], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4}]
+
+
 def fd_derivative(fun, x, h=1e-6):
     """Central-difference Jacobian of ``fun`` at ``x`` (any shapes), as (fun.size, x.size)."""
     x = np.asarray(x, dtype=float)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import cycle_energy_balance
+from conftest import BRIDLE_LINES, BRIDLE_POINTS, cycle_energy_balance
 from cosserat_strings.framework import InputError
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.problems import MooringBridle, MooringNetwork, SpreadMooring
@@ -179,15 +179,6 @@ def test_a_single_line_network_in_water_is_the_mooring_line():
     assert np.max(np.abs(T_net - T_line)) < 1e-9 * T_line.max()  # measured 1.1e-11
 
 
-#: A suspended bridle in water: a raised anchor, a free bridle point with a body (mass, volume,
-#: drag, added mass), two legs to the vessel's two points, which surge.
-BRIDLE_POINTS = [{"position": [0.0, 0.0, 30.0], "fixed": True},
-                 {"position": [370.0, 0.0, 150.0], "mass": 2000.0, "volume": 0.5, "CdA": 1.0, "Ca": 0.5},
-                 {"position": [400.0, 20.0, 200.0], "vessel": True}, {"position": [400.0, -20.0, 200.0], "vessel": True}]
-BRIDLE_LINES = [{"ends": [0, 1], "length": 420.0, "EA": 5e8, "mass_per_length": 60.0, "diameter": 0.1, "BA": 1e5},
-                {"ends": [1, 2], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4},
-                {"ends": [1, 3], "length": 60.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.05, "BA": 5e4}]
-
 
 def test_a_surging_bridle_in_water_balances_the_vessels_work_with_what_it_dissipates():
     """Over the last surge cycle the work of the two vessel points equals the energy the drag
@@ -290,7 +281,7 @@ def test_a_long_network_run_keeps_its_stack(tmp_path):
     script.write_text(
         "import sys\n"
         f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
-        "from test_mooring_network import BRIDLE_LINES, BRIDLE_POINTS\n"
+        "from conftest import BRIDLE_LINES, BRIDLE_POINTS\n"
         "from cosserat_strings.problems.mooring_network import MooringNetwork\n"
         "p = MooringNetwork(points=BRIDLE_POINTS, lines=BRIDLE_LINES, analysis='dynamic', n_points=20, dt=0.05,\n"
         "                   t_end=150.0, surge_amplitude=3.0, surge_period=10.0)\n"

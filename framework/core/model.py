@@ -17,7 +17,7 @@ from .constraints import Constraint
 from .element_group import ElementGroup
 from .errors import InputError
 from .loads import Load
-from .validation import finite_array
+from .validation import finite_array, real
 
 
 _NO_DOFS = (np.zeros(0), np.zeros(0), np.zeros(0))
@@ -84,6 +84,7 @@ class Model:
         self.v0 = np.zeros_like(X) if v0 is None else finite_array("v0", v0, shape=X.shape)
         self.a0 = None  # accelerations of a continued run (with_state)
         self.resume = None
+        self.t0 = 0.0  # the time a continued run starts at (with_state)
         self.xi_given = xi is not None
         if xi is None:
             xi = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))])
@@ -116,12 +117,14 @@ class Model:
         return Model(self.X, self.groups, constraints=self.constraints, loads=loads, x0=self.x0, v0=self.v0,
                      xi=self.xi)
 
-    def with_state(self, x0=None, v0=None, a0=None, resume=None) -> "Model":
+    def with_state(self, x0=None, v0=None, a0=None, resume=None, t0: float = 0.0) -> "Model":
         """The same model (groups, constraints, loads and assembled system shared) started
         from other initial positions and velocities; a run that continues another also gives
-        its accelerations ``a0`` (else they are computed from the balance) and its solver's
-        ``resume`` record (:meth:`TimeIntegrator.solver_state`)."""
+        its accelerations ``a0`` (else they are computed from the balance), its solver's
+        ``resume`` record (:meth:`TimeIntegrator.solver_state`) and the time ``t0`` it goes on
+        from (a whole number of its steps: the loads and supports see the time as it runs on)."""
         other = copy.copy(self)
+        other.t0 = real("t0", t0, low=0.0)
         if x0 is not None:
             other.x0 = finite_array("x0", x0, shape=self.X.shape)
         if v0 is not None:

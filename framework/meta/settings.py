@@ -11,9 +11,12 @@ as one record. :meth:`TimeDependent.solve` is the one template every dynamic pro
 2. ``solve_static(model)`` where the settings choose a static analysis (:meth:`Dynamic.in_time`);
 3. ``dynamic_start(model)``: the state the run starts from (the given one; a problem may start
    from its static equilibrium, :meth:`static_start`);
-4. the integrator the settings name, with every option they carry, run with the callbacks.
+4. the integrator the settings name, with every option they carry, run with the callbacks;
+   where the problem names ``events(model)`` (a line that breaks), the run goes on past each
+   with the model it gives (:func:`~cosserat_strings.framework.solvers.events.run_with_events`).
 
-A problem overrides the hooks of steps 2 and 3, never the template, so no option is dropped.
+A problem overrides the hooks of steps 2 and 3 and ``events``, never the template, so no
+option is dropped.
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ import numpy as np
 from ..core.errors import InputError, SolverError
 from ..core.validation import attrs_validator, boolean, integer, positive, real
 from ..solvers import StaticSolver, create_integrator, integrator_class
+from ..solvers.events import run_with_events
 from .problem import Dynamic, redefined
 
 
@@ -105,7 +109,11 @@ class TimeDependent(RunSettings, Dynamic):
         if not self.in_time():
             return self.solve_static(model, callbacks)
         start = self.dynamic_start(model)
-        return self.run_settings().integrator_for(start, self.time_step(start)).solve(callbacks)
+        settings, dt = self.run_settings(), self.time_step(start)
+        events = self.events(start)
+        if events:
+            return run_with_events(lambda m, step: settings.integrator_for(m, step or dt), start, events, callbacks)
+        return settings.integrator_for(start, dt).solve(callbacks)
 
     # -- the hooks ------------------------------------------------------------------------------
     def solve_static(self, model, callbacks=()):
@@ -116,6 +124,11 @@ class TimeDependent(RunSettings, Dynamic):
         """The model the run starts from: as built (a problem may start at rest in its static
         equilibrium, :meth:`static_start`)."""
         return model
+
+    def events(self, model) -> list:
+        """What changes the model during the run (:mod:`~cosserat_strings.framework.solvers.events`:
+        a line that breaks, say), started from ``model``; none by default."""
+        return []
 
     def static_start(self, model):
         """The model at rest in its static equilibrium under the same loads: the static solver's

@@ -360,9 +360,14 @@ class XDMFWriter(_SeriesWriter):
         self._writer.write_points_cells(X, [(c.type, c.data) for c in mesh.cells])
 
     def _frame(self, model, mesh, t):
+        if self._writer is not None and model.X.shape != self._shape:
+            raise OutputError(f"{self.path}: the model changed at t = {t:.6g} (a line failure gave it "
+                              f"{model.X.shape[0]} nodes, {self._shape[0]} before); one XDMF series keeps one mesh: "
+                              "write --vtu, whose frames each carry their own")
         try:
             if self._writer is None:
                 self._open(model, mesh)
+                self._shape = model.X.shape
             point_data = dict(mesh.point_data, position=np.asarray(mesh.points))
             self._writer.write_data(t, point_data=point_data, cell_data=dict(mesh.cell_data))
         except OSError as exc:

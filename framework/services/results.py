@@ -99,6 +99,9 @@ class Trajectory:
     rejected: tuple = ()  # adaptive runs: (t, dt, reason) of every rejected step
     potential_energy: np.ndarray | None = attrs.field(default=None, repr=False)  # (n_rec,): of the dead loads
     solver_state: dict | None = attrs.field(default=None, repr=False)  # for a run that continues this one
+    #: What changed the model on the way (:func:`~cosserat_strings.framework.solvers.events.run_with_events`),
+    #: a record each, in order; the states are in the last model's nodes.
+    events: tuple = ()
 
     @property
     def total_energy(self) -> np.ndarray:

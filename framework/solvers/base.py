@@ -160,16 +160,25 @@ class Solver:
         return State(self.x, self.v, self.acc, self.step_index,
                      newton_iterations=self.counters.newton_iterations)
 
-    def solve(self, callbacks=()):
-        """Run to the end; returns the result record."""
+    def solve(self, callbacks=(), until=None):
+        """Run to the end; returns the result record.
+
+        ``until``, a callable ``(model, t, state) -> bool`` asked after every step it wants
+        (its ``next_step(solver)``, as a callback's), ends the run early where it says True:
+        the result then ends at that state, ``status`` is ``"stopped"``, and the callbacks are
+        not closed (a run that goes on from there, :func:`~.events.run_with_events`, closes them)."""
         start = time.perf_counter()
-        self._callbacks = tuple(callbacks)
-        self.per_step = any(getattr(cb, "next_step", None) is None for cb in callbacks)
+        watched = tuple(callbacks) + (() if until is None else (until,))
+        self._callbacks = watched
+        self.per_step = any(getattr(cb, "next_step", None) is None for cb in watched)
         self.start()
         self._notify(callbacks)
         while not self.done:
             self.step()
             self._notify(callbacks)
+            if until is not None and not self.done and until(self.model, self.output_time(), self.state()):
+                self.status = "stopped"
+                return self._result(time.perf_counter() - start)
         self.status = "finished"
         for cb in callbacks:
             close = getattr(cb, "close", None)  # optional part of the callback protocol
@@ -412,13 +421,27 @@ class TimeIntegrator(Solver):
 
     def _start(self):
         m = self.model
-        xp, vp, ap = m.prescribed(0.0)
-        self.t = 0.0
+        self.step_index = self._first_step(m.t0)
+        self.t = min(self.step_index * self.dt, self.t_end)
+        xp, vp, ap = m.prescribed(self.t)
         self.x = m.expand(m.free_part(m.x0).copy(), xp)
         self.v = m.expand(m.free_part(m.v0).copy(), vp)
         a0 = m.a0  # a continued run: the accelerations it stopped with, to the bit
-        self.acc = m.expand(self.acceleration(self.x, 0.0, ap, self.v) if a0 is None else m.free_part(a0).copy(), ap)
+        self.acc = m.expand(self.acceleration(self.x, self.t, ap, self.v) if a0 is None else m.free_part(a0).copy(),
+                            ap)
         self.recorder = Recorder(self.x.shape, min(self.n_steps // self.record_every, self.max_records) + 2)
+
+    def _first_step(self, t0: float) -> int:
+        """The step a run that goes on from time ``t0`` (:meth:`Model.with_state`) starts at:
+        ``t0`` must be a whole number of steps before ``t_end``, so that every step still
+        ends at ``k dt``."""
+        if t0 == 0.0:
+            return 0
+        k = round(t0 / self.dt)
+        if abs(k * self.dt - t0) > 1e-9 * max(self.dt, t0) or not t0 < self.t_end:
+            raise InputError("t0", t0, f"a whole number of steps of dt = {self.dt:.6g} before t_end = "
+                             f"{self.t_end:.6g} (the time a continued run starts at)")
+        return k
 
     def solver_state(self) -> dict | None:
         """What the integrator carries from step to step beyond the state (plain arrays), for a run

@@ -122,7 +122,8 @@ class Newmark(TimeIntegrator):
         super()._start()
         self._fast = self._compiled_route()
         self._loaded = self._loaded_route() if self._fast is None else None
-        self._numpy_next = False
+        self._numpy_next = self._compiled_last = False
+        self._loaded_f_ext = self._supports = None
         resume = self.model.resume
         if resume:
             self._resume(resume)
@@ -145,7 +146,7 @@ class Newmark(TimeIntegrator):
         if "tangent_at" in state:
             dt = float(state["tangent_dt"])
             q = np.asarray(state["tangent_at"], dtype=float)
-            xp = self.model.prescribed(0.0)[0]
+            xp = self.model.prescribed(self.t)[0]
             tangent = Tangent(factorize(self._step_matrix(q, dt, 0.0, xp)), dt, at=q.copy())
         self.memory = StepMemory(np.asarray(state["f_int"], dtype=float).copy(), float(state["f_scale"]),
                                  None if "acc_prev" not in state else np.asarray(state["acc_prev"], dtype=float).copy(),
@@ -177,12 +178,14 @@ class Newmark(TimeIntegrator):
         allowed = self.steps_allowed()
         # full steps compiled: all, where the last one is full too, else up to the last
         full = remaining if abs(self.n_steps * self.dt - self.t_end) <= 1e-12 * self.t_end else remaining - 1
-        if allowed > 1 and full > 0 and not self._numpy_next:
+        if allowed >= 1 and full > 0 and not self._numpy_next:
             run = self._fast_run if self._fast is not None else self._loaded_run if self._loaded is not None else None
             taken = run(min(full, allowed)) if run is not None else 0
             if taken:
                 return taken
         self._numpy_next = False
+        self._compiled_last = False
+        self._loaded_f_ext = None
         self.advance(self.next_time())
         return 1
 
@@ -330,6 +333,7 @@ class Newmark(TimeIntegrator):
         self.counters.n_solve += int(counts[2])
         self.counters.n_backtracks += int(counts[3])
         self._numpy_next = status != 0
+        self._compiled_last = done > 0
         if done:
             self.memory = StepMemory(f_int, float(np.abs(f_int).max(initial=0.0)), acc_prev, self.memory.tangent)
             self.t = min((first + done) * self.dt, self.t_end)
@@ -408,9 +412,11 @@ class Newmark(TimeIntegrator):
         first = self.step_index
         memory = self.memory
         f_int = (memory.f_int if memory.f_int is not None else m.free_part(asm.internal_force(self.x))).copy()
-        f_ext = m.free_part(asm.external_force(self.x, self.t, self.v, self.acc)).copy()
+        kept = self._loaded_f_ext  # the force the last compiled run ended with, where no step came between
+        f_ext = (kept[1] if kept is not None and kept[0] == first else
+                 m.free_part(asm.external_force(self.x, self.t, self.v, self.acc))).copy()
         acc_prev = (memory.acc_prev if memory.acc_prev is not None else m.free_part(self.acc)).copy()
-        tables = [np.ascontiguousarray(a) for a in m.prescribed_many((first + 1 + np.arange(n_steps)) * dt)]
+        tables = self._support_table(first, n_steps)
         opts = self._options_for(dt, c, m.free_part(self.x))
         self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
         rec, counts = self._records_for(n_steps)
@@ -420,7 +426,28 @@ class Newmark(TimeIntegrator):
             (route["mass"], c * route["band"]), (tables[0], tables[1], tables[2], route["M_fp"]),
             (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.max_backtracks if opts.line_search else 0,
              opts.armijo, asm.mass_norm()), (f_int, f_ext, acc_prev), rec, counts)
+        self._loaded_f_ext = (first + done, f_ext) if done else None
         return self._absorb(status, done, rec, counts, f_int, acc_prev)
+
+    #: Steps of the supports' motion tabulated at once for the compiled route under varying
+    #: loads: a run stepped one step at a time (a condition watched every step) reads them
+    #: from one table instead of evaluating the motion each step.
+    SUPPORT_TABLE_STEPS = 256
+
+    def _support_table(self, first, n_steps):
+        """The supports' ``(x, v, a)`` at the ends of steps ``first + 1 .. first + n_steps``
+        (:meth:`Model.prescribed_many`), from a table made ahead."""
+        table = self._supports
+        if table is None or not (table[0] <= first and first + n_steps <= table[0] + len(table[1][0])):
+            count = max(n_steps, min(self.SUPPORT_TABLE_STEPS, self.n_steps - first))
+            arrays = self.model.prescribed_many((first + 1 + np.arange(count)) * self.dt)
+            table = self._supports = (first, [np.ascontiguousarray(a) for a in arrays])
+        lo = first - table[0]
+        return [np.ascontiguousarray(a[lo:lo + n_steps]) for a in table[1]]
+
+    def _check_step(self, before, taken):
+        if not self._compiled_last:  # a compiled step checked its elements itself
+            super()._check_step(before, taken)
 
     def _options_for(self, dt, c, q):
         """Newton options with the round-off floor, cached per step size."""

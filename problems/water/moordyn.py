@@ -4,7 +4,9 @@
 skips its two header rows (names, units); ``#`` starts a comment. The sections read are
 ``LINE TYPES`` (``LINE DICTIONARY``), ``POINTS`` (``POINT LIST``, ``POINT PROPERTIES``,
 ``CONNECTION PROPERTIES``, ``NODE PROPERTIES``), ``LINES`` (``LINE LIST``, ``LINE PROPERTIES``),
-``OPTIONS`` (``value key`` rows) and ``OUTPUTS`` (channel names, to a ``---`` or ``END`` line).
+``OPTIONS`` (``value key`` rows), ``OUTPUTS`` (channel names, to a ``---`` or ``END`` line) and
+MoorDyn-F's ``FAILURE`` (``FailureID Point Line(s) FailTime FailTen``: the lines, by ID and
+separated by commas, released from the point at FailTime or at FailTen, 0 for none).
 MoorDyn measures z from the water surface, negative down, with the seabed at ``-WtrDpth``.
 What this project does not model is refused, naming the file, the line and the column:
 rods, 6-DOF bodies (a point attached to a body), a bending stiffness ``EI``, wave and current
@@ -28,6 +30,7 @@ from ...framework.core.errors import InputError
 LINE_TYPE_COLUMNS = ("Name", "Diam", "Mass/m", "EA", "BA/-zeta", "EI", "Cd", "Ca", "CdAx", "CaAx")
 POINT_COLUMNS = ("ID", "Attachment", "X", "Y", "Z", "Mass", "Volume", "CdA", "Ca")
 LINE_COLUMNS = ("ID", "LineType", "AttachA", "AttachB", "UnstrLen", "NumSegs", "Outputs")
+FAILURE_COLUMNS = ("FailureID", "Point", "Line(s)", "FailTime", "FailTen")
 
 SECTIONS = {
     "line types": ("LINE TYPES", "LINE DICTIONARY"),
@@ -35,11 +38,12 @@ SECTIONS = {
     "lines": ("LINES", "LINE LIST", "LINE PROPERTIES"),
     "options": ("OPTIONS",),
     "outputs": ("OUTPUTS", "OUTPUT"),
+    "failures": ("FAILURE",),
 }
 #: Sections of MoorDyn that this project does not model: refused where they hold rows.
 REFUSED_SECTIONS = {"RODS": "rods", "ROD LIST": "rods", "ROD PROPERTIES": "rods", "ROD TYPES": "rods",
                     "ROD DICTIONARY": "rods", "BODIES": "6-DOF bodies", "BODY LIST": "6-DOF bodies",
-                    "BODY PROPERTIES": "6-DOF bodies", "FAILURE": "line failures",
+                    "BODY PROPERTIES": "6-DOF bodies",
                     "EXTERNAL LOADS": "external loads"}
 
 #: Column names that only MoorDyn v1's tables have (its line dictionary, node and line properties).
@@ -99,6 +103,9 @@ class MoorDynInput:
     options: dict
     outputs: tuple
     aside: tuple = ()
+    #: MoorDyn-F's FAILURE rows: mappings with ``point`` and ``lines`` (indices into
+    #: ``points`` and ``lines``), ``time`` (s) and ``tension`` (N), 0 for a trigger not set.
+    failures: tuple = ()
 
     @property
     def depth(self) -> float:
@@ -285,10 +292,32 @@ def read_input(path) -> MoorDynInput:
                     raise InputError("moordyn", _where(p, k, col, line),
                                      f"the ID of a point of the POINTS section ({', '.join(map(str, ids))})")
             outputs.append(Channel(name, kind, index, quantity))
+    failures = tuple(_failure(p, k, line, f, ids, [ln["id"] for ln in lines]) for k, line, f in rows["failures"])
     if not points or not lines:
         raise InputError("moordyn", f"{p}: {len(points)} points, {len(lines)} lines",
                          "a file with a POINTS and a LINES section, each with at least one row")
-    return MoorDynInput(str(p), types, tuple(points), tuple(lines), options, tuple(outputs), tuple(aside))
+    return MoorDynInput(str(p), types, tuple(points), tuple(lines), options, tuple(outputs), tuple(aside), failures)
+
+
+def _failure(path, k, line, f, point_ids, line_ids):
+    """A FAILURE row as a failure of this project (indices, not IDs)."""
+    _enough(path, k, line, f, FAILURE_COLUMNS, "a failure")
+    name = f[1][0]
+    digits = re.sub(r"^[Pp]", "", name)
+    if not digits.isdigit() or int(digits) not in point_ids:
+        raise InputError("moordyn", _where(path, k, f[1][1], line), "the ID of a point of the POINTS section ("
+                         + ", ".join(map(str, point_ids)) + "): failures at rod ends are not modelled")
+    released = []
+    for item in f[2][0].split(","):
+        if not item.strip().isdigit() or int(item) not in line_ids:
+            raise InputError("moordyn", _where(path, k, f[2][1], line), "line IDs of the LINES section separated by "
+                             "commas (" + ", ".join(map(str, line_ids)) + ")")
+        released.append(line_ids.index(int(item)))
+    time, tension = (_number(path, k, line, f[i], FAILURE_COLUMNS[i], low=0.0) for i in (3, 4))
+    if time == 0.0 and tension == 0.0:
+        raise InputError("moordyn", _where(path, k, f[3][1], line), "a FailTime > 0 or a FailTen > 0 (what breaks "
+                         "the lines; 0 sets neither)")
+    return {"point": point_ids.index(int(digits)), "lines": tuple(released), "time": time, "tension": tension}
 
 
 def _enough(path, k, line, fields, columns, what):

@@ -30,8 +30,8 @@ def _read_once(key, path):
 
 
 def network_of(spec: MoorDynInput) -> dict:
-    """The fields of a mooring network (points, lines, rho_water, g, kbot, cbot, and waves for
-    WaveKin 7) that a MoorDyn
+    """The fields of a mooring network (points, lines, rho_water, g, kbot, cbot, the failures,
+    and waves for WaveKin 7) that a MoorDyn
     input file gives, in the network's frame: z from the seabed (``z + WtrDpth``). A point
     below the seabed is refused, naming its line of the file."""
     depth = spec.depth
@@ -61,6 +61,8 @@ def network_of(spec: MoorDynInput) -> dict:
     out = {"points": checked_points("points", points), "lines": checked_lines("lines", lines)}
     for key in ("rho_water", "g", "kbot", "cbot"):
         out[key] = spec.options.get(key, MOORDYN_DEFAULTS[key])
+    if spec.failures:
+        out["failures"] = spec.failures
     if spec.options.get("wavekin", 0) == 7:  # MoorDyn reads the components beside the input file
         out["waves"] = str(Path(spec.path).parent / "wave_frequencies.txt")
     return out
