@@ -62,6 +62,7 @@ from .water.line_types import (LINE_DEFAULTS, body_motion_csv, checked_lines, ch
 from .water.moordyn import FIXED, FREE, VESSEL, input_text, write_out
 from .water.system_files import moordyn_file, network_of, read_input_cached
 from .water.vessel import RigidMotion, body_stiffness
+from .water.bathymetry import Bathymetry, GridSeabed, grid_of, seafloor_file, solve_by_shape
 from .water.failures import LineFailure, check_against, checked_failures, network_after
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
@@ -138,6 +139,8 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         "reference", v), validator=attrs.validators.optional(attrs_validator(checked_point)))
     stiffness: bool = attrs.field(default=False, validator=attrs_validator(boolean))
     moordyn: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(moordyn_file)))
+    bathymetry: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(
+        seafloor_file)))
     failures: tuple = attrs.field(default=(), converter=lambda v: checked_failures("failures", v),
                                   validator=attrs_validator(checked_failures))
     dt: float | None = RunSettings.default("dt", 0.1)
@@ -190,6 +193,9 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
                    "its points, lines, line types and options replace points, lines, rho_water, g, kbot, cbot and "
                    "the lines' CB (WaveKin 7: waves, from wave_frequencies.txt beside it, as MoorDyn reads it); a "
                    "MoorDyn file's OUTPUTS are written to <out>/<stem>.out",
+        "bathymetry": "a seabed of any shape: MoorDyn-C's seafloor file ('nx ny', the x values, the y values, rows "
+                      "'x y z', z from the water surface at the water depth, negative down), bilinear between its "
+                      "nodes, in place of the flat seabed (no CB); a MoorDyn file's SeafloorFile sets it",
         "failures": "dynamic: lines that break, as MoorDyn-F's FAILURE rows: mappings with a point (index), the "
                     "lines (indices) it releases, and a time (s) and/or a tension (N; of a released line's end "
                     "segment there) at which they break, whichever comes first; the lines released stay joined at "
@@ -234,6 +240,10 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         if all(not p["fixed"] for p in points):
             raise InputError("points", "no fixed point", "at least one fixed point (an anchor)")
         check_against(self.failures, points, lines)
+        if self.bathymetry is not None and self.analysis == "static" and any(line["CB"] for line in lines):
+            raise InputError("bathymetry", self.bathymetry, "a flat seabed where a line has CB > 0 in statics "
+                             "(fully mobilised friction on a seabed given as a grid is not modelled; in dynamics it "
+                             "slides in the local tangent plane), or CB = 0")
         if self.failures and self.analysis != "dynamic":
             raise InputError("failures", [dict(f) for f in self.failures], "no failures in a static analysis (a line "
                              "breaks in time: analysis=dynamic), or analysis=dynamic")
@@ -309,6 +319,7 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         groups, loads = [], []
         flow = Current([self.current, 0.0, 0.0]) if dynamic and self.current else None
         sea = self.sea_here() if dynamic else None
+        grid = self.seabed_grid()
         for k, (line, nodes) in enumerate(zip(lines, line_nodes)):
             a, b = (points[e]["position"] for e in line["ends"])
             X[nodes] = a + np.outer(np.linspace(0.0, 1.0, nodes.size), b - a)
@@ -321,10 +332,10 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
             loads.append(BodyForce([0.0, 0.0, -line["w"]], groups=[k]))
             if dynamic:
                 loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow,
-                                        waves=sea)
+                                        waves=sea, bathymetry=grid)
             else:
                 loads.append(static_seabed(line["w"], line["length"], self.seabed_stiffness, line["CB"], direction,
-                                           groups=[k]))
+                                           groups=[k], bathymetry=grid))
         bodies = []
         for i, point in enumerate(points):
             node = int(point_node[i])
@@ -347,6 +358,12 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         if self.moordyn is not None:
             return read_input_cached(self.moordyn).depth
         return float(max(p["position"][2] for p in self.point_list()))
+
+    def seabed_grid(self) -> Bathymetry | None:
+        """The seabed on a grid (:attr:`bathymetry`), its heights from the water surface moved
+        to this problem's frame (up from the flat seabed at :meth:`water_depth` below the
+        surface), or None: flat."""
+        return None if self.bathymetry is None else grid_of(str(self.bathymetry), float(self.water_depth()))
 
     def sea_here(self):
         """The waves (:meth:`SeaState.sea`) in :meth:`water_depth`, the phase measured from the
@@ -431,8 +448,13 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
 
     def solve_static(self, model, callbacks=()):
         """Newton from the start, through :func:`~cosserat_strings.problems.water.statics.solve_stiff_lines`
-        (the lines softened first where they are stiff against their weight)."""
-        return solve_stiff_lines(model, lambda: model.x0, *self._weight_and_stiffest(), callbacks)
+        (the lines softened first where they are stiff against their weight); on a bathymetry
+        grid, from the flat seabed to the grid's shape (:func:`~cosserat_strings.problems.water.bathymetry.solve_by_shape`)."""
+        def solve(m):
+            return solve_stiff_lines(m, lambda: m.x0, *self._weight_and_stiffest(), callbacks)
+
+        grid = self.seabed_grid()
+        return solve(model) if grid is None else solve_by_shape(solve, model, grid)
 
     def static_start(self, model):
         """The model at rest in its static equilibrium in water, the vessel at its mean position
@@ -451,7 +473,7 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         point_node, _ = self.layout()
         asm = model.assembler()
         pull = (asm.external_force(x, 0.0) - asm.internal_force(x)).reshape(x.shape)  # the lines on their supports
-        seabeds = [ld for ld in model.loads if isinstance(ld, Seabed)]
+        seabeds = [ld for ld in model.loads if isinstance(ld, (Seabed, GridSeabed))]
         lines = self.line_list()
         return {
             "positions": [x[n].tolist() for n in point_node],
@@ -645,7 +667,10 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
 
     def exact(self) -> dict:
         """The free points where every line's closed-form pull and the points' weights balance
-        (see the module docstring), the lines' end tensions and grounded lengths there."""
+        (see the module docstring), the lines' end tensions and grounded lengths there; on a
+        flat seabed only (raises :class:`SolverError` on a grid)."""
+        if self.bathymetry is not None:
+            raise SolverError("the closed-form catenaries lie on a flat seabed, not on a bathymetry grid")
         return closed_form_balance(self.point_list(), self.line_list())
 
     def errors(self, summary, exact, reduced):

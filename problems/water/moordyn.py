@@ -64,7 +64,7 @@ ASIDE = {"writelog", "tscheme", "cfl", "dtic", "icdt", "tmaxic", "ictmax", "cdsc
          "icthresh", "gendynamicic", "icgendynamic", "fileic", "icfile", "dtwave", "writeunits", "fricdamp",
          "statdynfricscale", "disableoutput", "disableouttime", "unifycurrentgrid", "inertialf", "inertialf_rampt"}
 #: Options that would ask for physics this project does not model where they are not zero.
-ZERO_ONLY = {"currents": "current kinematics", "seafloorfile": "a seafloor file"}
+ZERO_ONLY = {"currents": "current kinematics"}
 #: The values of WaveKin read here: still water, and the sum of the components in
 #: ``wave_frequencies.txt`` beside the input file, evaluated at the nodes.
 WAVEKIN = {0: "still water", 7: "the components of wave_frequencies.txt beside the input file"}
@@ -251,6 +251,14 @@ def read_input(path) -> MoorDynInput:
         if key in ASIDE:
             aside.append(f[1][0])
             continue
+        if key == "seafloorfile":  # MoorDyn-C's 3-D seafloor: beside the input file, else as given
+            beside = p.parent / f[0][0]
+            found = beside if beside.is_file() else Path(f[0][0])
+            if not found.is_file():
+                raise InputError("moordyn", _where(p, k, f[0][1], line), f"a seafloor file that exists ({beside} "
+                                 "beside the input file, or the path as given)")
+            options["seafloor"] = str(found)
+            continue
         if key == "wavekin":
             kind = _number(p, k, line, f[0], f[1][0])
             if kind not in WAVEKIN:
@@ -270,7 +278,7 @@ def read_input(path) -> MoorDynInput:
             continue
         if key not in OPTIONS:
             raise InputError("moordyn", _where(p, k, f[1][1], line),
-                             "an option MoorDyn v2 documents (" + ", ".join(sorted(set(OPTIONS) | ASIDE | set(ZERO_ONLY)))
+                             "an option MoorDyn v2 documents (" + ", ".join(sorted(set(OPTIONS) | ASIDE | set(ZERO_ONLY) | {"wavekin", "seafloorfile"}))
                              + ")")
         options[OPTIONS[key]] = _number(p, k, line, f[0], f[1][0], low=0.0)
     if "depth" not in options:

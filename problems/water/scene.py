@@ -8,10 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 from ...elements.point_mass import PointMass
+from ...framework.core.errors import InputError
 from ...framework.core.loads import Gravity
 from .axial_damping import AxialDamping
 from .hydrodynamics import (AddedMass, Buoyancy, EmergedBuoyancy, MorisonDrag, PointDrag, PointWaveInertia,
                             WaveInertia)
+from .bathymetry import GridSeabed
 from .seabed import Seabed, gradient
 
 
@@ -43,7 +45,7 @@ def _rest(stiffness, e, w, slope, sink=0.0):
     return (Seabed.resting_depth(stiffness, e, w * c) - sink * c) / c
 
 
-def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None, slope=None):
+def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None, slope=None, bathymetry=None):
     """The seabed of a static line of wet weight ``w`` per length and ``length``: a penalty of
     stiffness ``stiffness w / length`` whose surface sits the penetration under the line's own
     weight above the seabed at ``floor``, so that a grounded line rests at the seabed's height
@@ -51,9 +53,15 @@ def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=N
     node); the penalty's error is then confined to the touchdown. ``friction`` is MoorPy's
     ``CB``, fully mobilised against ``direction`` (anchor towards fairlead). ``slope``: the
     plane's gradient (rise per horizontal distance along x, y) through height ``floor`` at the
-    origin."""
+    origin. ``bathymetry``: a seabed on a grid (:class:`~.bathymetry.Bathymetry`) instead of the
+    plane, without friction, its penalty lifted as the plane's."""
     k = stiffness * w / length
     e = SMOOTHING * w / k
+    if bathymetry is not None:
+        if friction:
+            raise InputError("CB", friction, "0 on a seabed given as a grid (friction on a seabed that is not "
+                             "level is not modelled in statics)")
+        return GridSeabed(bathymetry, stiffness=k, smoothing=e, lift=_rest(k, e, w, np.zeros(2)), groups=groups)
     g = gradient(slope)
     return Seabed(z=floor + _rest(k, e, w, g), stiffness=k, friction=friction, direction=direction,
                   smoothing=e, level=floor, groups=groups, slope=g)
@@ -68,6 +76,13 @@ def seabed_in_water(level, stiffness, w, **options) -> Seabed:
     penetration measured from ``level`` is the penalty's true error. ``options``: the Seabed's
     damping, sliding friction, direction and groups."""
     e = min(SMOOTHING_IN_WATER * w / stiffness, SMOOTHING_LENGTH_IN_WATER)
+    bathymetry = options.pop("bathymetry", None)
+    if bathymetry is not None:
+        options.pop("slope", None)
+        options.pop("direction", None)
+        return GridSeabed(bathymetry, stiffness=stiffness, smoothing=e, lift=_rest(stiffness, e, w, np.zeros(2),
+                                                                                   sink=w / stiffness),
+                          sliding_speed=SLIDING_SPEED, **options)
     g = gradient(options.pop("slope", None))
     c = 1.0 / float(np.sqrt(1.0 + g @ g))
     surface = level + _rest(stiffness, e, w, g, sink=w * c / stiffness)
@@ -75,17 +90,20 @@ def seabed_in_water(level, stiffness, w, **options) -> Seabed:
                   **options)
 
 
-def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None, slope=None, waves=None):
+def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None, slope=None, waves=None,
+                   bathymetry=None):
     """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
     seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
     the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
     Morison drag relative to the ``current`` and the ``waves`` (a :class:`~.waves.Sea`; with the
     waves' push on the line, :class:`~.hydrodynamics.WaveInertia`), the axial damping ``BA``
     and the added mass (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
-    ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.)"""
+    ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.) On a
+    ``bathymetry`` (a grid, :class:`~.bathymetry.Bathymetry`) the seabed is its
+    :class:`~.bathymetry.GridSeabed`, the friction in its local tangent plane."""
     d = line["diameter"]
     loads = [seabed_in_water(level, kbot * d, line["wet_weight"], damping=cbot * d, sliding=sliding,
-                             direction=direction, groups=[group], slope=slope),
+                             direction=direction, groups=[group], slope=slope, bathymetry=bathymetry),
              MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group], waves=waves)]
     loads += waves_on_line(d, waves, line["Can"], line["Cat"], rho, [group])
     if line["BA"] > 0.0:
@@ -133,7 +151,7 @@ def grounded_length(model, x, seabeds, strings, weights, points=()):
     of two line types, their mean by length); a point body ``(node, net weight)`` in ``points``
     rests with its node's share of the line."""
     # each seabed's vertical force over cos^2 of its slope: the normal load at rest, w cos, seen vertically
-    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] / ld.normal(x.shape[1])[-1] ** 2 for ld in seabeds)
+    push = sum(ld.nodal_sum(model, x, 0.0)[:, -1] / ld.normal_z(x) ** 2 for ld in seabeds)
     span, weight = np.zeros(len(x)), np.zeros(len(x))
     for g, w in zip(strings, weights):
         half = 0.5 * np.asarray(g.D, dtype=float) * np.ones(g.n_elems)

@@ -142,6 +142,11 @@ class Seabed(LineLoad):
         n = self.normal(dim)
         return n[-1] * self.z - x @ n
 
+    def normal_z(self, x) -> np.ndarray:
+        """The vertical component of the unit normal under each node of ``x (n, dim)``: one plane's."""
+        x = np.asarray(x)
+        return np.full(x.shape[0], self.normal(x.shape[-1])[-1])
+
     def penetration(self, x) -> float:
         """The largest depth of a node below the seabed, along its normal (0 if none): the penalty's error."""
         return float(max(0.0, float(np.max(self._depth(x)))))

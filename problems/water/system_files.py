@@ -31,7 +31,7 @@ def _read_once(key, path):
 
 def network_of(spec: MoorDynInput) -> dict:
     """The fields of a mooring network (points, lines, rho_water, g, kbot, cbot, the failures,
-    and waves for WaveKin 7) that a MoorDyn
+    the bathymetry of a SeafloorFile, and waves for WaveKin 7) that a MoorDyn
     input file gives, in the network's frame: z from the seabed (``z + WtrDpth``). A point
     below the seabed is refused, naming its line of the file."""
     depth = spec.depth
@@ -63,6 +63,8 @@ def network_of(spec: MoorDynInput) -> dict:
         out[key] = spec.options.get(key, MOORDYN_DEFAULTS[key])
     if spec.failures:
         out["failures"] = spec.failures
+    if "seafloor" in spec.options:  # MoorDyn-C's SeafloorFile: heights from the surface, as this file's
+        out["bathymetry"] = spec.options["seafloor"]
     if spec.options.get("wavekin", 0) == 7:  # MoorDyn reads the components beside the input file
         out["waves"] = str(Path(spec.path).parent / "wave_frequencies.txt")
     return out
