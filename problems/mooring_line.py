@@ -34,6 +34,7 @@ from ..framework.meta.settings import RunSettings, TimeDependent, at_rest_in
 from ..materials.laws import Linear
 from ..materials.tension_only import SlackLinear
 from .base import PlanarScene, dim_field
+from .water.bathymetry import GridSeabed, grid_of, seafloor_file, solve_by_shape
 from .water.catenaries import (elastic_catenary, equal_chords, inextensible_profile, segmented_catenary,
                                segmented_profile, sloped_catenary, sloped_profile)
 from .water.hydrodynamics import Current
@@ -68,6 +69,8 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
     n_points: int = attrs.field(default=40, validator=attrs_validator(integer, low=2))
     seabed_stiffness: float = attrs.field(default=1e7, validator=attrs_validator(positive))
     seabed_slope: float = attrs.field(default=0.0, validator=attrs_validator(real, low=-30.0, high=30.0))
+    bathymetry: str | None = attrs.field(default=None, validator=attrs.validators.optional(attrs_validator(
+        seafloor_file)))
     alpha: float = attrs.field(default=1.0, validator=attrs_validator(real, low=0.0))
     dim: int = dim_field()
     analysis: str = attrs.field(default="static", validator=attrs_validator(one_of, options=("static", "dynamic")))
@@ -110,6 +113,9 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
                             "length / seabed_stiffness",
         "seabed_slope": "the seabed as a plane through the anchor's foot rising at this many degrees from the anchor "
                         "towards the fairlead (negative: falling); its force along its normal; no friction on it",
+        "bathymetry": "a seabed of any shape in place of the plane: MoorDyn-C's seafloor file ('nx ny', the x values, "
+                      "the y values, rows 'x y z', z from the water surface at the fairlead's height, negative down; "
+                      "the anchor at x = y = 0), bilinear between its nodes; 3-D, one line type",
         "alpha": "director inertia y11 = alpha/12 (no effect on a static line)",
         "dim": "space dimension: 3, or 2 (the line lies in a vertical plane: chosen for you unless set)",
         "analysis": "static (the catenary; MoorPy's case) or dynamic (the line in water under fairlead motion, "
@@ -179,6 +185,11 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         if self.analysis == "dynamic" and self.wet_weight() <= 0.0:
             raise InputError("mass_per_length", self.mass_per_length,
                              f"a line heavier than the water it displaces (> {self._displaced():.6g} per length)")
+        if self.bathymetry is not None and (self.seabed_slope or self.dim != 3 or self.segments is not None
+                                            or (self.CB > 0.0 and self.analysis == "static")):
+            raise InputError("bathymetry", self.bathymetry, "a grid seabed on a 3-D line (dim=3) of one line type, "
+                             "without seabed_slope (the grid gives the shape), and in statics without CB > 0 (fully "
+                             "mobilised friction on a grid is not modelled), or no bathymetry")
         if self.seabed_slope and self.CB > 0.0:
             raise InputError("seabed_slope", self.seabed_slope, "0 with CB > 0 (friction on a sloped seabed is not "
                              "modelled), or CB = 0")
@@ -292,7 +303,12 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         d[0] = 1.0
         w = max(seg["w"] for seg in self.segment_list())
         return static_seabed(w, self.length, self.seabed_stiffness, self.friction(), d, floor=-self.seabed_height(),
-                             slope=self.gradient())
+                             slope=self.gradient(), bathymetry=self.seabed_grid())
+
+    def seabed_grid(self):
+        """The seabed on a grid (:attr:`bathymetry`), its heights (MoorDyn's, from the water surface
+        at the fairlead's height) in this problem's frame, or None: a plane."""
+        return None if self.bathymetry is None else grid_of(str(self.bathymetry), float(self.z))
 
     def gradient(self) -> float:
         """The seabed's rise per unit horizontal distance from the anchor towards the fairlead."""
@@ -372,7 +388,8 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         sea = self.sea_here()
         for k, seg in enumerate(self.segment_list()):
             loads += loads_in_water(seg, k, self.rho_water, self.kbot, self.cbot, -self.seabed_height(), self.sliding(),
-                                    np.eye(self.dim)[0], current, slope=self.gradient(), waves=sea)
+                                    np.eye(self.dim)[0], current, slope=self.gradient(), waves=sea,
+                                    bathymetry=self.seabed_grid())
         points, point_loads = self._point_groups(len(groups), dynamic=True, current=current, waves=sea)
         fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
         return Model(self._ends(), groups + points, constraints=[Fixed([0]), fairlead], loads=loads + point_loads,
@@ -424,7 +441,12 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         weight = sum(seg["wet_weight"] * seg["length"] for seg in segs)
         stiffest = max(seg["EA"] for seg in segs)
         soft = StaticSolver.STIFF * weight
-        return solve_stiff_lines(model, lambda: self.with_settings(EA=soft).guess(), weight, stiffest, callbacks)
+
+        def solve(m):
+            return solve_stiff_lines(m, lambda: self.with_settings(EA=soft).guess(), weight, stiffest, callbacks)
+
+        grid = self.seabed_grid()  # on a grid, from the flat seabed to its shape
+        return solve(model) if grid is None else solve_by_shape(solve, model, grid)
 
     def static_start(self, model):
         """The model at rest in its static equilibrium with the fairlead at its mean position
@@ -454,7 +476,7 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
             return self._summary_in_time(result)
         model, x = result.model, result.x
         cf = result.contact_forces
-        seabeds = [ld for ld in model.loads if isinstance(ld, Seabed)]
+        seabeds = [ld for ld in model.loads if isinstance(ld, (Seabed, GridSeabed))]
         segs = self.segment_list()
         strings = model.groups[:len(segs)]  # one per segment; the junctions' point groups follow
         points = [(p["node"], self.junction_weight(p)) for p in self.junction_list() if p is not None]
@@ -490,6 +512,12 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
     def _penetration(self, x) -> float:
         """The deepest any node (of any state in ``x``) lies below the seabed, along its normal."""
         x = np.asarray(x)
+        grid = self.seabed_grid()
+        if grid is not None:  # vertically, times the local normal's z
+            flat = x.reshape(-1, 3)
+            seabed = GridSeabed(grid)
+            return float(max(0.0, float(np.max((grid.height(flat[:, 0], flat[:, 1]) - flat[:, 2])
+                                                * seabed.normal_z(flat)))))
         depth = (self.seabed_under(x[..., 0]) - x[..., -1]) * math.cos(math.radians(self.seabed_slope))
         return float(max(0.0, float(depth.max())))
 
@@ -501,7 +529,9 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
     def exact(self) -> dict | None:
         """The elastic catenary with seabed contact and friction (see the module docstring); with
         ``segments``, the segmented elastic catenary (:func:`segmented_catenary`; no friction:
-        None for ``CB > 0``)."""
+        None for ``CB > 0``); on a bathymetry grid, none."""
+        if self.bathymetry is not None:
+            return None
         if self.segments is not None:
             if self.CB > 0.0:
                 return None

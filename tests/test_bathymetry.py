@@ -194,3 +194,23 @@ def test_a_moordyn_file_s_seafloor_file_lays_the_line_on_the_grid(tmp_path):
         (tmp_path / "bridle2.txt").write_text(text.replace("bumps.txt  SeafloorFile", "nothing.txt  SeafloorFile"))
         read_input(tmp_path / "bridle2.txt")
     assert "a seafloor file that exists" in err.value.expected
+
+
+def test_a_mooring_line_takes_the_grid_as_the_network_does(tmp_path):
+    """``mooring-line --set bathymetry=FILE``: on a plane of the grid, the line's own sloped
+    seabed's equilibrium; in water on a flat grid under surge, the flat seabed's run."""
+    sloped = MooringLine(seabed_slope=5.0, CB=0.0, n_points=60)
+    on_grid = sloped.with_settings(seabed_slope=0.0, bathymetry=plane_grid(tmp_path, 5.0, sloped.z, sloped.x))
+    a, b = sloped.summary(sloped.solve()), on_grid.summary(on_grid.solve())
+    assert [b["fBH"], b["fBV"]] == pytest.approx([a["fBH"], a["fBV"]], rel=1e-7)
+    assert b["seabed_penetration"] < 1e-3 and on_grid.exact() is None
+    motion = dict(analysis="dynamic", n_points=20, dt=0.1, t_end=8.0, surge_amplitude=3.0, surge_period=8.0, CB=0.5)
+    flat = MooringLine(**motion)
+    floor = write_grid(tmp_path / "flat.txt", [-100.0, 500.0], [-100.0, 100.0], np.full((2, 2), -flat.z))
+    Ta = np.array(flat.summary(flat.solve())["fairlead_tension"])
+    Tb = np.array(MooringLine(bathymetry=floor, **motion).summary(MooringLine(bathymetry=floor, **motion).solve())[
+        "fairlead_tension"])
+    assert np.abs(Tb - Ta).max() < 1e-7 * Ta.max()  # the sliding friction (CB) in the tangent plane: horizontal
+    with pytest.raises(InputError) as err:
+        MooringLine(bathymetry=floor, seabed_slope=3.0)
+    assert "without seabed_slope" in err.value.expected
