@@ -514,10 +514,7 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         x = np.asarray(x)
         grid = self.seabed_grid()
         if grid is not None:  # vertically, times the local normal's z
-            flat = x.reshape(-1, 3)
-            seabed = GridSeabed(grid)
-            return float(max(0.0, float(np.max((grid.height(flat[:, 0], flat[:, 1]) - flat[:, 2])
-                                                * seabed.normal_z(flat)))))
+            return GridSeabed(grid).penetration(x)
         depth = (self.seabed_under(x[..., 0]) - x[..., -1]) * math.cos(math.radians(self.seabed_slope))
         return float(max(0.0, float(depth.max())))
 

@@ -102,11 +102,16 @@ class Bathymetry:
         finally:
             self.z[:] = full
 
+    def surface(self, px, py) -> tuple[np.ndarray, np.ndarray]:
+        """The seabed's height and its unit normal's z at horizontal positions ``(px, py)`` (any shape)."""
+        px, py = np.broadcast_arrays(np.asarray(px, dtype=float), np.asarray(py, dtype=float))
+        h, nz = np.empty(px.size), np.empty(px.size)
+        _surface_many(self.x, self.y, self.z, np.ascontiguousarray(px.ravel()), np.ascontiguousarray(py.ravel()), h, nz)
+        return h.reshape(px.shape), nz.reshape(px.shape)
+
     def height(self, px, py) -> np.ndarray:
         """The seabed's height at horizontal positions ``(px, py)`` (any shape)."""
-        px, py = np.broadcast_arrays(np.asarray(px, dtype=float), np.asarray(py, dtype=float))
-        flat = [_bilinear(self.x, self.y, self.z, a, b)[0] for a, b in zip(px.ravel(), py.ravel())]
-        return np.reshape(flat, px.shape)
+        return self.surface(px, py)[0]
 
     def lowest(self) -> float:
         return float(self.z.min())
@@ -186,6 +191,15 @@ def _bilinear(xt, yt, z, px, py):
     hx = gx * ((1.0 - fy) * (b - a) + fy * (d - c))
     hy = gy * ((1.0 - fx) * (c - a) + fx * (d - b))
     return h, hx, hy, gx * gy * (a - b - c + d)
+
+
+@jit.jit
+def _surface_many(xt, yt, z, px, py, h, nz):
+    """:func:`_bilinear`'s height and the normal's z at each point, into ``h`` and ``nz``."""
+    for i in range(px.size):
+        hi, hx, hy, _ = _bilinear(xt, yt, z, px[i], py[i])
+        h[i] = hi
+        nz[i] = 1.0 / np.sqrt(1.0 + hx * hx + hy * hy)
 
 
 #: What the contact needs (:meth:`GridSeabed.compiled`): the group's connectivity, the node
@@ -381,19 +395,16 @@ class GridSeabed(LineLoad):
         return self._run(group, x, v, (0.0, 1.0))[1]  # -d f / d v
 
     def penetration(self, x) -> float:
-        """The largest depth of a node below the surface, vertically times the normal's z (0 if none)."""
+        """The largest depth of a node (of ``x (..., 3)``) below the surface, vertically times the
+        normal's z (0 if none): the penalty's error."""
         x = np.asarray(x, dtype=float).reshape(-1, 3)
-        depth = [_bilinear(self.bathymetry.x, self.bathymetry.y, self.bathymetry.z, p[0], p[1])[0] - p[2] for p in x]
-        return float(max(0.0, max(depth)))
+        h, nz = self.bathymetry.surface(x[:, 0], x[:, 1])
+        return float(max(0.0, float(np.max((h - x[:, 2]) * nz))))
 
     def normal_z(self, x) -> np.ndarray:
         """The vertical component of the surface's unit normal under each node of ``x (n, 3)``."""
-        b = self.bathymetry
-        out = []
-        for p in np.asarray(x, dtype=float).reshape(-1, 3):
-            _, hx, hy, _ = _bilinear(b.x, b.y, b.z, p[0], p[1])
-            out.append(1.0 / np.sqrt(1.0 + hx * hx + hy * hy))
-        return np.array(out)
+        x = np.asarray(x, dtype=float).reshape(-1, 3)
+        return self.bathymetry.surface(x[:, 0], x[:, 1])[1]
 
     def point_data(self, model, x, t, v=None) -> dict:
         return {"seabed_force": self.nodal_sum(model, x, t, v)}
