@@ -144,10 +144,10 @@ def test_moordyn_s_failure_section_is_read_and_the_out_records_the_break(tmp_pat
 
 
 def test_nothing_written_before_the_break_is_lost(tmp_path):
-    p = bridle([{**AT_VESSEL, "time": 6.05}], t_end=8.0)
+    p = bridle([{**AT_VESSEL, "time": 5.95}], t_end=8.0)
     writer = VTUWriter(tmp_path, "bridle", every=10)
     traj = p.solve(callbacks=[writer])
+    assert traj.events[0]["t"] == pytest.approx(6.0)  # on a frame's step: the state there is written once
     frames = [t for t, _ in writer.entries]
     assert frames == pytest.approx(np.arange(9.0))  # every 10 steps of 0.1 s, across the break
     assert (tmp_path / "bridle.pvd").read_text().count("<DataSet") == len(frames)
-    assert traj.events[0]["t"] == pytest.approx(6.1)

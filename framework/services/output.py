@@ -203,7 +203,8 @@ class _SeriesWriter:
         return self.interval is not None and t - self.entries[-1][0] >= self.interval * (1 - 1e-9)
 
     def __call__(self, model, t, state):
-        if self._due(t, state.step):
+        # a run that goes on past an event shows its state at the event twice: one frame
+        if state.step != self._last_step and self._due(t, state.step):
             self.write(model, t, state)
 
     def next_step(self, solver) -> int:
