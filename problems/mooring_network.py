@@ -59,11 +59,11 @@ from ..materials.tension_only import SlackLinear
 from .water.hydrodynamics import Current
 from .water.line_types import (LINE_DEFAULTS, body_motion_csv, checked_lines, checked_point, checked_points,
                                damping_from_ratio)
+from .water.bathymetry import Bathymetry, GridSeabed, grid_of, seafloor_file, solve_by_shape
+from .water.failures import LineFailure, check_against, checked_failures, network_after
 from .water.moordyn import FIXED, FREE, VESSEL, input_text, write_out
 from .water.system_files import moordyn_file, network_of, read_input_cached
 from .water.vessel import RigidMotion, body_stiffness
-from .water.bathymetry import Bathymetry, GridSeabed, grid_of, seafloor_file, solve_by_shape
-from .water.failures import LineFailure, check_against, checked_failures, network_after
 from .water.network import closed_form_balance, layout, line_start, vertical_plane
 from .water.scene import grounded_length, loads_in_water, point_bodies, static_seabed
 from .water.sea_state import SeaState, wave_elevation
@@ -534,7 +534,8 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
         point_node = layout(len(points), lines)[0]
         free = [i for i, p in enumerate(self.point_list()) if not p["fixed"]]
         failures = {"failures": [dict(r) for r in result.events]} if self.failures else {}
-        return {**failures,"t": t.tolist(), "fairlead_ends": [list(end) for end in ends], "fairlead_tension": T.T.tolist(),
+        return {**failures, "t": t.tolist(), "fairlead_ends": [list(end) for end in ends],
+                "fairlead_tension": T.T.tolist(),
                 "fairlead_tension_max": T[after].max(axis=0).tolist() if ends else [],
                 "fairlead_tension_min": T[after].min(axis=0).tolist() if ends else [],
                 "free_points": free, "paths": [np.asarray(result.x)[:, point_node[kept[i]]].tolist() for i in free],

@@ -113,9 +113,6 @@ class Bathymetry:
         """The seabed's height at horizontal positions ``(px, py)`` (any shape)."""
         return self.surface(px, py)[0]
 
-    def lowest(self) -> float:
-        return float(self.z.min())
-
 
 @functools.lru_cache(maxsize=16)
 def grid_of(path: str, shift: float) -> Bathymetry:
