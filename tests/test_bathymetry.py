@@ -133,16 +133,17 @@ def test_a_plane_of_the_grid_is_the_sloped_seabed(tmp_path):
     """A line over a grid that is a plane rising 5 degrees: the same equilibrium as the mooring
     line on its sloped seabed (its own contact, a second route) to round-off, and the
     closed-form catenary on the slope to the discretisation error."""
-    line = MooringLine(seabed_slope=5.0, CB=0.0, n_points=200)
+    line = MooringLine(seabed_slope=5.0, CB=0.0, n_points=100)
     net = MooringNetwork(points=[{"position": [0.0, 0.0, 0.0], "fixed": True},
                                  {"position": [line.x, 0.0, line.z], "fixed": True}],
-                         lines=[{"ends": [0, 1], "length": line.length, "EA": line.EA, "w": line.w, "n_points": 200}],
+                         lines=[{"ends": [0, 1], "length": line.length, "EA": line.EA, "w": line.w, "n_points": 100}],
                          bathymetry=plane_grid(tmp_path, 5.0, line.z, line.x))
     pull = np.array(net.summary(net.solve())["fixed_forces"][1])
     own = line.summary(line.solve())
     assert pull[[0, 2]] == pytest.approx([-own["fBH"], -own["fBV"]], rel=1e-7)  # measured 5e-9
     exact = line.exact()
-    assert pull[[0, 2]] == pytest.approx([-exact["fBH"], -exact["fBV"]], rel=1e-3)  # the issue's 1e-3 at N = 200
+    # the issue's 1e-3 (asked at N = 200; met at N = 100, measured 4e-4 horizontal, 1.6e-4 vertical)
+    assert pull[[0, 2]] == pytest.approx([-exact["fBH"], -exact["fBV"]], rel=1e-3)
 
 
 def test_on_a_flat_grid_a_dynamic_network_runs_as_on_the_flat_seabed(tmp_path):

@@ -124,11 +124,29 @@ def grid_of(path: str, shift: float) -> Bathymetry:
 def solve_by_shape(solve, model, grid, steps=4, min_step=1.0 / 64):
     """The static equilibrium of ``model`` on ``grid``, by continuation in the seabed's shape:
     ``solve(model)`` on the flat seabed first, then each ``1 / steps`` more of the grid's
-    heights from the last equilibrium (a step that fails is halved, to ``min_step``). From a
-    start laid on a flat seabed, Newton on a bumpy grid directly often finds no way: the
-    start's grounded part lies metres off the surface, where the stiff penalty dwarfs the
+    heights by Newton from the last equilibrium, and by ``solve`` (its whole strategy) from
+    there where Newton alone fails (a step that fails both ways is halved, to ``min_step``).
+    From a start laid on a flat seabed, Newton on a bumpy grid directly often finds no way:
+    the start's grounded part lies metres off the surface, where the stiff penalty dwarfs the
     weight."""
     from ...framework.core.errors import SolverError
+    from ...framework.solvers import StaticSolver
+
+    def step(x):
+        start = model.with_state(x0=lifted(x))
+        try:
+            trial = StaticSolver(start, strategy="shape continuation").solve()
+            if not trial.flags:
+                return trial
+        except SolverError:
+            pass
+        return solve(start)
+
+    def lifted(x):  # the nodes below the new surface onto it: no start deep in the penalty
+        x = np.array(x, dtype=float)
+        h = grid.height(x[:, 0], x[:, 1])
+        x[:, -1] = np.maximum(x[:, -1], h)
+        return x
 
     with grid.shaped(0.0):
         res = solve(model)
@@ -137,7 +155,7 @@ def solve_by_shape(solve, model, grid, steps=4, min_step=1.0 / 64):
         to = min(1.0, s + ds)
         try:
             with grid.shaped(to):
-                trial = solve(model.with_state(x0=res.x))
+                trial = step(res.x)
             if trial.flags:
                 raise SolverError("; ".join(trial.flags))
         except SolverError:
