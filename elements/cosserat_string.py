@@ -366,6 +366,9 @@ class CosseratString(ElementGroup):
     def mass_times(self, acc):
         return np.einsum("eab,...ebd->...ead", self._local_mass(), acc[..., self.conn, :])
 
+    def local_mass(self):
+        return self._local_mass()
+
     def _algorithmic(self, x0, x1):
         d0, _, a0, _ = self._kinematics(x0)
         d1, l1, a1, e1 = self._kinematics(x1)

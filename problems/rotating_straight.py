@@ -203,7 +203,11 @@ class RotatingStraight(StringProblem, Refinable, Graded, Studyable):
         X[:, 0] = self.length * self.node_fractions()  # eqn (23) when uniform
         string = CosseratString(chain_connectivity(N + 1), P=self.P, rho0=self.rho0, alpha=self.alpha,
                                 material=self.law())
-        return Model(X, [string], constraints=[Fixed([0])], loads=[RotatingFrame(self.omega)])
+        # The co-rotating frame's phase: a steady state turned about the axis is one too, so the
+        # tangent has that rigid rotation as a null vector (and a factor meets a zero pivot). The
+        # free end's coordinate along the spin direction is held at 0 (its reaction vanishes).
+        phase = Fixed([N], components=[1])
+        return Model(X, [string], constraints=[Fixed([0]), phase], loads=[RotatingFrame(self.omega)])
 
     def solve(self, model=None, callbacks=()):
         model = self.build() if model is None else model

@@ -63,6 +63,22 @@ def test_centrifugal_tangent_matches_finite_differences(rng):
     np.testing.assert_allclose(Kext, fd_derivative(f_free, m.free_part(x)), rtol=1e-6, atol=1e-8)
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_centrifugal_force_is_the_full_mass_times_the_distance_from_the_axis(rng, dim):
+    """The frame's per-element kernel, and a point mass on the chain, against ``omega^2 M x_perp``
+    with ``M`` the mass over all dofs and ``x_perp`` by hand (a second route)."""
+    axis, origin = ((0.2, 0.1, 1.0), (0.3, -0.2, 0.5)) if dim == 3 else ((0.0, 0.0, 1.0), (0.3, -0.2))
+    m = chain_model(dim=dim, alpha=1.7, extra=[PointMass([3], m=0.2)], loads=[RotatingFrame(3.0, axis=axis, origin=origin)])
+    asm = Assembler(m)
+    x = m.X + 0.1 * rng.normal(size=m.X.shape)
+    e = np.asarray(axis) / np.linalg.norm(axis)
+    r = x - np.asarray(origin)
+    perp = r if dim == 2 else r - np.outer(r @ e, e)
+    M = asm.full_mass()
+    M = M.toarray() if hasattr(M, "toarray") else M
+    np.testing.assert_allclose(asm.external_force(x, 0.0), 9.0 * M @ perp.reshape(-1), rtol=1e-13, atol=1e-15)
+
+
 def test_gravity_equals_body_force_per_unit_length():
     g = np.array([0.0, 0.0, -9.81])
     m1 = chain_model(alpha=2.0, loads=[Gravity(g)])

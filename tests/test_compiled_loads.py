@@ -252,3 +252,38 @@ def test_a_sloped_seabed_pushes_along_its_normal(compiled):
     share = w * (asm.internal_force_and_stiffness(x).stiffness - asm.external_tangent(x, 0.0, v, a)) \
         + kv * asm.external_damping(x, 0.0, v) + ka * asm.external_inertia(x, 0.0)
     np.testing.assert_allclose(Kc[:asm.size], share, rtol=0, atol=1e-12 * np.abs(share).max())
+
+
+@needs_numba
+def test_the_rotating_frames_compiled_record_gives_its_force_and_tangent_in_the_step_system():
+    """The centrifugal load through :func:`add_step_system` (the compiled implicit steps' pass)
+    against the assembler's numpy route, and its tangent against finite differences."""
+    from cosserat_strings.elements import CosseratString
+    from cosserat_strings.framework import Fixed, Model, RotatingFrame, chain_connectivity
+    from cosserat_strings.materials import Quadratic
+    from conftest import fd_derivative
+
+    n = 7
+    X = np.zeros((n, 3))
+    X[:, 0] = np.linspace(0.0, 1.0, n)
+    group = CosseratString(chain_connectivity(n), P=2.0, rho0=0.5, alpha=1.3, material=Quadratic())
+    frame = RotatingFrame(2.5, axis=(0.1, -0.3, 1.0), origin=(0.2, 0.1, -0.4))
+    model = Model(X, [group], constraints=[Fixed([0])], loads=[frame])
+    asm = model.assembler(storage="banded")
+    rng = np.random.default_rng(3)
+    x = X * 1.1 + 0.05 * rng.normal(size=X.shape)
+    zero = np.zeros_like(x)
+    w = 0.7
+    layout = (1, model.n_free, asm.bandwidth, np.zeros(0, dtype=np.int64))
+    f_int, f_ext, K = np.zeros(model.n_dofs), np.zeros(model.n_dofs), np.zeros(asm.size + 1)
+    assert add_step_system((x, zero, zero, 0.0), group.compiled_force(), (frame.compiled(group),),
+                           (group.conn, model.eq, layout), (w, 0.0, 0.0), (f_int, f_ext), K) == -1
+    reference = asm.external_force(x, 0.0)
+    np.testing.assert_allclose(f_ext, reference, rtol=0, atol=1e-13 * np.abs(reference).max())
+
+    def f_free(q):
+        return asm.external_force(model.expand(q, x.reshape(-1)[model.fixed]), 0.0)[model.free]
+
+    Kext = fd_derivative(f_free, model.free_part(x))
+    share = w * (asm.csr(asm.internal_force_and_stiffness(x).stiffness).toarray() - Kext)
+    np.testing.assert_allclose(asm.csr(K[:asm.size]).toarray(), share, rtol=1e-6, atol=1e-7)

@@ -71,11 +71,13 @@ class Assembler(Diagnostics):
             n_entries += red.shape[0] * red.shape[1] ** 2
         self.bandwidth = bandwidth
         dense = storage == "dense" or (storage is None and n <= linalg.DENSE_MAX)
-        corners, near_width = (None, 0) if dense else self._corners(reduced, n)
+        banded = storage == "banded" or (storage is None and not dense and (2 * bandwidth + 1) * n <= 4 * n_entries)
+        # the far entries of a closed ring, where the band would not do (an open chain's set-up skips them)
+        corners, near_width = (None, 0) if dense or banded else self._corners(reduced, n)
         if storage is None:
             if dense:
                 storage = "dense"
-            elif (2 * bandwidth + 1) * n <= 4 * n_entries:
+            elif banded:
                 storage = "banded"
             elif (corners is not None and (2 * near_width + 1) * n <= 4 * n_entries
                   and np.unique(corners % n).size <= max(8, n // 16)):
@@ -161,7 +163,11 @@ class Assembler(Diagnostics):
         """Assemble element vectors ``[(n_elems, n_nodes_e, dim), ...]`` into ``(n_dofs,)``."""
         out = np.zeros(self.model.n_dofs)
         for dofs, vec in zip(self._dofs, per_group):
-            if vec is not None:
+            if vec is None:
+                continue
+            if jit.available() and dofs.size >= 100_000:  # large: no temporary the size of out per group
+                _scatter_add(out, dofs.reshape(-1), np.ascontiguousarray(vec, dtype=float).reshape(-1))
+            else:
                 out += np.bincount(dofs.ravel(), weights=vec.ravel(), minlength=self.model.n_dofs)
         return out
 
@@ -290,6 +296,14 @@ class Assembler(Diagnostics):
         scale = max(float(np.abs(p[0]).max(initial=0.0)) for p in pairs)
         return Assembled(self.vector([p[0] for p in pairs]),
                          self.matrix([p[1] for p in pairs], out=self._work["K"]), scale)
+
+    def lower_half(self, symmetric: bool = True):
+        """The slice of flat matrix data that holds the diagonal and the rows below it, where a
+        request for the lower half alone is taken (:meth:`internal_force_and_stiffness` with
+        ``lower``) and ``symmetric`` (what is added to it is symmetric too); else None."""
+        if not (symmetric and self._lower(True)):
+            return None
+        return slice(self.bandwidth * self.model.n_free, self.size)
 
     def _lower(self, lower: bool) -> bool:
         """Whether a request for the lower half alone is taken: band storage, every group symmetric."""

@@ -90,7 +90,19 @@ class Diagnostics:
 
     def angular_momentum(self, x, v) -> np.ndarray:
         """``sum_I x_I x (M v)_I`` about the origin, shape (3,) (planar models: (0, 0, Lz))."""
-        return self.diagnostics(x, v)["angular_momentum"]
+        return self.momenta(x, v)[2]
+
+    def momenta(self, x, v) -> tuple:
+        """The kinetic energy, linear momentum (dim,) and angular momentum (3,) of one state, from
+        one ``M v`` formed element by element (no mass is assembled for them)."""
+        dim = self.model.dim
+        Mv = self.mass_times(v)
+        P, x = Mv.reshape(-1, dim), np.asarray(x).reshape(-1, dim)
+        if dim == 2:
+            angular = np.array([0.0, 0.0, float(np.sum(x[:, 0] * P[:, 1] - x[:, 1] * P[:, 0]))])
+        else:
+            angular = np.cross(x, P).sum(axis=0)
+        return 0.5 * float(Mv @ np.asarray(v).reshape(-1)), P.sum(axis=0), angular
 
     def contact_forces(self, x, acc, t, v=None):
         """Per-group contact forces on each element's nodes (:meth:`ElementGroup.contact_forces`).

@@ -133,6 +133,13 @@ class ElementGroup:
         """Element mass matrices, shape (n_elems, n_dofs_e, n_dofs_e)."""
         raise NotImplementedError
 
+    def local_mass(self) -> np.ndarray | None:
+        """The element mass per pair of nodes, shape (n_elems, n_nodes_e, n_nodes_e), where
+        the element mass is it Kronecker'd with ``I_dim`` (:attr:`isotropic_mass`); else None."""
+        if not self.isotropic_mass:
+            return None
+        return np.ascontiguousarray(self.mass()[:, ::self.dim, ::self.dim])
+
     def algorithmic_force(self, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
         """A discrete gradient of the strain energy between two states, for energy-momentum
         integration: ``sum f . (x1 - x0) = Psi(x1) - Psi(x0)`` exactly, and objective.

@@ -8,11 +8,14 @@ contact forces, which use the inertial acceleration it reports instead.
 """
 from __future__ import annotations
 
+import collections
 import weakref
 from typing import Callable
 
 import numpy as np
 
+from . import jit
+from .compiled import load_element, record_class
 from .errors import InputError
 from .validation import finite_array, real
 
@@ -286,6 +289,7 @@ class RotatingFrame(Load):
             raise InputError("axis", axis.tolist(), "a non-zero vector")
         self.axis = axis / norm
         self.origin = None if origin is None else finite_array("origin", origin, ndim=1)
+        self._records = {}
 
     def _projector(self, dim):
         if dim == 2:
@@ -297,11 +301,41 @@ class RotatingFrame(Load):
         return (x - o) @ self._projector(x.shape[1])
 
     def element_forces(self, group, x, t):
-        return self.omega**2 * group.mass_times(self._perp(x))
+        data = self.compiled(group)
+        if data is None:  # a group whose mass is not isotropic
+            return self.omega**2 * group.mass_times(self._perp(x))
+        F = np.zeros((group.n_elems, group.n_nodes_e, group.dim))
+        _frame_all(data, np.ascontiguousarray(x, dtype=float), F, np.zeros((0, 0, 0)), 0.0)
+        return F
 
     def element_tangents(self, group, x, t):
-        block = np.kron(np.eye(group.n_nodes_e), self._projector(group.dim))
-        return self.omega**2 * group.mass() @ block
+        data = self.compiled(group)
+        if data is None:
+            block = np.kron(np.eye(group.n_nodes_e), self._projector(group.dim))
+            return self.omega**2 * group.mass() @ block
+        nd = group.n_dofs_e
+        K = np.zeros((group.n_elems, nd, nd))
+        _frame_all(data, np.ascontiguousarray(x, dtype=float), np.zeros((group.n_elems, group.n_nodes_e, group.dim)),
+                   K, -1.0)
+        return K
+
+    def compiled(self, group):
+        """The centrifugal load on ``group``'s elements for compiled code (:func:`_frame_element`),
+        where its element mass is isotropic (:meth:`ElementGroup.local_mass`); else None. The
+        numpy route runs the same kernel over every element."""
+        key = id(group)
+        cached = self._records.get(key)
+        if cached is not None and cached[0]() is group:
+            return cached[1]
+        mass = group.local_mass()
+        data = None
+        if mass is not None:
+            dim = group.dim
+            origin = np.zeros(dim) if self.origin is None else np.broadcast_to(self.origin, (dim,)).astype(float)
+            data = FrameData(np.ascontiguousarray(group.conn, dtype=np.int64), np.ascontiguousarray(mass, dtype=float),
+                             float(self.omega**2), np.ascontiguousarray(self._projector(dim)), np.ascontiguousarray(origin))
+        self._records[key] = (weakref.ref(group), data)
+        return data
 
     def frame_motion(self, x, factor=1.0):
         omega = self.omega * np.sqrt(factor)  # the load scales with omega^2
@@ -318,6 +352,48 @@ class RotatingFrame(Load):
         normal[axis] = 1.0
         return (abs(abs(float(self.axis @ normal)) - 1.0) < 1e-15
                 and (self.origin is None or self.origin[axis] == 0.0))
+
+
+#: The rotating frame's record for compiled code (:meth:`RotatingFrame.compiled`): the group's
+#: connectivity, its local mass (n_elems, n_nodes_e, n_nodes_e), ``omega^2``, the projector
+#: ``P`` normal to the axis (dim, dim) and the origin (dim,).
+FrameData = collections.namedtuple("FrameData", ["conn", "mass", "omega2", "perp", "origin"])
+
+
+@jit.jit(inline=True)
+def _frame_element(x, data, e, fe, Ke, kx):
+    """Element ``e``'s centrifugal force ``omega^2 sum_b m_ab P (x_b - o)`` into ``fe`` and, where
+    ``kx`` is nonzero, ``-kx`` times its (constant) tangent ``omega^2 m_ab P`` into ``Ke``."""
+    dim = x.shape[1]
+    n_n = data.conn.shape[1]
+    P, o = data.perp, data.origin
+    for a in range(n_n):
+        for b in range(n_n):
+            m = data.omega2 * data.mass[e, a, b]
+            node = data.conn[e, b]
+            for p in range(dim):
+                s = 0.0
+                for q in range(dim):
+                    s += P[p, q] * (x[node, q] - o[q])
+                fe[a, p] += m * s
+            if kx != 0.0:
+                for p in range(dim):
+                    for q in range(dim):
+                        Ke[a * dim + p, b * dim + q] -= kx * m * P[p, q]
+
+
+@jit.jit
+def _frame_all(data, x, F, K, kx):
+    """Every element's centrifugal force into ``F (n_elems, n_nodes_e, dim)`` and, where ``K
+    (n_elems, n_dofs_e, n_dofs_e)`` is not empty, ``-kx`` times its tangent (the numpy route's,
+    from the same kernel)."""
+    nd = data.conn.shape[1] * x.shape[1]
+    spare = np.zeros((nd, nd))
+    for e in range(data.conn.shape[0]):
+        if K.shape[0] == 0:
+            _frame_element(x, data, e, F[e], spare, 0.0)
+        else:
+            _frame_element(x, data, e, F[e], K[e], kx)
 
 
 class AtRest(Load):
@@ -346,3 +422,16 @@ class AtRest(Load):
 
     def in_plane(self, axis):
         return self.load.in_plane(axis)
+
+
+if jit.available():
+    from numba.extending import overload
+
+    @overload(load_element, inline="always")
+    def _load_element_frame(state, data, e, fe, Ke, coef, work):
+        if record_class(data) is not FrameData:
+            return None
+
+        def impl(state, data, e, fe, Ke, coef, work):
+            _frame_element(state[0], data, e, fe, Ke, coef[0])
+        return impl

@@ -87,7 +87,12 @@ class StaticSolver(Solver):
             Kext = asm.external_tangent(x, self.t)
             if Kext is None:  # the stiffness alone: its factor reads the lower half of the band
                 return asm.as_matrix(asm.internal_force_and_stiffness(x, lower=True).stiffness, lower=True)
-            return asm.as_matrix(asm.internal_force_and_stiffness(x).stiffness - lam * Kext)
+            lower = asm.lower_half(symmetric=asm.symmetric)
+            K = asm.internal_force_and_stiffness(x, lower=lower is not None).stiffness
+            if lower is None:
+                return asm.as_matrix(K - lam * Kext)
+            K[lower] -= lam * Kext[lower]  # in place, on the rows the factor reads
+            return asm.as_matrix(K, lower=True)
 
         return fun, jac, cache
 
@@ -232,7 +237,7 @@ class StaticSolver(Solver):
         asm, x = self.asm, self.x
         v, a = self._frame_motion(x)
         if np.any(v):  # a state at rest in a moving frame: its momenta through the mass
-            kinetic, linear, angular = asm.kinetic_energy(v), asm.linear_momentum(v), asm.angular_momentum(x, v)
+            kinetic, linear, angular = asm.momenta(x, v)
         else:  # at rest: no momentum, and no mass to assemble for it (a third of a 1000-point catenary's solve)
             kinetic, linear, angular = 0.0, np.zeros(self.model.dim), np.zeros(3)
         return StaticResult(

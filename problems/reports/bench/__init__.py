@@ -20,6 +20,8 @@ Cases (medians over repeats; the machine is shared and noisy):
 - ``step-N8-implicit``, ``step-N8-explicit``: wall time per step of the N = 8 ring
   (average acceleration; the compiled fourth-order composition) over the peer's step.
 - ``ring-newton-N100000``: one Newton iteration on a closed 3-D ring against COO + splu.
+- ``rotating-straight-N200000``: the paper's spinning straight string through the problem,
+  per point and Newton iteration, against the bare chain's iteration at the same N.
 - ``ring-reduced-N2048``: the symmetry-reduced ring (``representation="reduced"``) at
   N = 2048, 1001 records, against its three-variable ODE (35a, b) alone.
 - ``ring-tol-1e-4``: ``tol=1e-4`` on the default ring against the level it chooses, alone.
@@ -40,7 +42,7 @@ from __future__ import annotations
 
 import time
 
-from .chains import chain_cases, peak_memory_newton, ring_newton_case
+from .chains import chain_cases, peak_memory_newton, ring_newton_case, rotating_straight_case
 from .mooring import bridle_case, mooring_case, spread_case
 from .rings import reduced_ring_case, ring_cases, ring_work_precision, tolerance_case
 from .statics import catenary_case
@@ -53,7 +55,8 @@ CASES = ("newton-chain", "ring-N8-T5", "ring-work-precision-1e-4", "ring-work-pr
          "step-N8-explicit", "ring-newton-N100000", "ring-reduced-N2048", "ring-tol-1e-4", "catenary-N1000",
          "sweep-64-workers-2", "sweep-dask-overhead", "mooring-dynamic-N40", "spread-mooring-dynamic-N20",
          "law-expression-explicit", "law-table-explicit", "law-callable-explicit", "law-expression-implicit",
-         "law-table-implicit", "law-callable-implicit", "step-N8-integrators", "bridle-dynamic-N40", "wavekin-7")
+         "law-table-implicit", "law-callable-implicit", "step-N8-integrators", "bridle-dynamic-N40", "wavekin-7",
+         "rotating-straight-N200000")
 
 
 def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, memory=True, cases=None) -> dict:
@@ -94,6 +97,8 @@ def run_bench(sizes=(10**2, 10**3, 10**4, 10**5, 10**6), repeats=5, log=print, m
         out["cases"] += [c for c in law_cases(min(repeats, 5), log) if wanted(c["name"])]
     if wanted("ring-newton-N100000"):
         out["cases"] += ring_newton_case(min(repeats, 3), log)
+    if wanted("rotating-straight-N200000"):
+        out["cases"] += rotating_straight_case(min(repeats, 3), log)
     if wanted("ring-reduced-N2048"):
         out["cases"] += reduced_ring_case(repeats, log)
     if wanted("ring-tol-1e-4"):

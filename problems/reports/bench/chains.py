@@ -127,3 +127,29 @@ def ring_newton_case(repeats, log, n_points=100_000):
     return [dict(name=f"ring-newton-N{n_points}", n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=us,
                  baseline=f"baseline-coo-splu-ring-{n_points}", baseline_wall_time_s=base,
                  ratio_to_baseline=wall / base)]
+
+
+def rotating_straight_case(repeats, log, n_points=200_000, gamma=10.0):
+    """``rotating-straight-N200000``: the paper's straight string spinning about a fixed end
+    through the problem (``RotatingStraight(...).solve()``, as ``cosserat run`` takes it: its
+    load steps, the rotating frame's load and tangent, the phase constraint), per point and
+    Newton iteration, against one Newton iteration of the bare tensioned chain of the same N.
+    At the paper's ``gamma = 10`` (50 load steps, about 140 iterations: the set-up is a small
+    part); one timed solve after a warm-up at ``gamma = 2``, as a solve takes tens of seconds."""
+    from ...rotating_straight import RotatingStraight
+
+    problem = RotatingStraight(n_points=n_points, gamma=gamma, alpha=1.0)
+    model, x = tensioned_chain(n_points)
+    asm = model.assembler()
+    newton_iteration(model, x, asm)  # warm-up: buffers and page faults
+    chain = median_time(lambda: newton_iteration(model, x, asm), repeats)
+    problem.with_settings(gamma=2.0).solve()  # warm-up: page faults, compiled code
+    wall, result = timed(problem.solve, 1)
+    iterations = result.counters.newton_iterations
+    us, chain_us = wall / iterations / n_points * 1e6, chain / n_points * 1e6
+    log(f"  rotating-straight-N{n_points}: {us:.3f} us/point/iteration ({iterations} iterations, "
+        f"{result.counters.n_fev} residuals), the bare chain's iteration {chain_us:.3f}; ratio {us / chain_us:.3f}")
+    return [dict(name=f"rotating-straight-N{n_points}", n_points=n_points, wall_time_s=wall,
+                 us_per_point_per_iteration=us, newton_iterations=iterations,
+                 baseline=f"newton-chain-{n_points}", baseline_us_per_point_per_iteration=chain_us,
+                 ratio_to_baseline=us / chain_us)]
