@@ -559,9 +559,13 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
     def moordyn_channels(self, result, channels):
         """``(times, {name: values})`` of MoorDyn output channels at every recorded state, in
         MoorDyn's frame (z from the water surface): ``FairTen#``/``AnchTen#`` the tension at a
-        line's end B/A; ``Point#PX..PZ`` a point's position; ``Point#FX..FZ`` the force of the
-        lines on the point plus its own weight and buoyancy (a free point's net force less
-        its inertia; at a fixed or vessel point, the pull of the lines on its support)."""
+        line's end B/A as MoorDyn-C gives it, the magnitude of the end node's net force without
+        its inertia (the end segment's tension with the node's weight, buoyancy and fluid loads
+        at its velocity; its mass and added mass times its acceleration left out);
+        ``Point#PX..PZ`` a point's position; ``Point#FX..FZ`` the force of the lines on the
+        point plus its own weight and buoyancy (a free point's net force less its inertia; at
+        a fixed or vessel point, the pull of the lines on its support), each line's end node
+        taken without its inertia too."""
         model = result.model
         asm = model.assembler()
         dynamic = self.analysis == "dynamic"
@@ -579,8 +583,8 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
                 np.tile(p["position"], (times.size, 1)) for i, p in enumerate(points) if final[2][i] < 0}
         columns = {c.name: np.empty(times.size) for c in channels}
         for r, t in enumerate(times):  # a loop over records, each a vectorised assembly
-            if dynamic:
-                cf = asm.contact_forces(xs[r], result.acc[r], t, result.v[r])
+            if dynamic:  # no acceleration: the end nodes' forces without their inertia, as MoorDyn's
+                cf = asm.contact_forces(xs[r], np.zeros_like(xs[r]), t, result.v[r])
             else:
                 cf = result.contact_forces
             on_point = np.zeros((len(points), 3))

@@ -361,3 +361,27 @@ def test_moorpy_yaml_reads_to_the_moordyn_file_s_answer(tmp_path):
     with pytest.raises(InputError) as err:
         MooringNetwork(moordyn=str(bad))
     assert "points[0].type" in err.value.value and "bodies" in err.value.expected
+
+
+def test_a_dynamic_out_gives_moordyn_s_fairten_the_end_node_s_force_without_its_inertia(tmp_path):
+    """MoorDyn-C's ``FairTen`` is the magnitude of the end node's net force without its inertia
+    (``Line.cpp``: ``getNodeForce(N).norm()``): here the assembled ``f_int - f_ext`` at the
+    fairlead node, with the loads at the node's velocity and no acceleration (a second route,
+    by nodes, to the element contact forces the file is written from); the support's force in
+    the summary carries the end node's inertia as well, and differs under a pitching vessel."""
+    path = tmp_path / "oc3-coarse.txt"
+    path.write_text(OC3.read_text().replace("902.2     40", "902.2     8"))
+    p = MooringNetwork(moordyn=str(path), analysis="dynamic", t_end=2.0, dt=0.1, pitch_amplitude=5.0,
+                       pitch_period=4.0, ramp=0.0)
+    result = p.solve()
+    (out,) = p.output_files(result, tmp_path)
+    rows = out.read_text().splitlines()
+    values = np.array([[float(v) for v in row.split()] for row in rows[2:]])
+    fair = values[:, rows[0].split().index("FairTen1")]
+    asm = result.model.assembler()
+    node = p.layout()[0][p.line_list()[0]["ends"][1]]  # line 1's end B: its fairlead's node
+    by_nodes = [np.linalg.norm((asm.internal_force(x) - asm.external_force(x, t, v)).reshape(-1, 3)[node])
+                for x, v, t in zip(result.x, result.v, result.t)]
+    np.testing.assert_allclose(fair, by_nodes, rtol=2e-6)  # the .out's 7 significant digits
+    support = np.array(p.summary(result)["fairlead_tension"][0])
+    assert np.abs(support - fair).max() > 1e-4 * fair.max()  # the end node's inertia, left out of FairTen
