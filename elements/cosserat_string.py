@@ -102,6 +102,36 @@ def _string_energy(x, data, D, out):
 
 
 @jit.jit
+def _string_algorithmic_force(x0, x1, data, out):
+    """The discrete gradient between ``x0`` and ``x1``, assembled, compiled
+    (:meth:`CosseratString.algorithmic_force` is the reference): ``k = T_alg d_mid / (D a_bar)``
+    with ``T_alg = P [psi(a1) - psi(a0)] / (a1 - a0)``, or ``P g*(a_bar)`` where the stretches
+    nearly coincide, to ``-`` node I and ``+`` node I+1."""
+    dim = x0.shape[1]
+    for e in range(data.c0.size):
+        i, j = data.c0[e], data.c1[e]
+        l0, l1 = 0.0, 0.0
+        for k in range(dim):
+            d0, d1 = x0[j, k] - x0[i, k], x1[j, k] - x1[i, k]
+            l0 += d0 * d0
+            l1 += d1 * d1
+        if not (l0 > 0.0 and l1 > 0.0):
+            return e  # a director vanished (eqn 1c): the caller names the element
+        a0, a1 = np.sqrt(l0) * data.inv_D[e], np.sqrt(l1) * data.inv_D[e]
+        a_bar, da = 0.5 * (a0 + a1), a1 - a0
+        if abs(da) <= 1e-7 * a_bar:
+            T = data.P[e] * compiled_laws.law(data.law, a_bar)[0]
+        else:
+            T = data.P[e] * (compiled_laws.energy(data.law, a1) - compiled_laws.energy(data.law, a0)) / da
+        s = 0.5 * T * data.inv_D[e] / a_bar
+        for k in range(dim):
+            f = s * ((x0[j, k] - x0[i, k]) + (x1[j, k] - x1[i, k]))
+            out[i, k] -= f
+            out[j, k] += f
+    return -1
+
+
+@jit.jit
 def _string_reversed(x0, x1, data):
     """:meth:`CosseratString.reversed_element`, compiled."""
     dim = x0.shape[1]
@@ -140,7 +170,7 @@ if jit.available():
     from numba import types
     from numba.extending import overload
 
-    from ..framework.core.compiled import element_force, element_matrix, element_reversed
+    from ..framework.core.compiled import element_algorithmic_force, element_force, element_matrix, element_reversed
 
     def _is_string(data):
         return isinstance(data, types.BaseNamedTuple) and data.instance_class is StringData
@@ -148,6 +178,10 @@ if jit.available():
     @overload(element_force)
     def _element_force(x, data, out):
         return (lambda x, data, out: _string_force(x, data, out)) if _is_string(data) else None
+
+    @overload(element_algorithmic_force)
+    def _element_algorithmic_force(x0, x1, data, out):
+        return (lambda x0, x1, data, out: _string_algorithmic_force(x0, x1, data, out)) if _is_string(data) else None
 
     @overload(element_reversed)
     def _element_reversed(x0, x1, data):
@@ -183,6 +217,7 @@ class CosseratString(ElementGroup):
     n_nodes_e = 2
     symmetric = True  # hyperelastic: K is the Hessian of the strain energy
     isotropic_mass = True  # eqn (19): the local mass Kronecker'd with the identity
+    compiled_algorithmic_force = True
 
     def __init__(self, conn, *, P, rho0, material: Material, alpha=1.0, D=None):
         super().__init__(conn)

@@ -96,6 +96,41 @@ def test_energy_momentum_conserves_to_round_off_over_ten_thousand_steps():
     assert np.max(np.abs(L - L[0])) / abs(L[0]) < 1e-10
 
 
+@pytest.mark.parametrize("n_points, storage", [(8, "dense"), (80, "cyclic")])
+def test_compiled_energy_momentum_steps_are_the_numpy_steps(monkeypatch, n_points, storage):
+    """The compiled loop takes the steps (one numpy step forms the tangent it keeps: a dense LU,
+    or for the banded ring, whose exact tangent is a band LU, the symmetric ``2/dt^2 M + K/2``)
+    and reaches the numpy route's states to round-off, conserving energy and angular momentum
+    as that does."""
+    from cosserat_strings.framework.core import jit
+
+    if not jit.available():
+        pytest.skip("numba is not installed: the numpy route runs alone")
+    from cosserat_strings.framework import create_integrator
+
+    model = RotatingCircle(n_points=n_points, stretch0=2.0, spin0=3.0).build()
+    assert model.assembler().storage == storage
+
+    def run():
+        return create_integrator(model, "energy-momentum", dt=2e-3, t_end=1.0, record_every=25)
+
+    solver = run()
+    compiled = solver.solve()
+    assert solver.checks_records and compiled.counters.n_jev == 1  # compiled steps after the first one's tangent
+    assert (solver._symmetric is not None) == (storage == "cyclic")
+    E, L = compiled.total_energy, compiled.angular_momentum[:, 2]
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-10 and np.max(np.abs(L - L[0])) / abs(L[0]) < 1e-10
+    monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    solver = run()
+    reference = solver.solve()
+    assert not solver.checks_records  # the numpy route, step by step
+    np.testing.assert_array_equal(compiled.t, reference.t)
+    scale = np.abs(reference.x).max()
+    np.testing.assert_allclose(compiled.x, reference.x, rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-10 * np.abs(reference.v).max())
+    np.testing.assert_allclose(compiled.acc, reference.acc, rtol=0, atol=1e-9 * np.abs(reference.acc).max())
+
+
 def test_energy_momentum_is_second_order_and_matches_the_reduced_ode():
     errs = []
     for dt in (4e-3, 2e-3):

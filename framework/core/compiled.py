@@ -30,6 +30,17 @@ def element_force(x, data, out):
     raise NotImplementedError("no compiled force is registered for this element data")
 
 
+def element_algorithmic_force(x0, x1, data, out):
+    """Add the discrete gradient of the strain energy between states ``x0`` and ``x1`` of the
+    element group described by ``data`` into ``out (n_nodes, dim)``
+    (:meth:`ElementGroup.algorithmic_force`, the energy-momentum step's internal force); return
+    the first element whose director vanished in either state, else -1.
+
+    A stub for compiled code, like :func:`element_force`, registered for the same data type.
+    """
+    raise NotImplementedError("no compiled algorithmic force is registered for this element data")
+
+
 def element_matrix(x, data, e, fe, Ke):
     """Write element ``e``'s internal force ``fe (n_nodes_e, dim)`` and tangent
     ``Ke (n_nodes_e dim, n_nodes_e dim)`` (the layout of :meth:`ElementGroup.force_and_stiffness`);

@@ -47,6 +47,9 @@ class ElementGroup:
     has_internal_force: ClassVar[bool] = True
     #: Whether every element mass is ``m_e (x) I_dim`` (the same in every direction).
     isotropic_mass: ClassVar[bool] = False
+    #: Whether the record of :meth:`compiled_force` also has a compiled discrete gradient
+    #: (:func:`~cosserat_strings.framework.core.compiled.element_algorithmic_force`).
+    compiled_algorithmic_force: ClassVar[bool] = False
     #: Declared capabilities, which loads and plots read instead of probing a group:
     #: ``D``, the natural length of each element of a line (two-node elements that loads per
     #: unit length act on: strings, cables), None for a group that is no line;

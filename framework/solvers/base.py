@@ -531,6 +531,22 @@ class TimeIntegrator(Solver):
                                   step=int(round(t[row] / self.dt)), element=element)
 
     # -- record ---------------------------------------------------------------------------
+    def _records_for(self, n_steps):
+        """The record rows a compiled run of ``n_steps`` fills, and the counters it increments."""
+        first, every = self.step_index, self.record_every
+        return (np.empty(((first + n_steps) // every - first // every, 3) + self.x.shape),
+                np.zeros(4, dtype=np.int64))
+
+    def _take_compiled_records(self, first, done, rec):
+        """After ``done`` compiled steps from step ``first``: the time, and the rows of ``rec``
+        they recorded; energy growth is then checked at the records (``checks_records``)."""
+        every = self.record_every
+        self.t = min((first + done) * self.dt, self.t_end)
+        kept = (first + done) // every - first // every
+        self.recorder.extend(np.minimum((first // every + 1 + np.arange(kept)) * every * self.dt, self.t_end),
+                             rec[:kept])
+        self.checks_records = True
+
     def _record(self):
         if self.step_index % self.record_every == 0 or self.done:
             self.recorder.add(self.t, self.x, self.v, self.acc)

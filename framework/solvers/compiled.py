@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
-from ..core.compiled import add_step_system, element_force, element_reversed, literal_unroll
+from ..core.compiled import add_step_system, element_algorithmic_force, element_force, element_reversed, literal_unroll
 from ..core.linalg import band_cholesky_solve, band_lu_factor, band_lu_solve
 
 
@@ -211,6 +211,51 @@ def _step_residual(xw, free, kdata, f, fi, q, x_pred, c, w, mass, f_ext, old, r,
     return -1
 
 
+#: :func:`_verdict` on a trial of modified Newton: the last iterate stands (the round-off floor),
+#: the trial is taken and has converged, it is taken and Newton goes on, or the numpy route
+#: must take the step (the kept tangent does not decrease the residual, or contracts too slowly).
+STANDS, CONVERGED, GOES_ON, FRESH = 0, 1, 2, 3
+
+
+@jit.jit(inline=True)
+def _kept_tangent_step(tangent, r, q, dq, z, trial):
+    """``trial = q - J^-1 r`` with the kept tangent ``J`` (:func:`tangent_solve`); the largest
+    entry of the step and ``|r|^2``."""
+    for i in range(q.size):
+        dq[i, 0] = r[i]
+    tangent_solve(tangent, dq, z)
+    step_max, l2 = 0.0, 0.0
+    for i in range(q.size):
+        trial[i] = q[i] - dq[i, 0]
+        step_max = max(step_max, abs(dq[i, 0]))
+        l2 += r[i] * r[i]
+    return step_max, l2
+
+
+@jit.jit(inline=True)
+def _verdict(r_trial, norm, l2, step_max, tol, step_tol, contraction):
+    """What modified Newton does with a trial whose residual is ``r_trial``, from an iterate of
+    residual ``max|r| = norm`` and ``|r|^2 = l2`` by a step of largest entry ``step_max``, as
+    :func:`~.newton.newton` does with a kept factorisation: one of :data:`STANDS`,
+    :data:`CONVERGED`, :data:`GOES_ON`, :data:`FRESH`; and the trial's ``max|r|``.
+    ``step_tol = xtol (1 + max|x|)``."""
+    l2_trial, new_norm = 0.0, 0.0
+    for i in range(r_trial.size):
+        l2_trial += r_trial[i] * r_trial[i]
+        new_norm = max(new_norm, abs(r_trial[i]))
+    small = step_max <= step_tol
+    floor = norm <= 1e3 * tol
+    if floor and not l2_trial < l2:
+        return STANDS, new_norm  # the round-off floor
+    if not (floor or small) and not l2_trial <= (1.0 - 1e-4) * l2:
+        return FRESH, new_norm  # a stale tangent that does not decrease the residual
+    if new_norm <= tol or (small and new_norm <= 1e3 * tol):
+        return CONVERGED, new_norm
+    if new_norm > contraction * norm:
+        return FRESH, new_norm  # contracting too slowly: a fresh tangent is needed
+    return GOES_ON, new_norm
+
+
 @jit.jit
 def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton, memory, rec, counts):
     """Implicit Newmark (and HHT) steps with modified Newton, compiled.
@@ -271,35 +316,22 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
             it += 1
             if it > max_iter or not np.isfinite(norm):
                 return 1, s - 1
-            for i in range(nf):
-                dq[i, 0] = r[i]
-            tangent_solve(tangent, dq, z)
+            step_max, l2 = _kept_tangent_step(tangent, r, q, dq, z, trial)
             counts[2] += 1
-            step_max, l2, l2_trial, new_norm = 0.0, 0.0, 0.0, 0.0
-            for i in range(nf):
-                trial[i] = q[i] - dq[i, 0]
-                step_max = max(step_max, abs(dq[i, 0]))
-                l2 += r[i] * r[i]
             if _step_residual(xw, free, kdata, f, fi_trial, trial, x_pred, c, w, mass, f_ext, old, r_trial,
                               work) >= 0:
                 return 1, s - 1
             counts[1] += 1
-            for i in range(nf):
-                l2_trial += r_trial[i] * r_trial[i]
-                new_norm = max(new_norm, abs(r_trial[i]))
-            small = step_max <= xtol * (1.0 + x_size)
-            floor = norm <= 1e3 * tol
-            if floor and not l2_trial < l2:
-                break  # the round-off floor: q stands
-            if not (floor or small) and not l2_trial <= (1.0 - 1e-4) * l2:
-                return 1, s - 1  # a stale tangent that does not decrease the residual
+            verdict, new_norm = _verdict(r_trial, norm, l2, step_max, tol, xtol * (1.0 + x_size), contraction)
+            if verdict == FRESH:
+                return 1, s - 1
+            if verdict == STANDS:
+                break
             q[:] = trial
             r[:] = r_trial
             fi[:] = fi_trial
-            if new_norm <= tol or (small and new_norm <= 1e3 * tol):
+            if verdict == CONVERGED:
                 break
-            if new_norm > contraction * norm:
-                return 1, s - 1  # contracting too slowly: a fresh tangent is needed
             norm = new_norm
         counts[0] += it
         flat = xw.reshape(-1)
@@ -495,5 +527,134 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             xf[fixed[j]] = xp[s - 1, j]
             vf[fixed[j]] = vp[s - 1, j]
             af[fixed[j]] = ap[s - 1, j]
+        row = _record(rec, row, (offset + s) % every == 0, x, v, acc)
+    return 0, n_steps
+
+
+@jit.jit
+def _midpoint_residual(x0, xw, free, kdata, f, q, q0, v0, dt, mass, f_ext, r, work):
+    """The energy-momentum residual ``M (v1 - v0) / dt + f_alg(x0, x1) - f_ext`` at free positions
+    ``q`` (``v1 = 2 (q - q0) / dt - v0``), in the work state ``xw``; the element whose director
+    vanished, or -1."""
+    flat = xw.reshape(-1)
+    for i in range(free.size):
+        flat[free[i]] = q[i]
+    f[:] = 0.0
+    bad = element_algorithmic_force(x0, xw, kdata, f)
+    if bad >= 0:
+        return bad
+    c = 2.0 / (dt * dt)
+    for i in range(free.size):
+        work[i] = c * (q[i] - q0[i] - dt * v0[i])
+    matvec(mass, work, r)
+    ff = f.reshape(-1)
+    for i in range(free.size):
+        r[i] += ff[free[i]] - f_ext[i]
+    return -1
+
+
+@jit.jit
+def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton, f_int, rec, counts):
+    """Energy-momentum steps (:class:`~.energy_momentum.EnergyMomentum`) with modified Newton,
+    compiled: the twin of its numpy step for fixed supports and constant loads. The residual
+    is :func:`_midpoint_residual`, with the group's discrete gradient
+    (:func:`~cosserat_strings.framework.core.compiled.element_algorithmic_force`); ``factors =
+    (tangent, mass_lu)``: a factorised step tangent kept from an earlier step of this ``dt``
+    and the factorised mass, each in :func:`tangent_solve`'s form (the mass gives each
+    recorded state, and the last, its consistent acceleration ``M^-1 (f_ext - f_int)``, as
+    the numpy step gives every state; Newton starts from the mean accelerations of the last
+    two steps, extrapolated).
+    ``newton = (atol, rtol, xtol, max_iter, contraction, mass_norm)``; the tolerance is that
+    of the numpy step: ``atol`` raised to the inertia term's round-off ``eps (2 / dt^2) |M|
+    |q0|``, plus ``rtol`` times :func:`~.implicit.step_force_scale` of the step's start.
+    ``f_int`` (free) carries the internal force at the last state given its acceleration (the
+    force scale of the steps that follow).
+    ``state``, ``steps``, ``rec``, ``counts`` and the return as in :func:`newmark_run`."""
+    x, v, acc = state
+    dt, n_steps, every, offset = steps
+    atol0, rtol, xtol, max_iter, contraction, mass_norm = newton
+    tangent, mass_lu = factors
+    nf = free.size
+    c = 2.0 / (dt * dt)
+    eps = np.finfo(np.float64).eps
+    x0, xw, f = x.copy(), x.copy(), np.zeros_like(x)
+    q, q0, v0, trial = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    r, r_trial, work = np.empty(nf), np.empty(nf), np.empty(nf)
+    dq = np.empty((nf, 1))
+    z = np.empty((tangent[2][2].size, 1))
+    zm = np.empty((mass_lu[2][2].size, 1))
+    xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
+    x0f = x0.reshape(-1)
+    a_mid, a_last = np.empty(nf), np.empty(nf)  # the last two steps' mean accelerations (v1 - v0) / dt
+    for i in range(nf):
+        a_mid[i] = a_last[i] = af[free[i]]
+    row = 0
+    for s in range(1, n_steps + 1):
+        fmax, vmax, q0max, x_size = 0.0, 0.0, 0.0, 0.0
+        for k in range(xf.size):
+            x0f[k] = xf[k]
+        for i in range(nf):
+            k = free[i]
+            q0[i], v0[i] = xf[k], vf[k]
+            # Newton's start: the mean acceleration extrapolated from the last two steps (the
+            # start only: the answer is the same)
+            q[i] = q0[i] + dt * v0[i] + 0.5 * dt * dt * (2.0 * a_mid[i] - a_last[i])
+            fmax = max(fmax, abs(f_int[i]))
+            vmax = max(vmax, abs(v0[i]))
+            q0max = max(q0max, abs(q0[i]))
+            x_size = max(x_size, abs(q[i]))
+        tol = max(atol0, eps * c * mass_norm * max(q0max, 1e-300)) + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
+        if _midpoint_residual(x0, xw, free, kdata, f, q, q0, v0, dt, mass, f_ext, r, work) >= 0:
+            return 1, s - 1
+        counts[1] += 1
+        norm = 0.0
+        for i in range(nf):
+            norm = max(norm, abs(r[i]))
+        it, ok = 0, norm <= tol
+        while not ok:
+            it += 1
+            if it > max_iter or not np.isfinite(norm):
+                return 1, s - 1
+            step_max, l2 = _kept_tangent_step(tangent, r, q, dq, z, trial)
+            counts[2] += 1
+            if _midpoint_residual(x0, xw, free, kdata, f, trial, q0, v0, dt, mass, f_ext, r_trial, work) >= 0:
+                return 1, s - 1
+            counts[1] += 1
+            verdict, new_norm = _verdict(r_trial, norm, l2, step_max, tol, xtol * (1.0 + x_size), contraction)
+            if verdict == FRESH:
+                return 1, s - 1
+            if verdict == STANDS:
+                break
+            q[:] = trial
+            r[:] = r_trial
+            if verdict == CONVERGED:
+                break
+            norm = new_norm
+        counts[0] += it
+        flat = xw.reshape(-1)
+        for i in range(nf):
+            flat[free[i]] = q[i]
+        if element_reversed(x0, xw, kdata) >= 0:
+            return 1, s - 1  # the numpy route takes the step, and reports the element
+        due = (offset + s) % every == 0 or s == n_steps
+        if due:  # the consistent acceleration of the new state, where it is recorded or handed back
+            f[:] = 0.0
+            if element_force(xw, kdata, f) >= 0:
+                return 1, s - 1
+            ff = f.reshape(-1)
+            for i in range(nf):
+                f_int[i] = ff[free[i]]
+                dq[i, 0] = f_ext[i] - f_int[i]
+            tangent_solve(mass_lu, dq, zm)
+            counts[1] += 1
+            counts[2] += 1
+        for i in range(nf):  # the step converged at q
+            k = free[i]
+            xf[k] = q[i]
+            vf[k] = 2.0 * (q[i] - q0[i]) / dt - v0[i]
+            a_last[i] = a_mid[i]
+            a_mid[i] = (vf[k] - v0[i]) / dt
+            if due:
+                af[k] = dq[i, 0]
         row = _record(rec, row, (offset + s) % every == 0, x, v, acc)
     return 0, n_steps

@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.linalg import factorize
 from .base import TimeIntegrator
-from .implicit import roundoff_options, solve_step, step_force_scale
+from .implicit import matvec_mass, roundoff_options, solve_step, step_force_scale
 from .newton import NewtonOptions
 
 
@@ -22,6 +23,13 @@ class EnergyMomentum(TimeIntegrator):
 
     Newton is iterated to the round-off floor (``rtol = 1e-14`` by default), since the
     energy error of a step equals its final residual times its displacement.
+
+    Where numba is installed, the supports are fixed, the loads constant and one group has a
+    compiled force and discrete gradient, runs of steps go through one compiled loop
+    (:func:`~.compiled.energy_momentum_run`) with the tangent the numpy step formed and kept
+    (or, where that is a band LU compiled code does not solve with, the symmetric ``2/dt^2 M
+    + K/2`` at the run's start): a step it cannot do (the kept tangent stops contracting)
+    goes back to the numpy step, which forms a fresh one. The numpy step is the reference.
     """
 
     name = "energy-momentum"
@@ -37,12 +45,77 @@ class EnergyMomentum(TimeIntegrator):
                 raise InputError("integrator", self.name,
                                  f"element groups with an algorithmic force ({g.name} has none)") from None
         self._tangent = None
+        self._numpy_next = False
+        self._symmetric = None  # (dt, compiled parts) of the symmetric tangent, where formed
+
+    def _start(self):
+        super()._start()
+        kdata = self.compiled_force()
+        forced = [g for g in self.model.groups if g.has_internal_force]
+        compiled = kdata is not None and forced[0].compiled_algorithmic_force and self.asm.storage != "sparse"
+        self._route = None if not compiled else (
+            kdata, self.model.free_part(self.asm.external_force(self.x, 0.0)).copy(), matvec_mass(self.asm),
+            self.model.free.astype(np.intp))
 
     @staticmethod
     def default_newton() -> NewtonOptions:
         return NewtonOptions(rtol=1e-14, reuse_jacobian=True)
 
     def _step_impl(self):
+        remaining = self.n_steps - self.step_index
+        # whole steps compiled: all, where the last one is whole too, else up to the last
+        full = remaining if abs(self.n_steps * self.dt - self.t_end) <= 1e-12 * self.t_end else remaining - 1
+        if self._route is not None and full > 0 and not self._numpy_next:
+            taken = self._compiled_run(min(full, self.steps_allowed()))
+            if taken:
+                return taken
+        self._numpy_next = False
+        self._numpy_step()
+        return 1
+
+    def _kept_factors(self):
+        """The kept step tangent and the mass factor in compiled form, or None (no tangent yet)."""
+        fac = self._tangent.reusable(self.dt) if self._tangent is not None else None
+        mass = self.mass_factor().compiled()
+        if fac is None or mass is None:
+            return None
+        parts = fac.compiled()
+        if parts is None:  # a band LU: the symmetric 2/dt^2 M + K/2 serves modified Newton
+            if self._symmetric is None or self._symmetric[0] != self.dt:
+                K = self.asm.internal_force_and_stiffness(self.x).stiffness
+                A = self.asm.as_matrix(2.0 / self.dt**2 * self.asm.mass() + 0.5 * K, symmetric=True)
+                self._symmetric = (self.dt, factorize(A).compiled())
+            parts = self._symmetric[1]
+        return None if parts is None else (parts, mass)
+
+    def _compiled_run(self, n_steps):
+        """Up to ``n_steps`` compiled steps (:func:`.compiled.energy_momentum_run`); how many
+        were taken (0: the next step needs the numpy route)."""
+        factors = self._kept_factors()
+        if factors is None:
+            return 0
+        from .compiled import energy_momentum_run
+
+        kdata, f_ext, mass, free = self._route
+        m, opts = self.model, self.newton_options
+        f_int = m.free_part(self.asm.internal_force(self.x)).copy()
+        self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
+        first = self.step_index
+        rec, counts = self._records_for(n_steps)
+        status, done = energy_momentum_run(
+            (self.x, self.v, self.acc), free, (float(self.dt), int(n_steps), int(self.record_every), int(first)),
+            kdata, f_ext, mass, factors,
+            (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.contraction, self.asm.mass_norm()), f_int, rec,
+            counts)
+        self.counters.newton_iterations += int(counts[0])
+        self.counters.n_fev += int(counts[1])
+        self.counters.n_solve += int(counts[2])
+        self._numpy_next = status != 0
+        if done:
+            self._take_compiled_records(first, done, rec)
+        return done
+
+    def _numpy_step(self):
         m, asm = self.model, self.asm
         t1 = self.next_time()
         dt = t1 - self.t

@@ -7,7 +7,8 @@ What they share lives here, used by composition:
 - :func:`roundoff_options`: Newton options whose absolute tolerance is at least the
   residual's round-off floor from the inertia term;
 - :class:`Tangent`: a factorised tangent kept across steps of the same ``dt``
-  (modified Newton), with :func:`solve_step` to run Newton and keep it.
+  (modified Newton), with :func:`solve_step` to run Newton and keep it;
+- :func:`matvec_mass`: the free-dof mass in the form the compiled steps multiply with.
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import attrs
 import numpy as np
 
 from ..core.errors import ConvergenceError
+from ..core.linalg import CyclicBandedMatrix
 from .newton import NewtonOptions, newton
 
 _EPS = np.finfo(float).eps
@@ -67,3 +69,15 @@ def solve_step(fun, jac, q0, options, scale, tangent: Tangent | None, step: tupl
     if not res.converged:
         raise ConvergenceError(f"Newton did not converge in the time step ({res.message})", time=t1, dt=dt)
     return res.x, Tangent(res.factorization, dt)
+
+
+def matvec_mass(asm) -> tuple:
+    """The free-dof mass of the assembler ``asm`` as :func:`~.compiled.matvec` takes it: ``(dense,
+    ab, rows, cols, vals)``, a dense array, or else general band storage and corner entries."""
+    M = asm.as_matrix(asm.mass())
+    none = np.zeros(0, dtype=np.intp)
+    if isinstance(M, np.ndarray):
+        return np.ascontiguousarray(M), np.zeros((1, 0)), none, none, np.zeros(0)
+    corners = ((M.corner_rows.astype(np.intp), M.corner_cols.astype(np.intp), np.asarray(M.corner_vals))
+               if isinstance(M, CyclicBandedMatrix) else (none, none, np.zeros(0)))
+    return np.zeros((0, 0)), np.ascontiguousarray(M.ab), *corners

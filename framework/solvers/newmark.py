@@ -15,10 +15,10 @@ import numpy as np
 from ..core import jit
 from ..core.compiled import NoForce
 from ..core.errors import InputError
-from ..core.linalg import BandedMatrix, CyclicBandedMatrix, factorize
+from ..core.linalg import BandedMatrix, factorize
 from ..core.validation import attrs_validator, real
 from .base import TimeIntegrator
-from .implicit import Tangent, roundoff_options, solve_step, step_force_scale
+from .implicit import Tangent, matvec_mass, roundoff_options, solve_step, step_force_scale
 from .newton import NewtonOptions
 
 
@@ -281,16 +281,8 @@ class Newmark(TimeIntegrator):
                 or self.asm.storage == "sparse":
             return None
         m = self.model
-        M = self.asm.as_matrix(self.asm.mass())
-        none = np.zeros(0, dtype=np.intp)
-        if isinstance(M, np.ndarray):
-            mass = (np.ascontiguousarray(M), np.zeros((1, 0)), none, none, np.zeros(0))
-        else:
-            corners = ((M.corner_rows.astype(np.intp), M.corner_cols.astype(np.intp), np.asarray(M.corner_vals))
-                       if isinstance(M, CyclicBandedMatrix) else (none, none, np.zeros(0)))
-            mass = (np.zeros((0, 0)), np.ascontiguousarray(M.ab), *corners)
         f_ext = m.free_part(self.asm.external_force(self.x, 0.0)).copy()
-        return kdata, f_ext, mass, m.free.astype(np.intp)
+        return kdata, f_ext, matvec_mass(self.asm), m.free.astype(np.intp)
 
     def _fast_run(self, n_steps):
         """Up to ``n_steps`` compiled steps of ``dt`` with the tangent kept from the last step
@@ -319,15 +311,9 @@ class Newmark(TimeIntegrator):
             (f_int, acc_prev), rec, counts)
         return self._absorb(status, done, rec, counts, f_int, acc_prev)
 
-    def _records_for(self, n_steps):
-        """The record rows a compiled run of ``n_steps`` fills, and the counters it increments."""
-        first, every = self.step_index, self.record_every
-        return (np.empty(((first + n_steps) // every - first // every, 3) + self.x.shape),
-                np.zeros(4, dtype=np.int64))
-
     def _absorb(self, status, done, rec, counts, f_int, acc_prev):
         """Take over what a compiled run of ``done`` steps left: counters, memory, time, records."""
-        first, every = self.step_index, self.record_every
+        first = self.step_index
         self.counters.newton_iterations += int(counts[0])
         self.counters.n_fev += int(counts[1])
         self.counters.n_solve += int(counts[2])
@@ -336,11 +322,7 @@ class Newmark(TimeIntegrator):
         self._compiled_last = done > 0
         if done:
             self.memory = StepMemory(f_int, float(np.abs(f_int).max(initial=0.0)), acc_prev, self.memory.tangent)
-            self.t = min((first + done) * self.dt, self.t_end)
-            kept = (first + done) // every - first // every
-            self.recorder.extend(np.minimum((first // every + 1 + np.arange(kept)) * every * self.dt, self.t_end),
-                                 rec[:kept])
-            self.checks_records = True
+            self._take_compiled_records(first, done, rec)
         return done
 
     # -- the compiled route under varying loads ---------------------------------------------
