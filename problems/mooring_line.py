@@ -463,8 +463,13 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         exerts on its ends) at every recorded state, each (n_records,)."""
         model = result.model
         asm = model.assembler()
-        fair, anchor = np.empty(len(result.t)), np.empty(len(result.t))
         top = len(self.segment_list()) - 1  # the fairlead's segment (point groups follow the segments)
+        ends = [model.groups[top].conn[-1, 1], model.groups[0].conn[0, 0]]
+        touching = [sum(int(np.count_nonzero(g.conn == n)) for g in model.groups) for n in ends]
+        if touching == [1, 1]:  # each end on one element: its contact force is the support's force there
+            pull = asm.support_forces(ends, result.t, result.x, result.v, result.acc)
+            return np.linalg.norm(pull[:, 0], axis=1), np.linalg.norm(pull[:, 1], axis=1)
+        fair, anchor = np.empty(len(result.t)), np.empty(len(result.t))
         for k, t in enumerate(result.t):  # a loop over records, each a vectorised assembly
             cf = asm.contact_forces(result.x[k], result.acc[k], t, result.v[k])
             fair[k], anchor[k] = np.linalg.norm(cf[top][-1, 1]), np.linalg.norm(cf[0][0, 0])

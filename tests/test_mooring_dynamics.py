@@ -163,3 +163,23 @@ def test_the_line_in_water_rests_on_a_sloped_seabed(slope):
     exact = MooringLine(seabed_slope=slope, n_points=40, CB=0.0, EA=p.EA, w=p.wet_weight()).exact()
     assert s["fairlead_tension_static"] == pytest.approx(math.hypot(exact["fBH"], exact["fBV"]), rel=5e-3)
     assert s["fairlead_tension_max"] > s["fairlead_tension_static"]
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_end_tensions_are_the_end_elements_contact_forces(monkeypatch, compiled):
+    """The summary's end tensions, through the support forces at the end nodes (one compiled
+    pass a record), equal the end elements' contact forces (the per-element balance, a second
+    route), on a line of two segments with a clump at the joint, in a current, surging."""
+    if not compiled:
+        monkeypatch.setenv("COSSERAT_NO_JIT", "1")
+    p = MooringLine(analysis="dynamic", t_end=3.0, dt=0.1, surge_amplitude=2.0, current=0.5,
+                    segments=[{"length": 250.0, "EA": 5e8, "mass_per_length": 100.0, "diameter": 0.1, "n_points": 10},
+                              {"length": 250.0, "EA": 2e8, "mass_per_length": 20.0, "diameter": 0.08, "n_points": 10}],
+                    junctions=[{"mass": 2000.0, "volume": 0.5}])
+    result = p.solve()
+    fair, anchor = p.end_tensions(result)
+    asm = result.model.assembler()
+    cf = [asm.contact_forces(x, a, t, v) for x, v, a, t in zip(result.x, result.v, result.acc, result.t)]
+    np.testing.assert_allclose(fair, [np.linalg.norm(c[1][-1, 1]) for c in cf], rtol=1e-12)
+    np.testing.assert_allclose(anchor, [np.linalg.norm(c[0][0, 0]) for c in cf], rtol=1e-12)
+    assert np.ptp(fair) > 0.01 * fair.max()  # the surge moved it

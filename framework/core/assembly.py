@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse
 
 from . import jit, linalg
-from .compiled import add_element_force, add_element_tangent
+from .compiled import NoForce, add_element_force, add_element_tangent, add_step_system
 from .diagnostics import Diagnostics
 from .errors import DomainError
 from .loads import Load
@@ -253,6 +253,67 @@ class Assembler(Diagnostics):
             data = [g.compiled_force() for g in groups] if jit.available() else [None]
             self._work["compiled_forces"] = None if any(d is None for d in data) else data
         return self._work["compiled_forces"]
+
+    def compiled_parts(self, loads):
+        """Per group, ``(force record, connectivity, load records)`` for the compiled passes over
+        elements and loads (:func:`~.compiled.add_step_system`) under ``loads``: every group with
+        internal force has a compiled force, every load offers a compiled record on each group
+        it acts on (:meth:`Load.compiled`; a point group, without force, visits the loads on it
+        through :data:`~.compiled.NoForce`), and none gives nodal forces; else None. Each
+        group's records are sorted by kind: one compiled signature per set of load kinds."""
+        m = self.model
+        forced = [g for g in m.groups if g.has_internal_force]
+        if not jit.available() or not forced or any(g.compiled_force() is None for g in forced):
+            return None
+        if any(ld.nodal_forces(m, m.X, 0.0) is not None for ld in loads):
+            return None
+        zero = np.zeros_like(m.X)
+        parts = []
+        for group in m.groups:  # each group with internal force or with loads on it
+            records = []
+            for ld in loads:
+                data = ld.compiled(group)
+                if data is None:
+                    if ld.forces(group, m.X, 0.0, zero, zero) is not None:
+                        return None  # a load on this group without a compiled record
+                    continue
+                records.append(data)
+            if group.has_internal_force or records:
+                records.sort(key=lambda data: type(data).__name__)
+                force = group.compiled_force() if group.has_internal_force else NoForce(group.n_elems)
+                parts.append((force, group.conn, tuple(records)))
+        return tuple(parts)
+
+    def support_forces(self, nodes, t, x, v, acc) -> np.ndarray:
+        """The force the rest of the world exerts at ``nodes`` in each of the states ``x``, ``v``,
+        ``acc`` (n_states, n_nodes, dim) at times ``t`` (n_states,): ``f_int + M acc - f_ext``
+        there (fictitious loads left out, as in :meth:`contact_forces`), shape (n_states,
+        len(nodes), dim). At a node that one element alone touches, it is that element's
+        contact force there. Through one compiled pass over elements and loads a state where
+        every load compiles (:meth:`compiled_parts`), else the numpy route."""
+        m = self.model
+        nodes = np.asarray(nodes, dtype=np.intp)
+        loads = [ld for ld in m.loads if not ld.fictitious]
+        varying = [ld for ld in loads if not ld.constant_force]
+        parts = self.compiled_parts(varying)
+        dead = self.vector(self.element_external_forces(m.X, 0.0, loads=[ld for ld in loads if ld.constant_force]))
+        M = self.full_mass()
+        out = np.empty((len(t), nodes.size, m.dim))
+        layout = (1, int(m.n_free), int(self.bandwidth), np.zeros(0, dtype=np.int64))
+        for r in range(len(t)):  # a state at a time: one compiled pass (or a vectorised assembly) each
+            xr, vr, ar = (np.ascontiguousarray(a[r], dtype=float) for a in (x, v, acc))
+            if parts is not None:
+                f_int, f_ext = np.zeros(m.n_dofs), dead.copy()
+                for data, conn, records in parts:
+                    bad = add_step_system((xr, vr, ar, float(t[r])), data, records, (conn, m.eq, layout),
+                                          (0.0, 0.0, 0.0), (f_int, f_ext), np.zeros(0))
+                    if bad >= 0:
+                        raise DomainError("the state left the element's domain", element=int(bad))
+            else:
+                f_int = self.internal_force(xr)
+                f_ext = dead + self._external(varying, xr, float(t[r]), vr, ar)
+            out[r] = (f_int + M @ ar.reshape(-1) - f_ext).reshape(-1, m.dim)[nodes]
+        return out
 
     def _buffers(self, g):
         """Per-group output arrays reused across calls (large chains then allocate nothing)."""

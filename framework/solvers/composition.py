@@ -66,6 +66,18 @@ def triple_jump(order: int) -> tuple:
     return w
 
 
+class _StabilityFactor:
+    """A composition's ``stability_factor``, its stability interval over central difference's 2,
+    found on first use (a scan of ``omega dt``: 10-15 ms a class, which every import paid)."""
+
+    def __get__(self, obj, cls):
+        value = cls.__dict__.get("_stability_factor")
+        if value is None:
+            value = stability_interval(kicks=cls.kicks, drifts=cls.drifts) / 2.0
+            cls._stability_factor = value
+        return value
+
+
 class Composition(TimeIntegrator):
     """A symmetric splitting: ``kicks`` ``(b_0, ..., b_m)`` and ``drifts`` ``(a_1, ..., a_m)``,
     each summing to 1, palindromic. A subclass gives either both, or the ``weights`` of a
@@ -77,6 +89,7 @@ class Composition(TimeIntegrator):
     kicks: ClassVar[tuple[float, ...]] = (0.5, 0.5)
     drifts: ClassVar[tuple[float, ...]] = (1.0,)
     stages: ClassVar[int] = 1  # force evaluations a step
+    stability_factor = _StabilityFactor()
 
     def __init_subclass__(cls, **kwargs):
         if "drifts" not in cls.__dict__:
@@ -89,7 +102,6 @@ class Composition(TimeIntegrator):
                 and np.allclose(drifts, drifts[::-1], rtol=0, atol=1e-14)):
             raise TypeError(f"{cls.__name__}: kicks (m + 1) and drifts (m) must each sum to 1 and be palindromic")
         cls.stages = drifts.size
-        cls.stability_factor = stability_interval(kicks=cls.kicks, drifts=cls.drifts) / 2.0
         super().__init_subclass__(**kwargs)
 
     def mass_factor(self):

@@ -13,7 +13,6 @@ import attrs
 import numpy as np
 
 from ..core import jit
-from ..core.compiled import NoForce
 from ..core.errors import InputError
 from ..core.linalg import BandedMatrix, factorize
 from ..core.validation import attrs_validator, real
@@ -339,26 +338,9 @@ class Newmark(TimeIntegrator):
                 or asm.storage not in ("dense", "banded") or asm.bandwidth > self.LOADED_BANDWIDTH:
             return None
         varying = [ld for ld in m.loads if not ld.constant_force]
-        forced = [g for g in m.groups if g.has_internal_force]
-        if not varying or not forced or any(g.compiled_force() is None for g in forced):
+        parts = asm.compiled_parts(varying) if varying else None
+        if parts is None:
             return None
-        if any(ld.nodal_forces(m, m.X, 0.0) is not None for ld in varying):
-            return None
-        zero = np.zeros_like(m.X)
-        parts = []
-        for group in m.groups:  # each group with internal force or with varying loads on it
-            records = []
-            for ld in varying:
-                data = ld.compiled(group)
-                if data is None:
-                    if ld.forces(group, m.X, 0.0, zero, zero) is not None:
-                        return None  # a load on this group without a compiled record
-                    continue
-                records.append(data)
-            if group.has_internal_force or records:
-                records.sort(key=lambda data: type(data).__name__)  # one compiled signature per set of load kinds
-                force = group.compiled_force() if group.has_internal_force else NoForce(group.n_elems)
-                parts.append((force, group.conn, tuple(records)))
         u = asm.bandwidth
         mass = BandedMatrix.from_matrix(asm.csr(asm.mass()), u).ab
         none = np.zeros(0, dtype=np.intp)
