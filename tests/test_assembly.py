@@ -79,6 +79,22 @@ def test_centrifugal_force_is_the_full_mass_times_the_distance_from_the_axis(rng
     np.testing.assert_allclose(asm.external_force(x, 0.0), 9.0 * M @ perp.reshape(-1), rtol=1e-13, atol=1e-15)
 
 
+def test_the_support_force_of_a_hanging_chain_is_its_weight_and_the_end_load():
+    """At rest in equilibrium, the support at the top carries the chain's weight and the load
+    hung at its end (a hand calculation): the support forces at the held node, nodal load
+    included among the loads."""
+    g, F = np.array([0.0, 0.0, -9.81]), np.array([0.3, 0.0, -1.5])
+    n = 6
+    X = np.zeros((n, 3))
+    X[:, 2] = -np.linspace(0.0, 1.0, n)  # hanging from node 0, started stretched (in tension)
+    group = CosseratString(chain_connectivity(n), P=2.0, rho0=0.5, alpha=1.0, material=materials.Quadratic())
+    m = Model(X, [group], constraints=[Fixed([0])], loads=[Gravity(g), NodalForce([-1], F)])
+    x = StaticSolver(m.with_state(x0=1.05 * X)).solve().x
+    pull = Assembler(m).support_forces([0], [0.0], x[None], np.zeros_like(x)[None], np.zeros_like(x)[None])
+    weight = 0.5 * 1.0 * g  # rho0 = 0.5 over the natural length 1
+    np.testing.assert_allclose(pull[0, 0], -(weight + F), rtol=1e-9, atol=1e-12)
+
+
 def test_gravity_equals_body_force_per_unit_length():
     g = np.array([0.0, 0.0, -9.81])
     m1 = chain_model(alpha=2.0, loads=[Gravity(g)])

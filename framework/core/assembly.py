@@ -259,8 +259,9 @@ class Assembler(Diagnostics):
         elements and loads (:func:`~.compiled.add_step_system`) under ``loads``: every group with
         internal force has a compiled force, every load offers a compiled record on each group
         it acts on (:meth:`Load.compiled`; a point group, without force, visits the loads on it
-        through :data:`~.compiled.NoForce`), and none gives nodal forces; else None. Each
-        group's records are sorted by kind: one compiled signature per set of load kinds."""
+        through :data:`~.compiled.NoForce`), every group with force has some load on it, and
+        none gives nodal forces; else None. Each group's records are sorted by kind: one
+        compiled signature per set of load kinds."""
         m = self.model
         forced = [g for g in m.groups if g.has_internal_force]
         if not jit.available() or not forced or any(g.compiled_force() is None for g in forced):
@@ -278,7 +279,9 @@ class Assembler(Diagnostics):
                         return None  # a load on this group without a compiled record
                     continue
                 records.append(data)
-            if group.has_internal_force or records:
+            if group.has_internal_force and not records:
+                return None  # the compiled pass unrolls the loads on each group: none is no tuple to unroll
+            if records:
                 records.sort(key=lambda data: type(data).__name__)
                 force = group.compiled_force() if group.has_internal_force else NoForce(group.n_elems)
                 parts.append((force, group.conn, tuple(records)))
@@ -288,15 +291,17 @@ class Assembler(Diagnostics):
         """The force the rest of the world exerts at ``nodes`` in each of the states ``x``, ``v``,
         ``acc`` (n_states, n_nodes, dim) at times ``t`` (n_states,): ``f_int + M acc - f_ext``
         there (fictitious loads left out, as in :meth:`contact_forces`), shape (n_states,
-        len(nodes), dim). At a node that one element alone touches, it is that element's
+        len(nodes), dim): the supports' reaction, the loads there (nodal ones too) left out. At a
+        node that one element alone touches and no nodal load acts on, it is that element's
         contact force there. Through one compiled pass over elements and loads a state where
         every load compiles (:meth:`compiled_parts`), else the numpy route."""
         m = self.model
         nodes = np.asarray(nodes, dtype=np.intp)
         loads = [ld for ld in m.loads if not ld.fictitious]
         varying = [ld for ld in loads if not ld.constant_force]
-        parts = self.compiled_parts(varying)
-        dead = self.vector(self.element_external_forces(m.X, 0.0, loads=[ld for ld in loads if ld.constant_force]))
+        parts = self.compiled_parts(varying) if varying else None
+        constant = [ld for ld in loads if ld.constant_force]
+        dead = self._external(constant, m.X, 0.0) if constant else np.zeros(m.n_dofs)
         M = self.full_mass()
         out = np.empty((len(t), nodes.size, m.dim))
         layout = (1, int(m.n_free), int(self.bandwidth), np.zeros(0, dtype=np.int64))
