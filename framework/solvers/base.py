@@ -532,10 +532,11 @@ class TimeIntegrator(Solver):
 
     # -- record ---------------------------------------------------------------------------
     def _records_for(self, n_steps):
-        """The record rows a compiled run of ``n_steps`` fills, and the counters it increments."""
+        """The record rows a compiled run of ``n_steps`` fills, and the counters it increments
+        (iterations, residuals, solves, backtracks, factorisations)."""
         first, every = self.step_index, self.record_every
         return (np.empty(((first + n_steps) // every - first // every, 3) + self.x.shape),
-                np.zeros(4, dtype=np.int64))
+                np.zeros(5, dtype=np.int64))
 
     def _take_compiled_records(self, first, done, rec):
         """After ``done`` compiled steps from step ``first``: the time, and the rows of ``rec``

@@ -355,12 +355,13 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
 def _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, mass, cM, K, fi, fe, r, work):
     """The Newmark residual ``w (f_int - f_ext) + M c (q - x_pred) + coupling - old`` at free
     positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``
-    and acceleration ``c (q - x_pred)``, set into the work state ``(xw, vw, aw)``; ``K``
+    and acceleration ``c (q - x_pred)``, set into the work state ``(xw, vw, aw)``; ``K`` (empty: none)
     receives the step matrix (``c M`` plus the stiffness share). The free internal and
     external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
     the residual's largest entry and squared norm. ``t``: the time at the step's end."""
     parts, eq, layout, f_const, free = system
-    K[:] = cM.reshape(-1)
+    if K.size:
+        K[:] = cM.reshape(-1)
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
     for i in range(free.size):
         k = free[i]
@@ -395,14 +396,19 @@ DOMAIN, ITERATIONS, PIVOT, NO_DECREASE, REVERSED = 1, 2, 3, 4, 5
 def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, newton, memory, rec, counts):
     """Implicit Newmark (and HHT) steps under loads that depend on the state, the velocity and
     the acceleration (drag, seabed contact, internal damping, added mass) and with moving
-    supports, by full Newton, compiled.
+    supports, by Newton with :func:`~.newton.newton`'s semantics, compiled.
 
     The compiled twin of :meth:`Newmark.advance` where every load is either constant or
     offers a compiled record (:func:`~cosserat_strings.framework.core.compiled.load_element`)
-    and the free-dof matrices are banded: each iteration assembles the residual and the step
-    matrix ``c M + w (K - K_ext + gamma dt c D_ext + c A_ext)`` in one pass
-    (:func:`~cosserat_strings.framework.core.compiled.add_step_system`) and factorises it
-    without pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`).
+    and the free-dof matrices are banded. A fresh step matrix ``c M + w (K - K_ext + gamma dt
+    c D_ext + c A_ext)`` is assembled with the residual in one pass
+    (:func:`~cosserat_strings.framework.core.compiled.add_step_system`) and factorised without
+    pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`). With
+    ``contraction >= 0`` (``reuse_jacobian``) the factor is kept, from iteration to iteration
+    and from step to step, while it contracts the residual by ``contraction`` an iteration;
+    the residuals it is tried on skip the matrix. A kept factor whose step does not decrease
+    the residual is replaced by a fresh one at once; a fresh one backtracks (Armijo on
+    ``|r|^2``).
 
     ``system = (parts, eq, layout, f_const, free)``: per group ``(record, connectivity, loads)``
     (a string group's compiled force, or ``NoForce`` for a point group; each group its own
@@ -411,20 +417,23 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     M_fp)`` their values at the end of each step, (n_steps, n_fixed), and the mass coupling
     ``M_fp`` (n_free, n_fixed) of their accelerations to the free dofs. ``mass = (M, cM)``:
     the free-dof mass in :func:`matvec`'s form and ``c M`` in general band storage.
-    ``newton = (atol, rtol, xtol, max_iter, max_backtracks, armijo, mass_norm)``; ``memory =
-    (f_int, f_ext, acc_prev)``, free arrays carried from step to step; ``counts`` (iterations,
-    residuals, solves, backtracks) is incremented. Other arguments as in
-    :func:`newmark_run`, with the same return: ``(status, steps_done)``; status nonzero when
-    step ``steps_done + 1`` needs the numpy route, and why: :data:`DOMAIN` (a state outside
-    an element's domain), :data:`ITERATIONS` (too many, or a residual not finite),
-    :data:`PIVOT` (a pivot too small), :data:`NO_DECREASE` (no decrease of the residual along
-    the Newton direction within the backtracks), :data:`REVERSED` (an element reversed).
+    ``newton = (atol, rtol, xtol, max_iter, max_backtracks, armijo, mass_norm, contraction)``
+    (``contraction < 0``: a fresh factor every iteration); ``memory = (f_int, f_ext,
+    acc_prev, lu, kept)``: free arrays carried from step to step, and the factor ``lu`` (the
+    shape of ``cM``), valid where ``kept[0]`` is 1 (both carried from call to call).
+    ``counts`` (iterations, residuals, solves, backtracks, factorisations) is incremented.
+    Other arguments as in :func:`newmark_run`, with the same return: ``(status,
+    steps_done)``; status nonzero when step ``steps_done + 1`` needs the numpy route, and
+    why: :data:`DOMAIN` (a state outside an element's domain), :data:`ITERATIONS` (too
+    many, or a residual not finite), :data:`PIVOT` (a pivot too small), :data:`NO_DECREASE`
+    (no decrease of the residual along a fresh Newton direction within the backtracks),
+    :data:`REVERSED` (an element reversed).
     """
     x, v, acc = state
     beta, gamma, alpha_hht = scheme
     dt, n_steps, every, offset = steps
-    atol, rtol, xtol, max_iter, max_back, armijo, mass_norm = newton
-    f_int, f_ext, acc_prev = memory
+    atol, rtol, xtol, max_iter, max_back, armijo, mass_norm, contraction = newton
+    f_int, f_ext, acc_prev, lu, kept = memory
     xp, vp, ap, M_fp = prescribed
     M, cM = mass
     free = system[4]
@@ -437,7 +446,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     fi, fe, fi_t, fe_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     q, trial, x_pred, v_pred = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     old, coupling, work, r, r_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
-    K, lu, dq = np.empty(cM.size), np.empty_like(cM), np.empty(nf)
+    K, no_matrix, dq = np.empty(cM.size), np.empty(0), np.empty(nf)
     Kb = K.reshape(cM.shape)
     xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
     xwf, vwf, awf = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
@@ -461,8 +470,9 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
         t = (offset + s) * dt  # the step's end
-        bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM, K,
-                                         fi, fe, r, work)
+        matrix_at_q = kept[0] == 0  # the step matrix is assembled where it will be factorised
+        bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM,
+                                         K if matrix_at_q else no_matrix, fi, fe, r, work)
         if bad >= 0:
             return DOMAIN, s - 1
         counts[1] += 1
@@ -471,8 +481,18 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             it += 1
             if it > max_iter or not np.isfinite(norm):
                 return ITERATIONS, s - 1
-            if band_lu_factor(Kb, u, lu, 1e-12) >= 0:
-                return PIVOT, s - 1
+            fresh = kept[0] == 0
+            if fresh:
+                if not matrix_at_q:
+                    bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling,
+                                                     old, M, cM, K, fi, fe, r, work)
+                    if bad >= 0:
+                        return DOMAIN, s - 1
+                    counts[1] += 1
+                if band_lu_factor(Kb, u, lu, 1e-12) >= 0:
+                    return PIVOT, s - 1
+                kept[0] = 1
+                counts[4] += 1
             dq[:] = r
             band_lu_solve(lu, u, dq)
             counts[2] += 1
@@ -481,28 +501,38 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
                 step_max = max(step_max, abs(dq[i]))
             small = step_max <= xtol * (1.0 + x_size)
             floor = norm <= 1e3 * tol
-            lam, back = 1.0, 0
+            lam, back, accepted = 1.0, 0, False
             while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                 for i in range(nf):
                     trial[i] = q[i] - lam * dq[i]
-                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system, coupling,
-                                                       old, M, cM, K, fi_t, fe_t, r_t, work)
+                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system,
+                                                       coupling, old, M, cM, K if fresh else no_matrix, fi_t, fe_t,
+                                                       r_t, work)
                 if bad >= 0:
                     return DOMAIN, s - 1
                 counts[1] += 1
                 if floor or small or l2_t <= (1.0 - armijo * lam) ** 2 * l2:
+                    accepted = True
                     break
+                if not fresh:
+                    break  # a kept factor that does not decrease the residual: a fresh one at q
                 back += 1
                 if back > max_back:
                     return NO_DECREASE, s - 1  # no decrease along the Newton direction
                 lam *= 0.5
             counts[3] += back
+            if not accepted:
+                kept[0] = 0
+                continue
             if floor and not l2_t < l2:
                 break  # the round-off floor: q stands
             q[:] = trial
             r[:] = r_t
             fi[:] = fi_t
             fe[:] = fe_t
+            matrix_at_q = fresh
+            if new_norm > contraction * norm and new_norm > tol:
+                kept[0] = 0  # contracting too slowly (or no factor kept): a fresh one next
             norm, l2 = new_norm, l2_t
             if small and norm <= 1e3 * tol:
                 break

@@ -122,7 +122,7 @@ class Newmark(TimeIntegrator):
         self._fast = self._compiled_route()
         self._loaded = self._loaded_route() if self._fast is None else None
         self._numpy_next = self._compiled_last = False
-        self._loaded_f_ext = self._supports = None
+        self._loaded_f_ext = self._supports = self._loaded_factor = None
         resume = self.model.resume
         if resume:
             self._resume(resume)
@@ -317,6 +317,7 @@ class Newmark(TimeIntegrator):
         self.counters.n_fev += int(counts[1])
         self.counters.n_solve += int(counts[2])
         self.counters.n_backtracks += int(counts[3])
+        self.counters.n_factor += int(counts[4])
         self._numpy_next = status != 0
         self._compiled_last = done > 0
         if done:
@@ -384,12 +385,16 @@ class Newmark(TimeIntegrator):
         opts = self._options_for(dt, c, m.free_part(self.x))
         self.x, self.v, self.acc = self.x.copy(), self.v.copy(), self.acc.copy()
         rec, counts = self._records_for(n_steps)
+        kept = self._loaded_factor
+        if kept is None or kept[0] != dt:  # the kept factor is of c M + ..., for this dt alone
+            kept = self._loaded_factor = (dt, np.empty_like(route["band"]), np.zeros(1, dtype=np.int64))
         status, done = newmark_loaded_run(
             (self.x, self.v, self.acc), route["fixed"], (s.beta, s.gamma, s.alpha_hht),
             (float(dt), int(n_steps), int(self.record_every), int(first)), route["system"],
             (route["mass"], c * route["band"]), (tables[0], tables[1], tables[2], route["M_fp"]),
             (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.max_backtracks if opts.line_search else 0,
-             opts.armijo, asm.mass_norm()), (f_int, f_ext, acc_prev), rec, counts)
+             opts.armijo, asm.mass_norm(), opts.contraction if opts.reuse_jacobian else -1.0),
+            (f_int, f_ext, acc_prev, kept[1], kept[2]), rec, counts)
         self._loaded_f_ext = (first + done, f_ext) if done else None
         return self._absorb(status, done, rec, counts, f_int, acc_prev)
 
