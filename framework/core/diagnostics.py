@@ -10,7 +10,11 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse
 
-from . import linalg
+#: The mass over all dofs is kept dense up to this many dofs, else as CSR: the diagnostics
+#: multiply it into every recorded state, n^2 a state dense against about 10 n as CSR
+#: (measured: 481 states of the spread mooring, 183 dofs, 4 ms dense), while a small
+#: model's CSR costs more to build than its products save.
+DENSE_MASS_MAX = 64
 
 
 class Diagnostics:
@@ -58,7 +62,8 @@ class Diagnostics:
 
     def full_mass(self):
         """The mass over all dofs, constrained ones included (dense or CSR, assembled once)."""
-        if "M_full" not in self._work and self.storage == "dense" and self.model.n_free == self.model.n_dofs:
+        n = self.model.n_dofs
+        if "M_full" not in self._work and self.storage == "dense" and self.model.n_free == n and n <= DENSE_MASS_MAX:
             self._work["M_full"] = self.mass().reshape(self.model.n_dofs, -1)  # nothing constrained: the same
         if "M_full" not in self._work:
             rows, cols, vals = [], [], []
@@ -67,9 +72,8 @@ class Diagnostics:
                 rows.append(np.repeat(dofs, k, axis=1).ravel())
                 cols.append(np.tile(dofs, (1, k)).ravel())
                 vals.append(g.mass().ravel())
-            n = self.model.n_dofs
             vals, index = np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))
-            if n <= linalg.DENSE_MAX:  # small: dense (scipy's sparse constructors cost more here)
+            if n <= DENSE_MASS_MAX:
                 M = np.zeros((n, n))
                 np.add.at(M, index, vals)
             else:
