@@ -352,3 +352,22 @@ def test_recycled_arrays_are_never_handed_out_while_held():
     assert d.shape == (3, 4) and len(pool._arrays) <= 2
     e = pool.empty((2, 6))  # same size, other shape: a fresh view of an idle array
     assert e.shape == (2, 6) and not np.shares_memory(d, e)
+
+
+@needs_numba
+def test_a_band_matrix_by_its_nonzero_entries_multiplies_as_the_dense_one():
+    from cosserat_strings.framework.solvers.compiled import matvec
+    from cosserat_strings.framework.solvers.implicit import band_entries
+
+    rng = np.random.default_rng(3)
+    n, u = 17, 4
+    A = np.where(rng.random((n, n)) < 0.5, rng.normal(size=(n, n)), 0.0)
+    A[np.abs(np.subtract.outer(np.arange(n), np.arange(n))) > u] = 0.0
+    ab = np.zeros((2 * u + 1, n))
+    for i, j in zip(*np.nonzero(A)):
+        ab[u + i - j, j] = A[i, j]
+    form = band_entries(ab)
+    assert form[4].size == np.count_nonzero(A) - np.count_nonzero(np.diag(A))  # the nonzeros alone
+    x, y = rng.normal(size=n), np.empty(n)
+    matvec(form, x, y)
+    np.testing.assert_allclose(y, A @ x, rtol=0, atol=1e-13)

@@ -8,7 +8,8 @@ What they share lives here, used by composition:
   residual's round-off floor from the inertia term;
 - :class:`Tangent`: a factorised tangent kept across steps of the same ``dt``
   (modified Newton), with :func:`solve_step` to run Newton and keep it;
-- :func:`matvec_mass`: the free-dof mass in the form the compiled steps multiply with.
+- :func:`matvec_mass`: the free-dof mass in the form the compiled steps multiply with;
+  :func:`band_entries`: a band matrix's nonzero entries in that form.
 """
 from __future__ import annotations
 
@@ -81,3 +82,21 @@ def matvec_mass(asm) -> tuple:
     corners = ((M.corner_rows.astype(np.intp), M.corner_cols.astype(np.intp), np.asarray(M.corner_vals))
                if isinstance(M, CyclicBandedMatrix) else (none, none, np.zeros(0)))
     return np.zeros((0, 0)), np.ascontiguousarray(M.ab), *corners
+
+
+def band_entries(ab) -> tuple:
+    """A matrix in LAPACK general band storage ``ab`` (``ab[u + i - j, j] = A[i, j]``) in the form
+    :func:`~.compiled.matvec` takes, by its nonzero entries: its diagonal as a band of width
+    0 and the rest as entries ``(rows, cols, vals)``. A product then costs its nonzeros, not
+    its band: an isotropic mass couples each dof to the same component of its neighbours
+    alone, 3 of a network's 23 band rows (the spread mooring, numbered by levels)."""
+    ab = np.asarray(ab, dtype=float)
+    u = (ab.shape[0] - 1) // 2
+    n = ab.shape[1]
+    k, j = np.nonzero(ab)
+    off = k != u
+    k, j = k[off], j[off]
+    i = j + k - u  # the row of ab[k, j]
+    order = np.lexsort((j, i))
+    return (np.zeros((0, 0)), np.ascontiguousarray(ab[u:u + 1]) if n else np.zeros((1, 0)),
+            i[order].astype(np.intp), j[order].astype(np.intp), np.ascontiguousarray(ab[k, j][order]))

@@ -17,7 +17,7 @@ from ..core.errors import InputError
 from ..core.linalg import BandedMatrix, factorize
 from ..core.validation import attrs_validator, real
 from .base import TimeIntegrator
-from .implicit import Tangent, matvec_mass, roundoff_options, solve_step, step_force_scale
+from .implicit import Tangent, band_entries, matvec_mass, roundoff_options, solve_step, step_force_scale
 from .newton import NewtonOptions
 
 
@@ -344,7 +344,6 @@ class Newmark(TimeIntegrator):
             return None
         u = asm.bandwidth
         mass = BandedMatrix.from_matrix(asm.csr(asm.mass()), u).ab
-        none = np.zeros(0, dtype=np.intp)
         n_fixed = m.fixed.size
         M_fp = np.zeros((m.n_free, n_fixed))
         for j in range(n_fixed):  # the free rows of M times each constrained dof's unit acceleration
@@ -353,8 +352,7 @@ class Newmark(TimeIntegrator):
             M_fp[:, j] = m.free_part(asm.mass_times(m.expand(np.zeros(m.n_free), unit)))
         layout = (1, int(m.n_free), int(u), np.zeros(0, dtype=np.int64))
         system = (tuple(parts), m.eq, layout, asm.constant_external_force(), m.free.astype(np.intp))
-        return dict(system=system, mass=(np.zeros((0, 0)), mass, none, none, np.zeros(0)),
-                    band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
+        return dict(system=system, mass=band_entries(mass), band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
 
     #: Steps one compiled call of the loaded route takes at most, over the number of element
     #: groups it visits. Its compiled loop's stack grows with each step it takes (measured: about
