@@ -245,10 +245,11 @@ def _grid_end(data, r, u, half, coef, f, K):
         s = d / eps
         if s < -36.0:
             return False
-        p = k * eps * (max(s, 0.0) + np.log1p(np.exp(-abs(s))))
-        th = np.tanh(0.5 * s)
-        dp = k * 0.5 * (1.0 + th)
-        ddp = k * 0.25 * (1.0 - th * th) / eps
+        E = np.exp(-abs(s))  # one exponential for the penalty and its switch (no tanh)
+        p = k * eps * (max(s, 0.0) + np.log1p(E))
+        sig = 1.0 / (1.0 + E) if s >= 0.0 else E / (1.0 + E)  # the logistic of s
+        dp = k * sig
+        ddp = k * sig * (1.0 - sig) / eps
     # G = d m / d r = -h_xy S, S = [[0, 1, 0], [1, 0, 0], [0, 0, 0]]; Gm = h_xy (h_y, h_x, 0)
     Gm = (hxy * hy, hxy * hx, 0.0)
     n3 = nz * nz * nz

@@ -304,6 +304,7 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
         d = data.z * data.nz
         for q in range(dim):
             d -= _normal(data, q, z) * x[rest, q]
+        sig = 1.0  # the smooth penalty's switch, d p / d depth over k: the logistic of d / eps
         if eps == 0.0:
             if not d > 0.0:
                 continue
@@ -312,8 +313,10 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
             r = d / eps
             if r < -36.0:
                 continue
-            p = k * eps * (max(r, 0.0) + np.log1p(np.exp(-abs(r))))
-            dp = k * 0.5 * (1.0 + np.tanh(0.5 * r))
+            E = np.exp(-abs(r))  # one exponential for the penalty and its switch (no tanh)
+            p = k * eps * (max(r, 0.0) + np.log1p(E))
+            sig = 1.0 / (1.0 + E) if r >= 0.0 else E / (1.0 + E)
+            dp = k * sig
         node = data.conn[e, end]
         c = (data.damping / k) * half * dp
         vn = 0.0
@@ -342,9 +345,8 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
         if not tangent:
             continue
         g = kx * half * dp + kv * c  # -kx d f / d x + kv (-d f / d v), along n n^T
-        if data.damping > 0.0 and eps > 0.0:
-            th = np.tanh(0.5 * d / eps)
-            g -= kx * 0.5 * data.damping * data.D[e] * 0.25 * (1.0 - th * th) / eps * vn
+        if data.damping > 0.0 and eps > 0.0:  # the switch's slope: sig (1 - sig) / eps
+            g -= kx * 0.5 * data.damping * data.D[e] * sig * (1.0 - sig) / eps * vn
         for q in range(dim):
             for m in range(dim):
                 Ke[end * dim + q, end * dim + m] += g * _normal(data, q, z) * _normal(data, m, z)
