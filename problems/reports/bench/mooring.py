@@ -11,14 +11,21 @@ from ....framework.core.errors import SolverError
 from .timing import timed
 
 
+#: Timed runs of each candidate step when the fastest is chosen (their median): with one run
+#: each, noise chose (the spread mooring's fastest step came out 0.25 s in one bench run, 77 ms,
+#: and 0.2 s in the next, 83 ms).
+CHOICE_REPEATS = 3
+
+
 def as_accurate_and_fastest(start, problem, steps, error_md, error_of):
     """Of the steps whose run from ``start`` has an error (``error_of(result)``) at most the
-    peer's ``error_md`` (the smallest step if none has), the fastest (one timed run each):
-    ``(dt, {dt: error})``."""
+    peer's ``error_md`` (the smallest step if none has), the fastest (the median of
+    :data:`CHOICE_REPEATS` timed runs each): ``(dt, {dt: error})``."""
     errors, walls = {}, {}
     for dt in steps:
         try:
-            walls[dt], run = timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve, 1)
+            walls[dt], run = timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve,
+                                   CHOICE_REPEATS)
         except SolverError:
             continue
         errors[dt] = error_of(run)
