@@ -262,6 +262,12 @@ class Assembler(Diagnostics):
         through :data:`~.compiled.NoForce`), every group with force has some load on it, and
         none gives nodal forces; else None. Each group's records are sorted by kind: one
         compiled signature per set of load kinds."""
+        key = ("compiled_parts",) + tuple(id(ld) for ld in loads)  # the model's loads: fixed for it
+        if key not in self._work:
+            self._work[key] = self._compiled_parts(loads)
+        return self._work[key]
+
+    def _compiled_parts(self, loads):
         m = self.model
         forced = [g for g in m.groups if g.has_internal_force]
         if not jit.available() or not forced or any(g.compiled_force() is None for g in forced):
@@ -535,6 +541,18 @@ class Assembler(Diagnostics):
             M = abs(self.csr(self.mass()))
             self._mass_norm = float((M @ np.ones(self.model.n_free)).max(initial=0.0))
         return self._mass_norm
+
+    def banded_mass(self):
+        """The free-dof mass in LAPACK general band storage (the assembler's half-bandwidth) and
+        its block ``M_fp`` (n_free, n_fixed) coupling the constrained dofs' accelerations to the
+        free dofs, formed once (a study that runs one model many times forms them once)."""
+        if "banded_mass" not in self._work:
+            m = self.model
+            band = linalg.BandedMatrix.from_matrix(self.csr(self.mass()), self.bandwidth).ab
+            M = self.full_mass()  # the free rows' entries in the constrained columns
+            M_fp = M[np.ix_(m.free, m.fixed)] if isinstance(M, np.ndarray) else M[m.free][:, m.fixed].toarray()
+            self._work["banded_mass"] = (band, np.ascontiguousarray(M_fp, dtype=float))
+        return self._work["banded_mass"]
 
     def mass_times(self, acc) -> np.ndarray:
         """``M acc`` over all dofs (constrained ones included), shape (n_dofs,)."""

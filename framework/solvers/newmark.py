@@ -14,7 +14,7 @@ import numpy as np
 
 from ..core import jit
 from ..core.errors import InputError
-from ..core.linalg import BandedMatrix, factorize
+from ..core.linalg import factorize
 from ..core.validation import attrs_validator, real
 from .base import TimeIntegrator
 from .implicit import Tangent, band_entries, matvec_mass, roundoff_options, solve_step, step_force_scale
@@ -343,13 +343,7 @@ class Newmark(TimeIntegrator):
         if parts is None:
             return None
         u = asm.bandwidth
-        mass = BandedMatrix.from_matrix(asm.csr(asm.mass()), u).ab
-        n_fixed = m.fixed.size
-        M_fp = np.zeros((m.n_free, n_fixed))
-        for j in range(n_fixed):  # the free rows of M times each constrained dof's unit acceleration
-            unit = np.zeros(n_fixed)
-            unit[j] = 1.0
-            M_fp[:, j] = m.free_part(asm.mass_times(m.expand(np.zeros(m.n_free), unit)))
+        mass, M_fp = asm.banded_mass()
         layout = (1, int(m.n_free), int(u), np.zeros(0, dtype=np.int64))
         system = (tuple(parts), m.eq, layout, asm.constant_external_force(), m.free.astype(np.intp))
         return dict(system=system, mass=band_entries(mass), band=mass, M_fp=M_fp, fixed=m.fixed.astype(np.intp))
