@@ -5,7 +5,7 @@ import attrs
 import numpy as np
 
 from ..core.errors import ConvergenceError, SolverError
-from ..core.linalg import positive_semidefinite
+from ..core.linalg import add_scaled, positive_semidefinite
 from ..core.validation import integer, real
 from ..services.results import State, StaticResult
 from .base import Solver
@@ -91,7 +91,7 @@ class StaticSolver(Solver):
             K = asm.internal_force_and_stiffness(x, lower=lower is not None).stiffness
             if lower is None:
                 return asm.as_matrix(K - lam * Kext)
-            K[lower] -= lam * Kext[lower]  # in place, on the rows the factor reads
+            add_scaled(K[lower], Kext[lower], -lam)  # in place, on the rows the factor reads
             return asm.as_matrix(K, lower=True)
 
         return fun, jac, cache

@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse
 
+from .. import jit
+
 
 class SingularMatrixError(ArithmeticError):
     """The matrix has no usable factorisation (a zero or vanishing pivot)."""
@@ -128,3 +130,19 @@ def add_to_diagonal(A, mu: float):
 
 def diagonal(A) -> np.ndarray:
     return A.diagonal() if hasattr(A, "diagonal") else np.diag(A)
+
+
+def add_scaled(out, a, s: float) -> None:
+    """``out += s a`` in place, for 1-D arrays of one size (views of flat matrix data): compiled,
+    no temporary the size of ``a`` (the spinning string's ``K - lambda K_ext`` over 3.6e6
+    band entries made one of 29 MB each Newton iteration)."""
+    if jit.available():
+        _add_scaled(out, a, s)
+    else:
+        out += s * a
+
+
+@jit.jit
+def _add_scaled(out, a, s):
+    for i in range(out.size):
+        out[i] += s * a[i]
