@@ -204,6 +204,26 @@ def test_compiled_steps_of_a_spread_mooring_with_a_dragged_buoy_match_the_numpy_
     np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-6)
 
 
+
+@needs_numba
+def test_the_compiled_steps_keep_their_factor_as_newton_does_and_reach_full_newtons_states():
+    """With ``reuse_jacobian`` (Newmark's default) the compiled steps under varying loads keep
+    the band LU while it contracts the residual: far fewer factorisations than iterations,
+    and the states of full Newton (a fresh factor every iteration) to Newton's tolerance."""
+    from cosserat_strings.framework.solvers.newton import NewtonOptions
+    from cosserat_strings.problems import SpreadMooring
+
+    p = SpreadMooring(analysis="dynamic", current=0.0, buoy_offset=10.0, n_points=8, t_end=20.0, dt=0.25)
+    start = p.dynamic_start(p.build())
+    kept = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end).solve()
+    full = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end,
+                             newton=NewtonOptions(reuse_jacobian=False)).solve()
+    assert np.ptp(full.x[:, p.buoy, 0]) > 1.0  # the buoy swings
+    assert full.counters.n_factor >= full.counters.newton_iterations  # one factor an iteration
+    assert kept.counters.n_factor < 0.25 * kept.counters.newton_iterations
+    np.testing.assert_allclose(kept.x, full.x, rtol=0, atol=1e-7)
+
+
 @pytest.mark.parametrize("compiled", [False, True])
 def test_a_sloped_seabed_pushes_along_its_normal(compiled):
     """A plane seabed rising 0.2 along x and 0.1 along y: its force on each end is along the

@@ -470,6 +470,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
         t = (offset + s) * dt  # the step's end
+        if contraction < 0.0:
+            kept[0] = 0  # no factor carried from the last step either, as newton without reuse
         matrix_at_q = kept[0] == 0  # the step matrix is assembled where it will be factorised
         bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM,
                                          K if matrix_at_q else no_matrix, fi, fe, r, work)
