@@ -120,7 +120,7 @@ def _scatter_band_block(layout, first, Ke, K, bound):
     """:func:`_scatter` of an element whose dofs are ``first + i`` (:func:`_contiguous`) into band
     storage, ``K[(u + i - j) n + first + j] += Ke[i, j]``: no index lookups and no branches per
     entry, the lower triangle alone for a symmetric tangent's lower half (kind 3). Measured on
-    the spinning string's tangent pass (5e4 elements): 7.8 -> about 3.5 ms, the element's own
+    the spinning string's tangent pass (5e4 elements): 7.8 -> 4.2 ms, the element's own
     arithmetic included; ``bound >= Ke.shape[0]``, a constant, lets the loops unroll."""
     kind, n, u = layout[0], layout[1], layout[2]
     nd = Ke.shape[0]

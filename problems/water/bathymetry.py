@@ -30,6 +30,7 @@ from ...framework.core import jit
 from ...framework.core.errors import InputError
 from ...framework.core.loads import LineLoad
 from ...framework.core.validation import real
+from .seabed import smooth_penalty
 
 
 class Bathymetry:
@@ -245,9 +246,7 @@ def _grid_end(data, r, u, half, coef, f, K):
         s = d / eps
         if s < -36.0:
             return False
-        E = np.exp(-abs(s))  # one exponential for the penalty and its switch (no tanh)
-        p = k * eps * (max(s, 0.0) + np.log1p(E))
-        sig = 1.0 / (1.0 + E) if s >= 0.0 else E / (1.0 + E)  # the logistic of s
+        p, sig = smooth_penalty(s, k, eps)
         dp = k * sig
         ddp = k * sig * (1.0 - sig) / eps
     # G = d m / d r = -h_xy S, S = [[0, 1, 0], [1, 0, 0], [0, 0, 0]]; Gm = h_xy (h_y, h_x, 0)

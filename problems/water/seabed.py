@@ -279,6 +279,16 @@ SeabedData = collections.namedtuple("SeabedData", ["conn", "rests_on", "D", "z",
 
 
 @jit.jit(inline=True)
+def smooth_penalty(s, k, eps):
+    """The smooth penalty ``k eps log(1 + exp(s))`` at ``s = depth / eps`` (:meth:`Seabed._contact`'s,
+    compiled) and its switch ``sig``, the logistic of ``s`` (``d p / d depth = k sig``), from one
+    exponential: the flat and the gridded seabed's kernels both take it."""
+    E = np.exp(-abs(s))
+    sig = 1.0 / (1.0 + E) if s >= 0.0 else E / (1.0 + E)
+    return k * eps * (max(s, 0.0) + np.log1p(E)), sig
+
+
+@jit.jit(inline=True)
 def _normal(data, q, z):
     """Component ``q`` of the seabed's unit normal (x, then y in 3-D, then the vertical ``z``)."""
     if q == 0:
@@ -313,9 +323,7 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
             r = d / eps
             if r < -36.0:
                 continue
-            E = np.exp(-abs(r))  # one exponential for the penalty and its switch (no tanh)
-            p = k * eps * (max(r, 0.0) + np.log1p(E))
-            sig = 1.0 / (1.0 + E) if r >= 0.0 else E / (1.0 + E)
+            p, sig = smooth_penalty(r, k, eps)
             dp = k * sig
         node = data.conn[e, end]
         c = (data.damping / k) * half * dp
