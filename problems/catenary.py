@@ -13,10 +13,10 @@ import math
 
 import attrs
 import numpy as np
-from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
 from ..framework import Fixed, Gravity, Model, StaticSolver, chain_connectivity
+from ..framework.core.roots import bracketed_root
 from ..framework.core.errors import ConvergenceError, InputError, SolverError
 from ..framework.solvers import dynamic_relaxation
 from ..framework.solvers.static import stiffness_continuation
@@ -91,7 +91,7 @@ def catenary_exact(span, length, P, w, law, s=None, linear_closed_form=False):
         hi -= math.log(10.0)
     if miss(hi) < 0:
         raise InputError("span", span, "a span the string can reach")
-    H = math.exp(brentq(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=400))
+    H = math.exp(bracketed_root(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=400))
     x, z = profile(H, s) if s.size else (s, s)
     T = np.sqrt(H**2 + (V - w * s) ** 2)
     sag = -profile(H, np.array([0.5 * length]))[1][0]
@@ -155,7 +155,7 @@ class Catenary(StringProblem, Refinable, Studyable):
             z = -4.0 * f * t * (1.0 - t)
             return x, z, np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
 
-        f = brentq(lambda f: curve(f)[2][-1] - target, 0.0, 10.0 * self.length)
+        f = bracketed_root(lambda f: curve(f)[2][-1] - target, 0.0, 10.0 * self.length)
         x, z, arc = curve(f)
         s = np.linspace(0.0, arc[-1], self.n_points + 1)
         guess = X.copy()

@@ -36,11 +36,11 @@ import math
 
 import attrs
 import numpy as np
-from scipy.optimize import brentq
 
 from ..elements.cosserat_string import CosseratString
 from ..elements.point_mass import PointMass
 from ..framework import BodyForce, Fixed, Gravity, Model, StaticSolver
+from ..framework.core.roots import bracketed_root
 from ..framework.core.errors import InputError, SolverError
 from ..framework.core.validation import attrs_validator, integer, one_of, positive, real
 from ..framework.meta.problem import Problem
@@ -197,7 +197,7 @@ class SpreadMooring(Problem, SeaState, TimeDependent):
             except SolverError:
                 break
             if f_lo * f_hi <= 0.0:
-                return brentq(balance, lo, hi, xtol=1e-12 * self.length)
+                return bracketed_root(balance, lo, hi, xtol=1e-12 * self.length)
             hi, f_hi = lo, f_lo
         raise InputError("buoy_volume", self.buoy_volume, "a buoy the three lines can hold below their taut height "
                          f"(net buoyancy {B:.6g} against the lines' pull)")

@@ -130,9 +130,7 @@ def test_unwritable_directory_exits_2(tmp_path, capsys):
 def test_disk_full_exits_3_and_keeps_the_series_valid(tmp_path, capsys, monkeypatch):
     import errno
 
-    import cosserat_strings.framework.services.output as output
-
-    real_write, calls = output.meshio.write, {"n": 0}
+    real_write, calls = meshio.write, {"n": 0}
 
     def failing_write(*args, **kwargs):
         calls["n"] += 1
@@ -140,7 +138,7 @@ def test_disk_full_exits_3_and_keeps_the_series_valid(tmp_path, capsys, monkeypa
             raise OSError(errno.ENOSPC, "No space left on device")
         return real_write(*args, **kwargs)
 
-    monkeypatch.setattr(output.meshio, "write", failing_write)
+    monkeypatch.setattr(meshio, "write", failing_write)  # the module the writer imports where it writes
     code = main(["run", "rotating-circle", "--vtu", "--out", str(tmp_path), "--set", "t_end=0.1",
                  "--set", "dt=0.01"])
     err = capsys.readouterr().err

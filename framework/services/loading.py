@@ -12,7 +12,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import attrs
-import meshio
 import numpy as np
 
 from ..core.errors import InputError
@@ -87,6 +86,8 @@ def _read_pvd(path: Path) -> Series:
     entries = [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
     if not entries:
         raise InputError("path", str(path), "a collection with at least one frame")
+    import meshio  # 0.08 s to import: only where a file is read
+
     frames = []
     for t, name in entries:
         mesh = meshio.read(path.parent / name)

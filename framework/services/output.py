@@ -14,11 +14,14 @@ import os
 import time
 import xml.sax.saxutils
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import meshio
 import numpy as np
 
 from ..core.errors import CosseratError, InputError
+
+if TYPE_CHECKING:  # meshio is imported where a frame is written (0.08 s)
+    import meshio
 
 CELL_TYPES = {1: "vertex", 2: "line"}
 
@@ -161,6 +164,8 @@ def mesh_of(model, x, v, acc, t) -> meshio.Mesh:
     for load in model.loads:  # fields a load offers per node (the seabed's force, ...)
         for name, arr in load.point_data(model, x, t, v).items():
             point_data[name] = _as3d(arr) if arr.ndim == 2 and arr.shape[1] == 2 else arr
+    import meshio  # 0.08 s to import: only where a frame is written
+
     return meshio.Mesh(_as3d(x), blocks, point_data=point_data, cell_data=cell_data)
 
 
@@ -265,6 +270,8 @@ class VTUWriter(_SeriesWriter):
         self.pvd = self.path = self.directory / f"{name}.pvd"
 
     def _frame(self, model, mesh, t):
+        import meshio
+
         filename = f"{self.name}_{len(self.entries):06d}.vtu"
         target = write_atomically(self.directory / filename, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
         self.bytes_written += target.stat().st_size

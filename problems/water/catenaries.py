@@ -14,10 +14,8 @@ import math
 
 import attrs
 import numpy as np
-import scipy.optimize
-from scipy.optimize import brentq
-
 from ...framework.core.errors import ConvergenceError
+from ...framework.core.roots import bracketed_root
 
 
 def segmented_profile(segments, H, VA, LB, s, joints=()):
@@ -103,6 +101,8 @@ def segmented_catenary(XF, ZF, segments, CB=0.0, joints=()):
             s0 += length
         return x
 
+    import scipy.optimize  # here, not at import: a dynamic run's start needs only bracketed_root
+
     def solve(residual, p0):
         sol = scipy.optimize.root(lambda p: np.array(residual(math.exp(p[0]), p[1])) / L, [math.log(p0[0]), p0[1]],
                                   method="hybr", tol=1e-14)
@@ -182,7 +182,7 @@ def inextensible_profile(XF, ZF, L, floor, samples=16001):
             return (L - Ls) + a * math.asinh(Ls / a) - XF
         lo, hi = ZF * (1.0 + 1e-12), L
         if gap(lo) > 0.0 > gap(hi) or gap(lo) < 0.0 < gap(hi):
-            Ls = brentq(gap, lo, hi, xtol=1e-12 * L)
+            Ls = bracketed_root(gap, lo, hi, xtol=1e-12 * L)
             a = (Ls * Ls - ZF * ZF) / (2.0 * ZF)
             x_td = L - Ls
             xs = XF * t
@@ -190,7 +190,7 @@ def inextensible_profile(XF, ZF, L, floor, samples=16001):
             return xs, zs
     # free hanging: L^2 - ZF^2 = (2 a sinh(XF / (2 a)))^2, then the vertex from the end heights
     k = math.sqrt(L * L - ZF * ZF)
-    a = brentq(lambda a: 2.0 * a * math.sinh(XF / (2.0 * a)) - k, XF / 1400.0, 1e6 * (L + XF))
+    a = bracketed_root(lambda a: 2.0 * a * math.sinh(XF / (2.0 * a)) - k, XF / 1400.0, 1e6 * (L + XF))
     xv = 0.5 * XF - a * math.atanh(ZF / L)  # ZF / L = tanh((XF - 2 xv) / (2 a))
     xs = XF * t
     zs = a * (np.cosh((xs - xv) / a) - math.cosh(xv / a))
@@ -292,6 +292,8 @@ def elastic_catenary(XF, ZF, L, EA, w, CB=0.0) -> CatenarySolution:
     H0 = max(abs(w * XF / (2.0 * lam)), 1e-6 * w * L)
     V0 = 0.5 * w * (ZF / math.tanh(lam) + L)
 
+    import scipy.optimize  # here, not at import: a dynamic run's start needs only bracketed_root
+
     def solve(eqs, H0, V0):
         def f(p):
             H, VF = math.exp(p[0]), p[1]
@@ -348,6 +350,8 @@ def sloped_catenary(XF, ZF, L, EA, w, slope) -> dict:
         xs = H / w * (math.asinh(VF / H) - math.asinh(V0 / H)) + H * Ls / EA
         zs = H / w * (math.sqrt(1 + (VF / H) ** 2) - math.sqrt(1 + (V0 / H) ** 2)) + (V0 * Ls + 0.5 * w * Ls * Ls) / EA
         return grounded * c + xs - XF, grounded * s + zs - ZF
+
+    import scipy.optimize  # here, not at import: a dynamic run's start needs only bracketed_root
 
     flat = elastic_catenary(XF, ZF, L, EA, w, 0.0)
 
