@@ -46,6 +46,14 @@ def _predict(x, v, acc, acc_prev, dt, beta, gamma):
 
 
 @jit.jit(inline=True)
+def _copy(dst, src):
+    """``dst[:] = src`` for 1-D arrays, as a loop: numba's slice copy compiles its shape-mismatch
+    message (string formatting), seconds of compiling on an empty cache."""
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
+@jit.jit(inline=True)
 def _record(rec, row, due, x, v, acc):
     """Copy the state into row ``row`` of ``rec`` where ``due`` (and room is left); the next row.
     (Loops, not slices: a slice assignment allocates where it cannot rule out overlap.)"""
@@ -327,9 +335,9 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
                 return 1, s - 1
             if verdict == STANDS:
                 break
-            q[:] = trial
-            r[:] = r_trial
-            fi[:] = fi_trial
+            _copy(q, trial)
+            _copy(r, r_trial)
+            _copy(fi, fi_trial)
             if verdict == CONVERGED:
                 break
             norm = new_norm
@@ -360,8 +368,10 @@ def _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupli
     external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
     the residual's largest entry and squared norm. ``t``: the time at the step's end."""
     parts, eq, layout, f_const, free = system
-    if K.size:
-        K[:] = cM.reshape(-1)
+    if K.size:  # (a loop: a slice copy compiles numba's shape-mismatch message, seconds on an empty cache)
+        cm = cM.reshape(-1)
+        for i in range(K.size):
+            K[i] = cm[i]
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
     for i in range(free.size):
         k = free[i]
@@ -408,7 +418,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     and from step to step, while it contracts the residual by ``contraction`` an iteration;
     the residuals it is tried on skip the matrix. A kept factor whose step does not decrease
     the residual is replaced by a fresh one at once; a fresh one backtracks (Armijo on
-    ``|r|^2``).
+    ``|r|^2``), the matrix formed with the full step's residual alone (a backtracked step's
+    is formed where the next iteration needs it).
 
     ``system = (parts, eq, layout, f_const, free)``: per group ``(record, connectivity, loads)``
     (a string group's compiled force, or ``NoForce`` for a point group; each group its own
@@ -495,7 +506,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
                     return PIVOT, s - 1
                 kept[0] = 1
                 counts[4] += 1
-            dq[:] = r
+            _copy(dq, r)
             band_lu_solve(lu, u, dq)
             counts[2] += 1
             step_max = 0.0
@@ -507,9 +518,10 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                 for i in range(nf):
                     trial[i] = q[i] - lam * dq[i]
+                full = fresh and back == 0  # the matrix with the full step alone: a backtracked
                 bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system,
-                                                       coupling, old, M, cM, K if fresh else no_matrix, fi_t, fe_t,
-                                                       r_t, work)
+                                                       coupling, old, M, cM, K if full else no_matrix, fi_t, fe_t,
+                                                       r_t, work)  # trial's is formed again if needed
                 if bad >= 0:
                     return DOMAIN, s - 1
                 counts[1] += 1
@@ -528,11 +540,11 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
                 continue
             if floor and not l2_t < l2:
                 break  # the round-off floor: q stands
-            q[:] = trial
-            r[:] = r_t
-            fi[:] = fi_t
-            fe[:] = fe_t
-            matrix_at_q = fresh
+            _copy(q, trial)
+            _copy(r, r_t)
+            _copy(fi, fi_t)
+            _copy(fe, fe_t)
+            matrix_at_q = fresh and back == 0
             if new_norm > contraction * norm and new_norm > tol:
                 kept[0] = 0  # contracting too slowly (or no factor kept): a fresh one next
             norm, l2 = new_norm, l2_t
@@ -657,8 +669,8 @@ def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton,
                 return 1, s - 1
             if verdict == STANDS:
                 break
-            q[:] = trial
-            r[:] = r_trial
+            _copy(q, trial)
+            _copy(r, r_trial)
             if verdict == CONVERGED:
                 break
             norm = new_norm

@@ -280,7 +280,9 @@ def band_lu_factor(ab, u, lu, tiny):
     part is positive), which need no pivoting; LAPACK's ``gbtrf``, with partial pivoting, is
     the reference the tests hold it against."""
     n = ab.shape[1]
-    lu[:] = ab
+    for k in range(ab.shape[0]):  # loops: a slice copy compiles numba's shape-mismatch message (seconds)
+        for j in range(n):
+            lu[k, j] = ab[k, j]
     for j in range(n):
         top = 0.0
         for i in range(max(0, j - u), min(n, j + u + 1)):

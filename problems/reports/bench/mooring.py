@@ -16,6 +16,11 @@ from .timing import timed
 #: and 0.2 s in the next, 83 ms).
 CHOICE_REPEATS = 3
 
+#: The steps (s) tried on the single line and the spread mooring, as a user sweeping the step
+#: would: up to 0.75 s, since the line's error is set by its N up to about 0.6 s (3.3e-2 to
+#: 4.0e-2 from dt = 0.2 to 0.6 s at N = 40) and the spread's up to about 0.3 s.
+STEPS = (0.75, 0.6, 0.5, 0.4, 0.3, 0.25, 0.2, 0.1)
+
 
 def as_accurate_and_fastest(start, problem, steps, error_md, error_of):
     """Of the steps whose run from ``start`` has an error (``error_of(result)``) at most the
@@ -59,7 +64,7 @@ def peer_case(name, n_points, problem, dt, errors, error_md, wall, base, result,
                  newton_iterations=result.counters.newton_iterations)]
 
 
-def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
+def mooring_case(repeats, log, n_points=40, steps=STEPS):
     """The dynamic mooring line (N = 40 segments, 30 s of surge) against MoorDyn on the same
     line, N and motion, MoorDyn at its cheapest stable, accurate step (RK2, its default scheme;
     found by :func:`~..moordyn_peer.cheapest_step` as a user would: the largest dtM whose
@@ -109,7 +114,7 @@ def mooring_case(repeats, log, n_points=40, steps=(0.25, 0.2, 0.1)):
                      dt_md, tried)
 
 
-def spread_case(repeats, log, n_points=20, steps=(0.25, 0.2, 0.1)):
+def spread_case(repeats, log, n_points=20, steps=STEPS):
     """``spread-mooring-dynamic-N20``: three lines (N = 20 segments each) and a free buoy let go
     10 m from its still-water equilibrium, two minutes of decaying swing, against MoorDyn on
     the same system (RK2 at its cheapest stable, accurate step, the buoy's path statistics
