@@ -224,6 +224,26 @@ def test_the_compiled_steps_keep_their_factor_as_newton_does_and_reach_full_newt
     np.testing.assert_allclose(kept.x, full.x, rtol=0, atol=1e-7)
 
 
+@needs_numba
+def test_a_step_that_kept_factors_fail_is_taken_by_full_newton_in_the_compiled_loop():
+    """The bench's single line at dt = 0.25 s: on two steps Newton with kept factors finds no
+    decrease within its backtracks (these steps went to the numpy route, 11 numpy tangents).
+    The compiled loop takes each once more by full Newton from its predictor: no numpy
+    tangent, and full Newton's states over the run, to Newton's tolerance."""
+    from cosserat_strings.framework.solvers.newton import NewtonOptions
+
+    p = MooringLine(analysis="dynamic", n_points=40, t_end=30.0, dt=0.25, mass_per_length=28.4, EA=5e7, BA=3e5,
+                    surge_amplitude=5.0, surge_period=10.0)
+    start = p.static_start(p.build())
+    kept = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end).solve()
+    full = create_integrator(start, p.integrator, dt=p.dt, t_end=p.t_end,
+                             newton=NewtonOptions(reuse_jacobian=False)).solve()
+    assert kept.counters.n_jev == 0 and full.counters.n_jev == 0  # every step compiled
+    assert kept.counters.n_factor < 0.5 * kept.counters.newton_iterations
+    assert np.ptp(full.x[:, -1, 0]) > 9.0  # the fairlead surged 5 m each way
+    np.testing.assert_allclose(kept.x, full.x, rtol=0, atol=1e-7)
+
+
 @pytest.mark.parametrize("compiled", [False, True])
 def test_a_sloped_seabed_pushes_along_its_normal(compiled):
     """A plane seabed rising 0.2 along x and 0.1 along y: its force on each end is along the

@@ -419,7 +419,9 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     the residuals it is tried on skip the matrix. A kept factor whose step does not decrease
     the residual is replaced by a fresh one at once; a fresh one backtracks (Armijo on
     ``|r|^2``), the matrix formed with the full step's residual alone (a backtracked step's
-    is formed where the next iteration needs it).
+    is formed where the next iteration needs it). A step whose Newton with kept factors ends
+    without convergence is taken once more from its predictor by full Newton (a fresh factor
+    every iteration), before it is handed back.
 
     ``system = (parts, eq, layout, f_const, free)``: per group ``(record, connectivity, loads)``
     (a string group's compiled force, or ``NoForce`` for a point group; each group its own
@@ -455,7 +457,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     gdt = gamma * dt
     xw, vw, aw = x.copy(), v.copy(), acc.copy()
     fi, fe, fi_t, fe_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
-    q, trial, x_pred, v_pred = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+    q, q0, trial, x_pred, v_pred = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     old, coupling, work, r, r_t = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
     K, no_matrix, dq = np.empty(cM.size), np.empty(0), np.empty(nf)
     Kb = K.reshape(cM.shape)
@@ -481,76 +483,89 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
         t = (offset + s) * dt  # the step's end
-        if contraction < 0.0:
-            kept[0] = 0  # no factor carried from the last step either, as newton without reuse
-        matrix_at_q = kept[0] == 0  # the step matrix is assembled where it will be factorised
-        bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M, cM,
-                                         K if matrix_at_q else no_matrix, fi, fe, r, work)
-        if bad >= 0:
-            return DOMAIN, s - 1
-        counts[1] += 1
-        it = 0
-        while norm > tol:
-            it += 1
-            if it > max_iter or not np.isfinite(norm):
-                return ITERATIONS, s - 1
-            fresh = kept[0] == 0
-            if fresh:
-                if not matrix_at_q:
-                    bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling,
-                                                     old, M, cM, K, fi, fe, r, work)
+        _copy(q0, q)
+        for attempt in range(2):  # where kept factors fail, the step once more by full Newton
+            contract = contraction if attempt == 0 else -1.0
+            if attempt == 1:
+                _copy(q, q0)
+            if contract < 0.0:
+                kept[0] = 0  # no factor carried from the last step either, as newton without reuse
+            matrix_at_q = kept[0] == 0  # the step matrix is assembled where it will be factorised
+            bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M,
+                                             cM, K if matrix_at_q else no_matrix, fi, fe, r, work)
+            if bad >= 0:
+                return DOMAIN, s - 1
+            counts[1] += 1
+            it, status = 0, np.int64(0)  # (int64: literals of two values do not unify)
+            while norm > tol:
+                it += 1
+                if it > max_iter or not np.isfinite(norm):
+                    status = np.int64(ITERATIONS)
+                    break
+                fresh = kept[0] == 0
+                if fresh:
+                    if not matrix_at_q:
+                        bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system,
+                                                         coupling, old, M, cM, K, fi, fe, r, work)
+                        if bad >= 0:
+                            return DOMAIN, s - 1
+                        counts[1] += 1
+                    if band_lu_factor(Kb, u, lu, 1e-12) >= 0:
+                        return PIVOT, s - 1
+                    kept[0] = 1
+                    counts[4] += 1
+                _copy(dq, r)
+                band_lu_solve(lu, u, dq)
+                counts[2] += 1
+                step_max = 0.0
+                for i in range(nf):
+                    step_max = max(step_max, abs(dq[i]))
+                small = step_max <= xtol * (1.0 + x_size)
+                floor = norm <= 1e3 * tol
+                lam, back, accepted = 1.0, 0, False
+                while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
+                    for i in range(nf):
+                        trial[i] = q[i] - lam * dq[i]
+                    full = fresh and back == 0  # the matrix with the full step alone: a backtracked
+                    bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system,
+                                                           coupling, old, M, cM, K if full else no_matrix, fi_t, fe_t,
+                                                           r_t, work)  # trial's is formed again if needed
                     if bad >= 0:
                         return DOMAIN, s - 1
                     counts[1] += 1
-                if band_lu_factor(Kb, u, lu, 1e-12) >= 0:
-                    return PIVOT, s - 1
-                kept[0] = 1
-                counts[4] += 1
-            _copy(dq, r)
-            band_lu_solve(lu, u, dq)
-            counts[2] += 1
-            step_max = 0.0
-            for i in range(nf):
-                step_max = max(step_max, abs(dq[i]))
-            small = step_max <= xtol * (1.0 + x_size)
-            floor = norm <= 1e3 * tol
-            lam, back, accepted = 1.0, 0, False
-            while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
-                for i in range(nf):
-                    trial[i] = q[i] - lam * dq[i]
-                full = fresh and back == 0  # the matrix with the full step alone: a backtracked
-                bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system,
-                                                       coupling, old, M, cM, K if full else no_matrix, fi_t, fe_t,
-                                                       r_t, work)  # trial's is formed again if needed
-                if bad >= 0:
-                    return DOMAIN, s - 1
-                counts[1] += 1
-                if floor or small or l2_t <= (1.0 - armijo * lam) ** 2 * l2:
-                    accepted = True
+                    if floor or small or l2_t <= (1.0 - armijo * lam) ** 2 * l2:
+                        accepted = True
+                        break
+                    if not fresh:
+                        break  # a kept factor that does not decrease the residual: a fresh one at q
+                    back += 1
+                    if back > max_back:
+                        status = np.int64(NO_DECREASE)  # no decrease along the Newton direction
+                        break
+                    lam *= 0.5
+                counts[3] += min(back, max_back)
+                if status:
                     break
-                if not fresh:
-                    break  # a kept factor that does not decrease the residual: a fresh one at q
-                back += 1
-                if back > max_back:
-                    return NO_DECREASE, s - 1  # no decrease along the Newton direction
-                lam *= 0.5
-            counts[3] += back
-            if not accepted:
-                kept[0] = 0
-                continue
-            if floor and not l2_t < l2:
-                break  # the round-off floor: q stands
-            _copy(q, trial)
-            _copy(r, r_t)
-            _copy(fi, fi_t)
-            _copy(fe, fe_t)
-            matrix_at_q = fresh and back == 0
-            if new_norm > contraction * norm and new_norm > tol:
-                kept[0] = 0  # contracting too slowly (or no factor kept): a fresh one next
-            norm, l2 = new_norm, l2_t
-            if small and norm <= 1e3 * tol:
+                if not accepted:
+                    kept[0] = 0
+                    continue
+                if floor and not l2_t < l2:
+                    break  # the round-off floor: q stands
+                _copy(q, trial)
+                _copy(r, r_t)
+                _copy(fi, fi_t)
+                _copy(fe, fe_t)
+                matrix_at_q = fresh and back == 0
+                if new_norm > contract * norm and new_norm > tol:
+                    kept[0] = 0  # contracting too slowly (or no factor kept): a fresh one next
+                norm, l2 = new_norm, l2_t
+                if small and norm <= 1e3 * tol:
+                    break
+            counts[0] += it
+            if status == 0:
                 break
-        counts[0] += it
+            if contract < 0.0:
+                return status, s - 1  # full Newton failed too: the numpy route takes the step
         for i in range(nf):
             xwf[free[i]] = q[i]
         flipped = False
