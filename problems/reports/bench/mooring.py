@@ -22,45 +22,59 @@ CHOICE_REPEATS = 3
 STEPS = (0.75, 0.6, 0.5, 0.4, 0.3, 0.25, 0.2, 0.1)
 
 
+#: The implicit schemes tried with each step: average acceleration and HHT-alpha (its default
+#: alpha, -0.1), whose damping of the highest modes takes the single line through fewer
+#: Newton iterations at the same step (560 against 629 at dt = 0.6 s, N = 40).
+INTEGRATORS = ("average-acceleration", "hht-alpha")
+
+
 def as_accurate_and_fastest(start, problem, steps, error_md, error_of):
-    """Of the steps whose run from ``start`` has an error (``error_of(result)``) at most the
-    peer's ``error_md`` (the smallest step if none has), the fastest (the median of
-    :data:`CHOICE_REPEATS` timed runs each): ``(dt, {dt: error})``."""
+    """Of the configurations ``(integrator, dt)`` (:data:`INTEGRATORS` with each of ``steps``)
+    whose run from ``start`` has an error (``error_of(result)``) at most the peer's
+    ``error_md`` (the most accurate if none has), the fastest (the median of
+    :data:`CHOICE_REPEATS` timed runs each): ``((integrator, dt), {(integrator, dt): error})``."""
     errors, walls = {}, {}
-    for dt in steps:
+    for config in ((integrator, dt) for integrator in INTEGRATORS for dt in steps):
+        integrator, dt = config
         try:
-            walls[dt], run = timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve,
-                                   CHOICE_REPEATS)
+            walls[config], run = timed(create_integrator(start, integrator, dt=dt, t_end=problem.t_end).solve,
+                                       CHOICE_REPEATS)
         except SolverError:
             continue
-        errors[dt] = error_of(run)
-    accurate = [d for d, e in errors.items() if e <= error_md] or [min(errors)]
+        errors[config] = error_of(run)
+    accurate = [c for c, e in errors.items() if e <= error_md] or [min(errors, key=errors.get)]
     return min(accurate, key=walls.get), errors
 
 
-def against_peer(start, problem, dt, peer_wall, repeats):
-    """Our run from ``start`` at ``dt`` and the peer's (``peer_wall()``, its wall time), timed in
-    turns: ``(median ours, median peer, our last result)``."""
+def against_peer(start, problem, config, peer_wall, repeats):
+    """Our run from ``start`` in the configuration ``(integrator, dt)`` and the peer's
+    (``peer_wall()``, its wall time), timed in turns: ``(median ours, median peer, our last
+    result)``."""
     ours, theirs = [], []
+    integrator, dt = config
     for _ in range(max(repeats, 3)):
-        wall, result = timed(create_integrator(start, problem.integrator, dt=dt, t_end=problem.t_end).solve, 1)
+        wall, result = timed(create_integrator(start, integrator, dt=dt, t_end=problem.t_end).solve, 1)
         ours.append(wall)
         theirs.append(peer_wall())
     return statistics.median(ours), statistics.median(theirs), result
 
 
-def peer_case(name, n_points, problem, dt, errors, error_md, wall, base, result, log, measure, dt_md, tried):
-    """The line and the record of a case timed against MoorDyn at matched accuracy, MoorDyn at
-    its cheapest stable, accurate step ``dt_md`` (:func:`~..moordyn_peer.cheapest_step`, the
-    steps ``tried``)."""
-    log(f"  {name}: {wall * 1e3:.1f} ms ({problem.integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2 at "
+def peer_case(name, problem, ours, peer, log, measure):
+    """The line and the record of a case timed against MoorDyn at matched accuracy: ``ours =
+    (config, errors, wall, result)`` (:func:`as_accurate_and_fastest`, :func:`against_peer`),
+    ``peer = (error, wall, dt, tried)``, MoorDyn at its cheapest stable, accurate step ``dt``
+    (:func:`~..moordyn_peer.cheapest_step`, the steps ``tried``)."""
+    (integrator, dt), errors, wall, result = ours
+    error_md, base, dt_md, tried = peer
+    log(f"  {name}: {wall * 1e3:.1f} ms ({integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2 at "
         f"its cheapest stable, accurate step dtM = {dt_md:.3g} s); ratio {wall / base:.3f}; {measure} "
-        f"{errors[dt]:.2e}, MoorDyn's {error_md:.2e}")
-    return [dict(name=name, n_points=n_points, wall_time_s=wall, us_per_point_per_iteration=None,
+        f"{errors[(integrator, dt)]:.2e}, MoorDyn's {error_md:.2e}")
+    by_integrator = {i: {str(d): e for (j, d), e in errors.items() if j == i} for i in INTEGRATORS}
+    return [dict(name=name, n_points=problem.n_points, wall_time_s=wall, us_per_point_per_iteration=None,
                  baseline="moordyn-rk2-cheapest-step", baseline_dt=dt_md,
                  baseline_steps_tried={f"{k:.4g}": bool(v) for k, v in tried.items()}, baseline_wall_time_s=base,
-                 ratio_to_baseline=wall / base, dt=dt, integrator=problem.integrator, error=errors[dt],
-                 baseline_error=error_md, errors_by_dt={str(k): v for k, v in errors.items()},
+                 ratio_to_baseline=wall / base, dt=dt, integrator=integrator, error=errors[(integrator, dt)],
+                 baseline_error=error_md, errors_by_dt=by_integrator[integrator], errors_by_integrator=by_integrator,
                  newton_iterations=result.counters.newton_iterations)]
 
 
@@ -75,11 +89,11 @@ def mooring_case(repeats, log, n_points=40, steps=STEPS):
     converged run of this project (8 N segments, a step of 0.0125 s): the RMS error of the
     end segments' tension histories over the steady cycles, relative to their amplitude
     (the larger of the two ends). MoorDyn's is taken at a fine coupling
-    (:data:`~.moordyn_peer.FINE_COUPLING`), where the coupling adds none; ours at each of
-    ``steps``. Of the steps whose error is at most MoorDyn's (the smallest step if none is),
-    the fastest is the one timed against MoorDyn (a larger step needs more Newton iterations
-    a step: the largest is not always the fastest). MoorDyn is timed at its cheapest coupling
-    (every 0.1 s)."""
+    (:data:`~.moordyn_peer.FINE_COUPLING`), where the coupling adds none; ours with each of
+    :data:`INTEGRATORS` at each of ``steps``. Of the configurations whose error is at most
+    MoorDyn's (the most accurate if none is), the fastest is the one timed against MoorDyn (a
+    larger step needs more Newton iterations a step: the largest is not always the fastest).
+    MoorDyn is timed at its cheapest coupling (every 0.1 s)."""
     try:
         import moordyn  # noqa: F401
     except ImportError:
@@ -105,13 +119,12 @@ def mooring_case(repeats, log, n_points=40, steps=STEPS):
     t_md, fair_md, anchor_md, _ = run_moordyn(p, dt=dt_md, record_dt=FINE_COUPLING)
     error_md = float(tension_error(t_md, np.stack([fair_md, anchor_md], 1), reference.t, T_ref, after).max())
     start = p.static_start(p.build())
-    dt, errors = as_accurate_and_fastest(
+    config, errors = as_accurate_and_fastest(
         start, p, steps, error_md,
         lambda run: float(tension_error(run.t, segment_tensions(run, ends), reference.t, T_ref, after).max()))
-    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn(p, dt=dt_md)[3], repeats)
-    return peer_case(f"mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result, log,
-                     f"tension error (RMS over the amplitude, against N = {8 * n_points}, dt = {fine.dt:g})",
-                     dt_md, tried)
+    wall, base, result = against_peer(start, p, config, lambda: run_moordyn(p, dt=dt_md)[3], repeats)
+    return peer_case(f"mooring-dynamic-N{n_points}", p, (config, errors, wall, result), (error_md, base, dt_md, tried),
+                     log, f"tension error (RMS over the amplitude, against N = {8 * n_points}, dt = {fine.dt:g})")
 
 
 def spread_case(repeats, log, n_points=20, steps=STEPS):
@@ -121,7 +134,7 @@ def spread_case(repeats, log, n_points=20, steps=STEPS):
     agreeing with dtM / 2 to 0.1 % of its swing), time stepping alone on both sides. Accuracy is matched
     as in :func:`mooring_case`: the RMS error of the buoy's horizontal path, relative to half
     its range, against a converged run of this project (4 N segments, a step of 0.025 s);
-    ours at the fastest of ``steps`` as accurate as MoorDyn. Skipped without MoorDyn."""
+    ours at the fastest configuration as accurate as MoorDyn. Skipped without MoorDyn."""
     try:
         import moordyn  # noqa: F401
     except ImportError:
@@ -143,13 +156,13 @@ def spread_case(repeats, log, n_points=20, steps=STEPS):
     t_md, pos_md, _ = run_moordyn_spread(p, dt=dt_md)
     error_md = float(tension_error(t_md, pos_md[:, :1], reference.t, x_ref, 0.0)[0])
     start = p.dynamic_start(p.build())
-    dt, errors = as_accurate_and_fastest(
+    config, errors = as_accurate_and_fastest(
         start, p, steps, error_md,
         lambda run: float(tension_error(run.t, np.asarray(run.x)[:, p.buoy, :1], reference.t, x_ref, 0.0)[0]))
-    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_spread(p, dt=dt_md)[2], repeats)
-    return peer_case(f"spread-mooring-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result,
-                     log, f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})",
-                     dt_md, tried)
+    wall, base, result = against_peer(start, p, config, lambda: run_moordyn_spread(p, dt=dt_md)[2], repeats)
+    return peer_case(f"spread-mooring-dynamic-N{n_points}", p, (config, errors, wall, result),
+                     (error_md, base, dt_md, tried), log,
+                     f"buoy path error (RMS over half its range, against N = {4 * n_points}, dt = {fine.dt:g})")
 
 
 #: The surging bridle: a main line from a raised anchor to a bridle point carrying a body
@@ -196,10 +209,10 @@ def bridle_case(repeats, log, n_points=40, steps=(0.2, 0.1, 0.05)):
     t_md, T_md, _ = run_moordyn_network(p, dt=dt_md, record_dt=FINE_COUPLING)
     error_md = float(tension_error(t_md, T_md[:, :1], reference.t, T_ref, after)[0])
     start = p.static_start(p.build())
-    dt, errors = as_accurate_and_fastest(
+    config, errors = as_accurate_and_fastest(
         start, p, steps, error_md,
         lambda run: float(tension_error(run.t, vessel_tension(p, run), reference.t, T_ref, after)[0]))
-    wall, base, result = against_peer(start, p, dt, lambda: run_moordyn_network(p, dt=dt_md)[2], repeats)
-    return peer_case(f"bridle-dynamic-N{n_points}", n_points, p, dt, errors, error_md, wall, base, result, log,
-                     f"vessel-end tension error (RMS over the amplitude, against N = {4 * n_points}, dt = {fine.dt:g})",
-                     dt_md, tried)
+    wall, base, result = against_peer(start, p, config, lambda: run_moordyn_network(p, dt=dt_md)[2], repeats)
+    return peer_case(f"bridle-dynamic-N{n_points}", p, (config, errors, wall, result), (error_md, base, dt_md, tried),
+                     log, f"vessel-end tension error (RMS over the amplitude, against N = {4 * n_points}, "
+                     f"dt = {fine.dt:g})")
