@@ -204,7 +204,6 @@ def test_compiled_steps_of_a_spread_mooring_with_a_dragged_buoy_match_the_numpy_
     np.testing.assert_allclose(compiled.v, reference.v, rtol=0, atol=1e-6)
 
 
-
 @needs_numba
 def test_the_compiled_steps_keep_their_factor_as_newton_does_and_reach_full_newtons_states():
     """With ``reuse_jacobian`` (Newmark's default) the compiled steps under varying loads keep

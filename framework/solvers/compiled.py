@@ -368,10 +368,8 @@ def _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupli
     external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
     the residual's largest entry and squared norm. ``t``: the time at the step's end."""
     parts, eq, layout, f_const, free = system
-    if K.size:  # (a loop: a slice copy compiles numba's shape-mismatch message, seconds on an empty cache)
-        cm = cM.reshape(-1)
-        for i in range(K.size):
-            K[i] = cm[i]
+    if K.size:
+        _copy(K, cM.reshape(-1))
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
     for i in range(free.size):
         k = free[i]
