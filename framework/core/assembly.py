@@ -224,10 +224,10 @@ class Assembler(Diagnostics):
         return scipy.sparse.csr_matrix(A)
 
     # -- the physics, assembled ----------------------------------------------------------
-    def internal_force(self, x, with_scale: bool = False):
-        """``f_int = d Psi / d x``, shape (n_dofs,); with ``with_scale`` also the largest element
-        force before assembly (the scale of the assembled force's round-off)."""
-        compiled = self._compiled_forces() if not with_scale else None
+    def internal_force(self, x):
+        """``f_int = d Psi / d x``, shape (n_dofs,) (the largest element force comes with the
+        tangent: :meth:`internal_force_and_stiffness`)."""
+        compiled = self._compiled_forces()
         if compiled is not None:  # every group with a force has a compiled one: assembled at once
             f = np.zeros((self.model.n_nodes, self.model.dim))
             for data in compiled:
@@ -236,11 +236,7 @@ class Assembler(Diagnostics):
                     raise DomainError("the state left the element's domain (a vanished director, "
                                       "stretch a <= 0)", element=int(bad))
             return f.reshape(-1)
-        parts = [g.internal_force(x) for g in self.model.groups]
-        f = self.vector(parts)
-        if not with_scale:
-            return f
-        return f, max(float(np.abs(p).max(initial=0.0)) for p in parts)
+        return self.vector([g.internal_force(x) for g in self.model.groups])
 
     def force_roundoff(self, x) -> float:
         """The largest round-off of an element force at ``x`` (:meth:`ElementGroup.force_roundoff`)."""

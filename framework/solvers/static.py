@@ -55,6 +55,7 @@ class StaticSolver(Solver):
         self.strategy = strategy or "auto"
         self._newton_results = []
         self._factors = []
+        self._element_scale = 0.0  # the largest element force at the converged increments' tangents
 
     def _start(self):
         m = self.model
@@ -64,31 +65,37 @@ class StaticSolver(Solver):
         self.acc = np.zeros_like(self.x)
         self._increment = 1.0 / self.load_steps
         self._path = [(0.0, m.free_part(self.x))]
+        self._element_scale = 0.0
 
     @property
     def done(self):
         return self.load_factor >= 1.0
 
     def _system(self, lam):
-        """Residual and tangent at load factor ``lam``, and the largest element force met at
-        the last residual (the scale of its round-off: large chains need it)."""
+        """Residual and tangent at load factor ``lam``, and the largest element force met where
+        the tangent was formed (the scale of the residual's round-off: large chains need it).
+        The residual is the internal force on the compiled route where the groups offer one;
+        the tangent's pass reports the element forces' scale at no extra cost."""
         m, asm = self.model, self.asm
         xp = m.prescribed(self.t)[0]
-        cache = {"scale": 0.0}
+        cache = {"scale": self._element_scale}  # from the last converged increment's tangents
 
         def fun(q):  # the force alone: line-search trials need no tangent
             x = m.expand(q, xp)
-            f_int, scale = asm.internal_force(x, with_scale=True)
-            cache["scale"] = max(cache["scale"], scale)
-            return (f_int - lam * asm.external_force(x, self.t))[m.free]
+            return (asm.internal_force(x) - lam * asm.external_force(x, self.t))[m.free]
+
+        def stiffness(x, lower):
+            assembled = asm.internal_force_and_stiffness(x, lower=lower)
+            cache["scale"] = max(cache["scale"], assembled.force_scale)
+            return assembled.stiffness
 
         def jac(q):
             x = m.expand(q, xp)
             Kext = asm.external_tangent(x, self.t)
             if Kext is None:  # the stiffness alone: its factor reads the lower half of the band
-                return asm.as_matrix(asm.internal_force_and_stiffness(x, lower=True).stiffness, lower=True)
+                return asm.as_matrix(stiffness(x, True), lower=True)
             lower = asm.lower_half(symmetric=asm.symmetric)
-            K = asm.internal_force_and_stiffness(x, lower=lower is not None).stiffness
+            K = stiffness(x, lower is not None)
             if lower is None:
                 return asm.as_matrix(K - lam * Kext)
             add_scaled(K[lower], Kext[lower], -lam)  # in place, on the rows the factor reads
@@ -109,7 +116,7 @@ class StaticSolver(Solver):
             fun, jac, cache = self._system(target)
             base = self._scale(target)
 
-            def scale(q, base=base, cache=cache):  # grows with the element forces met on the way
+            def scale(q, base=base, cache=cache):  # grows with the element forces met at the iterates
                 return max(base, cache["scale"])
 
             res = newton(fun, jac, self._predict(target), self._options(), scale=scale)
@@ -120,6 +127,7 @@ class StaticSolver(Solver):
                 self._path = [*self._path[-1:], (target, res.x)]  # the secant predictor needs two
                 self.x = m.expand(res.x, m.prescribed(self.t)[0])
                 self.load_factor = target
+                self._element_scale = cache["scale"]
                 self._factors.append(target)
                 if res.iterations <= 4:  # easy: grow back towards the first increment
                     self._increment = min(2.0 * self._increment, 1.0 / self.load_steps)
