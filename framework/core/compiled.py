@@ -167,14 +167,19 @@ def add_element_tangent(x, data, conn, eq, layout, f, K, scale):
     dofs (-1 for constrained ones). Returns the first element outside its domain, or -1.
     """
     nd = conn.shape[1] * x.shape[1]
-    return _tangent_pass(x, data, conn, eq, layout, f, K, scale, np.empty((conn.shape[1], x.shape[1])),
-                         np.empty((nd, nd)), np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64))
+    return _tangent_pass(x, data, (conn, eq, layout), (f, K, scale),
+                         (np.empty((conn.shape[1], x.shape[1])), np.empty((nd, nd)), np.empty(nd, dtype=np.int64),
+                          np.empty(nd, dtype=np.int64)))
 
 
 @jit.jit(refcounts=False)
-def _tangent_pass(x, data, conn, eq, layout, f, K, scale, fe, Ke, dofs, free):
-    """The element loop of :func:`add_element_tangent`, in the work arrays ``fe``, ``Ke``,
-    ``dofs`` and ``free`` (no reference counts: the element's kernel is inlined here)."""
+def _tangent_pass(x, data, numbering, out, work):
+    """The element loop of :func:`add_element_tangent` (``numbering = (conn, eq, layout)``,
+    ``out = (f, K, scale)``), in the work arrays ``work = (fe, Ke, dofs, free)`` (no
+    reference counts: the element's kernel is inlined here)."""
+    conn, eq, layout = numbering
+    f, K, scale = out
+    fe, Ke, dofs, free = work
     kind, n, u, keys = layout
     n_e, n_n = conn.shape
     dim = x.shape[1]

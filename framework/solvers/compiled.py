@@ -68,13 +68,13 @@ def _record(rec, row, due, x, v, acc):
 
 
 @jit.jit
-def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
+def composition_run(state, scheme, steps, system, rec):
     """Symmetric kick-drift splitting steps, compiled.
 
     Advances ``state = (x, v, acc)`` (arrays (n_nodes, dim), updated in place) over the
-    free nodes ``free`` by ``steps = (dt, n_steps, every, offset, last)`` (the last step is
-    of ``last``, landing on the end time): for each drift ``a_i`` with the kick ``b_i``
-    before it, ``v += b_i dt acc``, ``x += a_i dt v``, ``acc = M^-1 (f_ext - f_int(x))``;
+    free nodes by ``steps = (dt, n_steps, every, offset, last)`` (the last step is of
+    ``last``, landing on the end time), with ``scheme = (kicks, drifts)`` and ``system =
+    (free, kdata, f_ext, mass)``: for each drift ``a_i`` with the kick ``b_i`` before it, ``v += b_i dt acc``, ``x += a_i dt v``, ``acc = M^-1 (f_ext - f_int(x))``;
     then ``v += b_m dt acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
     ``M = M_s (x) I_dim`` over whole free nodes, so ``mass`` is the factor of the scalar
     ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
@@ -84,17 +84,21 @@ def composition_run(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec):
     reversed (:func:`element_reversed`).
     """
     x = state[0]
+    free, mass = system[0], system[3]
     nf, dim = free.size, x.shape[1]
     rhs = np.empty((0 if nf == x.shape[0] else nf, dim))
-    return _composition_loop(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec,
-                             np.zeros_like(x), rhs, np.empty((mass[2].size, dim)), np.empty_like(x))
+    return _composition_loop(state, scheme, steps, system, rec,
+                             (np.zeros_like(x), rhs, np.empty((mass[2].size, dim)), np.empty_like(x)))
 
 
 @jit.jit(refcounts=False)
-def _composition_loop(state, free, kicks, drifts, steps, kdata, f_ext, mass, rec, f, rhs, z, x_start):
-    """The steps of :func:`composition_run`, in the work arrays ``f``, ``rhs``, ``z`` and
-    ``x_start`` (no reference counts: the calls in a stage are a few hundred nanoseconds)."""
+def _composition_loop(state, scheme, steps, system, rec, work):
+    """The steps of :func:`composition_run`, in the work arrays ``work = (f, rhs, z,
+    x_start)`` (no reference counts: the calls in a stage are a few hundred nanoseconds)."""
     x, v, acc = state
+    kicks, drifts = scheme
+    free, kdata, f_ext, mass = system
+    f, rhs, z, x_start = work
     dt_full, n_steps, every, offset, last = steps
     row = 0
     dim = x.shape[1]
@@ -198,10 +202,16 @@ def tangent_solve(tangent, b, z):
 
 
 @jit.jit
-def _step_residual(xw, free, kdata, f, fi, q, x_pred, c, w, mass, f_ext, old, r, work):
-    """The Newmark residual at free positions ``q``: ``w (f_int - f_ext) + c M (q - x_pred) - old``,
-    evaluated in the work state ``xw`` (its free entries set to ``q``); the free internal
-    force goes to ``fi``. Returns the element outside its domain, or -1."""
+def _step_residual(q, step, system, out, work):
+    """The Newmark residual at free positions ``q``: ``w (f_int - f_ext) + c M (q - x_pred) - old``
+    (``step = (x_pred, c, w, old)``; ``system = (free, kdata, f_ext, mass)`` as in
+    :func:`newmark_run`), evaluated in the work state of ``work = (xw, f, scratch)`` (its
+    free entries set to ``q``); the free internal force and the residual go to ``out = (fi,
+    r)``. Returns the element outside its domain, or -1."""
+    x_pred, c, w, old = step
+    free, kdata, f_ext, mass = system
+    fi, r = out
+    xw, f, work = work
     flat = xw.reshape(-1)
     for i in range(free.size):
         flat[free[i]] = q[i]
@@ -265,19 +275,20 @@ def _verdict(r_trial, norm, l2, step_max, tol, step_tol, contraction):
 
 
 @jit.jit
-def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton, memory, rec, counts):
+def newmark_run(state, scheme, steps, system, tangent, newton, memory, out):
     """Implicit Newmark (and HHT) steps with modified Newton, compiled.
 
     The compiled twin of :meth:`Newmark.advance` for fixed supports and constant loads:
     ``scheme = (beta, gamma, alpha_hht)``; ``steps = (dt, n_steps, every, offset)`` as in
-    :func:`composition_run`, every step of ``dt``; ``f_ext`` and ``mass`` (see :func:`matvec`) over the free dofs
-    ``free`` (indices into ``x.ravel()``); ``tangent`` (see :func:`tangent_solve`) the
+    :func:`composition_run`, every step of ``dt``; ``system = (free, kdata, f_ext, mass)``:
+    the free dofs (indices into ``x.ravel()``), the group's compiled force, and ``f_ext``
+    and ``mass`` (see :func:`matvec`) over the free dofs; ``tangent`` (see :func:`tangent_solve`) the
     factorised ``c M + K`` kept from an earlier step of this ``dt``; ``newton = (atol, rtol,
     xtol, max_iter, contraction, mass_norm)`` as :class:`NewtonOptions`, the tolerance
     ``atol + rtol scale`` with the step's force scale of :func:`step_force_scale`.
     ``memory = (f_int, acc_prev)``, free arrays, carry the internal force at the current
-    state and the previous acceleration (the predictor's) from step to step. ``counts``
-    (iterations, residuals, solves) is incremented.
+    state and the previous acceleration (the predictor's) from step to step. ``out = (rec,
+    counts)``: the recorded states, and the counts (iterations, residuals, solves), incremented.
 
     Returns ``(status, steps_done)``: status 0 when every step converged; 1 when step
     ``steps_done + 1`` needs what only the numpy route does (a fresh tangent, a line search,
@@ -289,6 +300,8 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
     dt, n_steps, every, offset = steps
     atol, rtol, xtol, max_iter, contraction, mass_norm = newton
     f_int, acc_prev = memory
+    rec, counts = out
+    free, kdata, f_ext = system[0], system[1], system[2]
     nf = free.size
     c = 1.0 / (beta * dt * dt)
     w = 1.0 + alpha_hht
@@ -302,6 +315,7 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
     for i in range(nf):
         fe = max(fe, abs(f_ext[i]))
     xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
+    step, scratch = (x_pred, c, w, old), (xw, f, work)
     row = 0
     for s in range(1, n_steps + 1):
         vmax, fmax, x_size = 0.0, 0.0, 0.0
@@ -313,7 +327,7 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
             fmax = max(fmax, abs(f_int[i]))
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, fe, mass_norm * vmax / dt, 1e-300)
-        if _step_residual(xw, free, kdata, f, fi, q, x_pred, c, w, mass, f_ext, old, r, work) >= 0:
+        if _step_residual(q, step, system, (fi, r), scratch) >= 0:
             return 1, s - 1
         counts[1] += 1
         norm = 0.0
@@ -326,8 +340,7 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
                 return 1, s - 1
             step_max, l2 = _kept_tangent_step(tangent, r, q, dq, z, trial)
             counts[2] += 1
-            if _step_residual(xw, free, kdata, f, fi_trial, trial, x_pred, c, w, mass, f_ext, old, r_trial,
-                              work) >= 0:
+            if _step_residual(trial, step, system, (fi_trial, r_trial), scratch) >= 0:
                 return 1, s - 1
             counts[1] += 1
             verdict, new_norm = _verdict(r_trial, norm, l2, step_max, tol, xtol * (1.0 + x_size), contraction)
@@ -360,14 +373,21 @@ def newmark_run(state, free, scheme, steps, kdata, f_ext, mass, tangent, newton,
 
 
 @jit.jit
-def _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, mass, cM, K, fi, fe, r, work):
+def _loaded_residual(q, step, system, K, out, work):
     """The Newmark residual ``w (f_int - f_ext) + M c (q - x_pred) + coupling - old`` at free
     positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``
-    and acceleration ``c (q - x_pred)``, set into the work state ``(xw, vw, aw)``; ``K`` (empty: none)
-    receives the step matrix (``c M`` plus the stiffness share). The free internal and
-    external forces go to ``fi``, ``fe``. Returns the element outside its domain (or -1), and
-    the residual's largest entry and squared norm. ``t``: the time at the step's end."""
-    parts, eq, layout, f_const, free = system
+    and acceleration ``c (q - x_pred)``: ``step = (t, x_pred, v_pred, c, gdt, w, coupling,
+    old)``, with ``t`` the time at the step's end and ``gdt = gamma dt``. ``system`` as in
+    :func:`newmark_loaded_run`; ``K`` (empty: none) receives the
+    step matrix (``c M`` plus the stiffness share); the free internal and external forces and
+    the residual go to ``out = (fi, fe, r)``; ``work = (xw, vw, aw, scratch)``: the work state
+    the positions are set into, and a free-dof scratch array. Returns the element outside its
+    domain (or -1), and the residual's largest entry and squared norm."""
+    t, x_pred, v_pred, c, gdt, w, coupling, old = step
+    parts, eq, layout, f_const, free, mass = system
+    M, cM = mass
+    fi, fe, r = out
+    xw, vw, aw, work = work
     if K.size:
         _copy(K, cM.reshape(-1))
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
@@ -385,7 +405,7 @@ def _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupli
                                   (f_int, f_ext), K)
     if bad >= 0:
         return bad, np.inf, np.inf
-    matvec(mass, work, r)
+    matvec(M, work, r)
     norm, l2 = 0.0, 0.0
     for i in range(free.size):
         fi[i] = f_int[free[i]]
@@ -401,7 +421,7 @@ DOMAIN, ITERATIONS, PIVOT, NO_DECREASE, REVERSED = 1, 2, 3, 4, 5
 
 
 @jit.jit
-def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, newton, memory, rec, counts):
+def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory, out):
     """Implicit Newmark (and HHT) steps under loads that depend on the state, the velocity and
     the acceleration (drag, seabed contact, internal damping, added mass) and with moving
     supports, by Newton with :func:`~.newton.newton`'s semantics, compiled.
@@ -421,19 +441,20 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     without convergence is taken once more from its predictor by full Newton (a fresh factor
     every iteration), before it is handed back.
 
-    ``system = (parts, eq, layout, f_const, free)``: per group ``(record, connectivity, loads)``
-    (a string group's compiled force, or ``NoForce`` for a point group; each group its own
-    kinds of loads: the parts are unrolled),
-    the dof numbering, the band layout, the constant loads' force (n_dofs,) and the free dofs. ``fixed`` lists the constrained dofs; ``prescribed = (xp, vp, ap,
-    M_fp)`` their values at the end of each step, (n_steps, n_fixed), and the mass coupling
-    ``M_fp`` (n_free, n_fixed) of their accelerations to the free dofs. ``mass = (M, cM)``:
-    the free-dof mass in :func:`matvec`'s form and ``c M`` in general band storage.
+    ``system = (parts, eq, layout, f_const, free, mass)``: per group ``(record, connectivity,
+    loads)`` (a string group's compiled force, or ``NoForce`` for a point group; each group
+    its own kinds of loads: the parts are unrolled), the dof numbering, the band layout, the
+    constant loads' force (n_dofs,), the free dofs, and ``mass = (M, cM)``: the free-dof mass
+    in :func:`matvec`'s form and ``c M`` in general band storage. ``prescribed = (fixed, xp,
+    vp, ap, M_fp)``: the constrained dofs, their values at the end of each step, (n_steps,
+    n_fixed), and the mass coupling ``M_fp`` (n_free, n_fixed) of their accelerations to the
+    free dofs.
     ``newton = (atol, rtol, xtol, max_iter, max_backtracks, armijo, mass_norm, contraction)``
     (``contraction < 0``: a fresh factor every iteration); ``memory = (f_int, f_ext,
     acc_prev, lu, kept)``: free arrays carried from step to step, and the factor ``lu`` (the
     shape of ``cM``), valid where ``kept[0]`` is 1 (both carried from call to call).
-    ``counts`` (iterations, residuals, solves, backtracks, factorisations) is incremented.
-    Other arguments as in :func:`newmark_run`, with the same return: ``(status,
+    ``out = (rec, counts)``, the counts (iterations, residuals, solves, backtracks,
+    factorisations) incremented. Other arguments as in :func:`newmark_run`, with the same return: ``(status,
     steps_done)``; status nonzero when step ``steps_done + 1`` needs the numpy route, and
     why: :data:`DOMAIN` (a state outside an element's domain), :data:`ITERATIONS` (too
     many, or a residual not finite), :data:`PIVOT` (a pivot too small), :data:`NO_DECREASE`
@@ -445,8 +466,9 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     dt, n_steps, every, offset = steps
     atol, rtol, xtol, max_iter, max_back, armijo, mass_norm, contraction = newton
     f_int, f_ext, acc_prev, lu, kept = memory
-    xp, vp, ap, M_fp = prescribed
-    M, cM = mass
+    fixed, xp, vp, ap, M_fp = prescribed
+    rec, counts = out
+    cM = system[5][1]
     free = system[4]
     u = system[2][2]
     nf, nc = free.size, fixed.size
@@ -461,6 +483,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
     Kb = K.reshape(cM.shape)
     xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
     xwf, vwf, awf = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
+    scratch = (xw, vw, aw, work)
     row = 0
     for s in range(1, n_steps + 1):
         vmax, fmax, x_size = 0.0, 0.0, 0.0
@@ -481,6 +504,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             x_size = max(x_size, abs(q[i]))
         tol = atol + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
         t = (offset + s) * dt  # the step's end
+        step = (t, x_pred, v_pred, c, gdt, w, coupling, old)
         _copy(q0, q)
         for attempt in range(2):  # where kept factors fail, the step once more by full Newton
             contract = contraction if attempt == 0 else -1.0
@@ -489,8 +513,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
             if contract < 0.0:
                 kept[0] = 0  # no factor carried from the last step either, as newton without reuse
             matrix_at_q = kept[0] == 0  # the step matrix is assembled where it will be factorised
-            bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system, coupling, old, M,
-                                             cM, K if matrix_at_q else no_matrix, fi, fe, r, work)
+            bad, norm, l2 = _loaded_residual(q, step, system, K if matrix_at_q else no_matrix, (fi, fe, r),
+                                             scratch)
             if bad >= 0:
                 return DOMAIN, s - 1
             counts[1] += 1
@@ -503,8 +527,7 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
                 fresh = kept[0] == 0
                 if fresh:
                     if not matrix_at_q:
-                        bad, norm, l2 = _loaded_residual(xw, vw, aw, t, q, x_pred, v_pred, c, gdt, w, system,
-                                                         coupling, old, M, cM, K, fi, fe, r, work)
+                        bad, norm, l2 = _loaded_residual(q, step, system, K, (fi, fe, r), scratch)
                         if bad >= 0:
                             return DOMAIN, s - 1
                         counts[1] += 1
@@ -525,9 +548,8 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
                     for i in range(nf):
                         trial[i] = q[i] - lam * dq[i]
                     full = fresh and back == 0  # the matrix with the full step alone: a backtracked
-                    bad, new_norm, l2_t = _loaded_residual(xw, vw, aw, t, trial, x_pred, v_pred, c, gdt, w, system,
-                                                           coupling, old, M, cM, K if full else no_matrix, fi_t, fe_t,
-                                                           r_t, work)  # trial's is formed again if needed
+                    bad, new_norm, l2_t = _loaded_residual(trial, step, system, K if full else no_matrix,
+                                                           (fi_t, fe_t, r_t), scratch)  # formed again if needed
                     if bad >= 0:
                         return DOMAIN, s - 1
                     counts[1] += 1
@@ -589,10 +611,14 @@ def newmark_loaded_run(state, fixed, scheme, steps, system, mass, prescribed, ne
 
 
 @jit.jit
-def _midpoint_residual(x0, xw, free, kdata, f, q, q0, v0, dt, mass, f_ext, r, work):
-    """The energy-momentum residual ``M (v1 - v0) / dt + f_alg(x0, x1) - f_ext`` at free positions
-    ``q`` (``v1 = 2 (q - q0) / dt - v0``), in the work state ``xw``; the element whose director
-    vanished, or -1."""
+def _midpoint_residual(q, step, system, r, work):
+    """The energy-momentum residual ``M (v1 - v0) / dt + f_alg(x0, x1) - f_ext`` into ``r`` at
+    free positions ``q`` (``v1 = 2 (q - q0) / dt - v0``; ``step = (x0, q0, v0, dt)``, ``system
+    = (free, kdata, f_ext, mass)``), in the work state of ``work = (xw, f, scratch)``; the
+    element whose director vanished, or -1."""
+    x0, q0, v0, dt = step
+    free, kdata, f_ext, mass = system
+    xw, f, work = work
     flat = xw.reshape(-1)
     for i in range(free.size):
         flat[free[i]] = q[i]
@@ -611,7 +637,7 @@ def _midpoint_residual(x0, xw, free, kdata, f, q, q0, v0, dt, mass, f_ext, r, wo
 
 
 @jit.jit
-def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton, f_int, rec, counts):
+def energy_momentum_run(state, steps, system, factors, newton, f_int, out):
     """Energy-momentum steps (:class:`~.energy_momentum.EnergyMomentum`) with modified Newton,
     compiled: the twin of its numpy step for fixed supports and constant loads. The residual
     is :func:`_midpoint_residual`, with the group's discrete gradient
@@ -626,11 +652,13 @@ def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton,
     |q0|``, plus ``rtol`` times :func:`~.implicit.step_force_scale` of the step's start.
     ``f_int`` (free) carries the internal force at the last state given its acceleration (the
     force scale of the steps that follow).
-    ``state``, ``steps``, ``rec``, ``counts`` and the return as in :func:`newmark_run`."""
+    ``state``, ``steps``, ``system``, ``out`` and the return as in :func:`newmark_run`."""
     x, v, acc = state
     dt, n_steps, every, offset = steps
     atol0, rtol, xtol, max_iter, contraction, mass_norm = newton
     tangent, mass_lu = factors
+    rec, counts = out
+    free, kdata, f_ext = system[0], system[1], system[2]
     nf = free.size
     c = 2.0 / (dt * dt)
     eps = np.finfo(np.float64).eps
@@ -645,6 +673,7 @@ def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton,
     a_mid, a_last = np.empty(nf), np.empty(nf)  # the last two steps' mean accelerations (v1 - v0) / dt
     for i in range(nf):
         a_mid[i] = a_last[i] = af[free[i]]
+    step, scratch = (x0, q0, v0, dt), (xw, f, work)
     row = 0
     for s in range(1, n_steps + 1):
         fmax, vmax, q0max, x_size = 0.0, 0.0, 0.0, 0.0
@@ -661,7 +690,7 @@ def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton,
             q0max = max(q0max, abs(q0[i]))
             x_size = max(x_size, abs(q[i]))
         tol = max(atol0, eps * c * mass_norm * max(q0max, 1e-300)) + rtol * max(fmax, mass_norm * vmax / dt, 1e-300)
-        if _midpoint_residual(x0, xw, free, kdata, f, q, q0, v0, dt, mass, f_ext, r, work) >= 0:
+        if _midpoint_residual(q, step, system, r, scratch) >= 0:
             return 1, s - 1
         counts[1] += 1
         norm = 0.0
@@ -674,7 +703,7 @@ def energy_momentum_run(state, free, steps, kdata, f_ext, mass, factors, newton,
                 return 1, s - 1
             step_max, l2 = _kept_tangent_step(tangent, r, q, dq, z, trial)
             counts[2] += 1
-            if _midpoint_residual(x0, xw, free, kdata, f, trial, q0, v0, dt, mass, f_ext, r_trial, work) >= 0:
+            if _midpoint_residual(trial, step, system, r_trial, scratch) >= 0:
                 return 1, s - 1
             counts[1] += 1
             verdict, new_norm = _verdict(r_trial, norm, l2, step_max, tol, xtol * (1.0 + x_size), contraction)

@@ -189,9 +189,10 @@ class Composition(TimeIntegrator):
         every = self.record_every if n_steps > 1 else 10**18
         rows = (first + n_steps) // every - first // every
         rec = np.empty((rows, 3) + self.x.shape)
-        failed = run((self.x, self.v, self.acc), free_nodes, np.asarray(self.kicks, dtype=float),
-                     np.asarray(self.drifts, dtype=float),
-                     (float(dt), int(n_steps), int(every), int(first), float(last)), kdata, f_ext, mass, rec)
+        failed = run((self.x, self.v, self.acc),
+                     (np.asarray(self.kicks, dtype=float), np.asarray(self.drifts, dtype=float)),
+                     (float(dt), int(n_steps), int(every), int(first), float(last)), (free_nodes, kdata, f_ext, mass),
+                     rec)
         if failed:
             self.t = (first + failed) * dt
             raise DomainError("a state left an element's domain, or an element reversed within the step "

@@ -103,10 +103,10 @@ class EnergyMomentum(TimeIntegrator):
         first = self.step_index
         rec, counts = self._records_for(n_steps)
         status, done = energy_momentum_run(
-            (self.x, self.v, self.acc), free, (float(self.dt), int(n_steps), int(self.record_every), int(first)),
-            kdata, f_ext, mass, factors,
-            (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.contraction, self.asm.mass_norm()), f_int, rec,
-            counts)
+            (self.x, self.v, self.acc), (float(self.dt), int(n_steps), int(self.record_every), int(first)),
+            (free, kdata, f_ext, mass), factors,
+            (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.contraction, self.asm.mass_norm()), f_int,
+            (rec, counts))
         self.counters.newton_iterations += int(counts[0])
         self.counters.n_fev += int(counts[1])
         self.counters.n_solve += int(counts[2])

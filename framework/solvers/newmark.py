@@ -304,10 +304,10 @@ class Newmark(TimeIntegrator):
         first, every = self.step_index, self.record_every
         rec, counts = self._records_for(n_steps)
         status, done = newmark_run(
-            (self.x, self.v, self.acc), free, (s.beta, s.gamma, s.alpha_hht),
-            (float(self.dt), int(n_steps), int(every), int(first)), kdata, f_ext, mass, parts,
+            (self.x, self.v, self.acc), (s.beta, s.gamma, s.alpha_hht),
+            (float(self.dt), int(n_steps), int(every), int(first)), (free, kdata, f_ext, mass), parts,
             (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.contraction, self.asm.mass_norm()),
-            (f_int, acc_prev), rec, counts)
+            (f_int, acc_prev), (rec, counts))
         return self._absorb(status, done, rec, counts, f_int, acc_prev)
 
     def _absorb(self, status, done, rec, counts, f_int, acc_prev):
@@ -381,12 +381,13 @@ class Newmark(TimeIntegrator):
         if kept is None or kept[0] != dt:  # the kept factor is of c M + ..., for this dt alone
             kept = self._loaded_factor = (dt, np.empty_like(route["band"]), np.zeros(1, dtype=np.int64))
         status, done = newmark_loaded_run(
-            (self.x, self.v, self.acc), route["fixed"], (s.beta, s.gamma, s.alpha_hht),
-            (float(dt), int(n_steps), int(self.record_every), int(first)), route["system"],
-            (route["mass"], c * route["band"]), (tables[0], tables[1], tables[2], route["M_fp"]),
+            (self.x, self.v, self.acc), (s.beta, s.gamma, s.alpha_hht),
+            (float(dt), int(n_steps), int(self.record_every), int(first)),
+            route["system"] + ((route["mass"], c * route["band"]),),
+            (route["fixed"], tables[0], tables[1], tables[2], route["M_fp"]),
             (opts.atol, opts.rtol, opts.xtol, opts.max_iter, opts.max_backtracks if opts.line_search else 0,
              opts.armijo, asm.mass_norm(), opts.contraction if opts.reuse_jacobian else -1.0),
-            (f_int, f_ext, acc_prev, kept[1], kept[2]), rec, counts)
+            (f_int, f_ext, acc_prev, kept[1], kept[2]), (rec, counts))
         self._loaded_f_ext = (first + done, f_ext) if done else None
         return self._absorb(status, done, rec, counts, f_int, acc_prev)
 
