@@ -151,8 +151,8 @@ class MooringBridle(Problem, Refinable):
         for k, F in enumerate(self.fairlead_positions()):
             X[self.node(k, np.arange(1, M + 1))] = X[N] + np.outer(np.arange(1, M + 1) / M, F - X[N])
         loads = [BodyForce([0.0, 0.0, -self.w], groups=[0]), BodyForce([0.0, 0.0, -self.leg_w], groups=[1]),
-                 static_seabed(self.w, self.length, self.seabed_stiffness, self.CB, (1.0, 0.0, 0.0), groups=[0]),
-                 static_seabed(self.leg_w, self.leg_length, self.seabed_stiffness, 0.0, (1.0, 0.0, 0.0), groups=[1])]
+                 static_seabed(self.w, self.length, self.seabed_stiffness, (self.CB, (1.0, 0.0, 0.0)), groups=[0]),
+                 static_seabed(self.leg_w, self.leg_length, self.seabed_stiffness, (0.0, (1.0, 0.0, 0.0)), groups=[1])]
         if self.bridle_weight:
             loads.append(NodalForce([self.bridle], [0.0, 0.0, -self.bridle_weight]))
         return Model(X, self._groups(), constraints=[Fixed([0] + self.fairleads())], loads=loads,

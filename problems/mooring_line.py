@@ -302,7 +302,7 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         d = np.zeros(self.dim)
         d[0] = 1.0
         w = max(seg["w"] for seg in self.segment_list())
-        return static_seabed(w, self.length, self.seabed_stiffness, self.friction(), d, floor=-self.seabed_height(),
+        return static_seabed(w, self.length, self.seabed_stiffness, (self.friction(), d), floor=-self.seabed_height(),
                              slope=self.gradient(), bathymetry=self.seabed_grid())
 
     def seabed_grid(self):
@@ -386,10 +386,11 @@ class MooringLine(PlanarScene, Problem, Refinable, SeaState, TimeDependent):
         current = Current(flow) if self.current else None
         loads = self._weights(dynamic=True)
         sea = self.sea_here()
+        water = dict(rho=self.rho_water, current=current, waves=sea)
+        bed = dict(level=-self.seabed_height(), kbot=self.kbot, cbot=self.cbot, sliding=self.sliding(),
+                   direction=np.eye(self.dim)[0], slope=self.gradient(), bathymetry=self.seabed_grid())
         for k, seg in enumerate(self.segment_list()):
-            loads += loads_in_water(seg, k, self.rho_water, self.kbot, self.cbot, -self.seabed_height(), self.sliding(),
-                                    np.eye(self.dim)[0], current, slope=self.gradient(), waves=sea,
-                                    bathymetry=self.seabed_grid())
+            loads += loads_in_water(seg, k, water, bed)
         points, point_loads = self._point_groups(len(groups), dynamic=True, current=current, waves=sea)
         fairlead = Prescribed.following(self.n_elems(), self.motion_of_fairlead())
         return Model(self._ends(), groups + points, constraints=[Fixed([0]), fairlead], loads=loads + point_loads,

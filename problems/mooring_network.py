@@ -331,10 +331,11 @@ class MooringNetwork(Problem, Refinable, SeaState, TimeDependent):
             direction = vertical_plane(a, b)[4]  # friction: against the way from the lower end to the upper
             loads.append(BodyForce([0.0, 0.0, -line["w"]], groups=[k]))
             if dynamic:
-                loads += loads_in_water(line, k, self.rho_water, self.kbot, self.cbot, 0.0, line["CB"], direction, flow,
-                                        waves=sea, bathymetry=grid)
+                loads += loads_in_water(line, k, dict(rho=self.rho_water, current=flow, waves=sea),
+                                        dict(level=0.0, kbot=self.kbot, cbot=self.cbot, sliding=line["CB"],
+                                             direction=direction, bathymetry=grid))
             else:
-                loads.append(static_seabed(line["w"], line["length"], self.seabed_stiffness, line["CB"], direction,
+                loads.append(static_seabed(line["w"], line["length"], self.seabed_stiffness, (line["CB"], direction),
                                            groups=[k], bathymetry=grid))
         bodies = []
         for i, point in enumerate(points):

@@ -645,10 +645,17 @@ def _plus(A, B):
 
 
 @jit.jit(inline=True)
-def _drag_end(v, data, e, a, ed, inv, U, G, wet, fe, Ke, kx, kv, dim):
-    """The drag on end ``a`` of element ``e`` (direction ``ed``, ``inv = 1 / |d|``) in water moving
-    at ``U`` with gradient ``G`` there (a 9-tuple, ``dU_q / dx_m`` at ``3 q + m``): force into
-    ``fe``, step-matrix share into ``Ke``; ``wet``: the element's wet part."""
+def _drag_end(v, data, end, geometry, water, out, coef):
+    """The drag on end ``a`` of element ``e`` (``end = (e, a)``; ``geometry = (ed, inv, wet)``:
+    its direction, ``1 / |d|`` and wet part) in water moving at ``U`` with gradient ``G`` there
+    (``water = (U, G)``, ``G`` a 9-tuple, ``dU_q / dx_m`` at ``3 q + m``): force into ``fe``,
+    step-matrix share by ``coef = (kx, kv)`` into ``Ke`` (``out = (fe, Ke)``)."""
+    e, a = end
+    ed, inv, wet = geometry
+    U, G = water
+    fe, Ke = out
+    kx, kv = coef
+    dim = v.shape[1]
     node = data.conn[e, a]
     kn, kt = data.kn[e] * wet, data.kt[e] * wet
     u = (component(v, node, 0, dim) - U[0], component(v, node, 1, dim) - U[1], component(v, node, 2, dim) - U[2])
@@ -719,7 +726,7 @@ def _drag_element(state, data, e, fe, Ke, coef, work):
     dim = x.shape[1]
     ed, inv = _direction(x, data.conn, e, dim)
     for end in range(2):
-        _drag_end(v, data, e, end, ed, inv, data.uniform, NO_GRADIENT, 1.0, fe, Ke, kx, kv, dim)
+        _drag_end(v, data, (e, end), (ed, inv, 1.0), (data.uniform, NO_GRADIENT), (fe, Ke), (kx, kv))
 
 
 @jit.jit(inline=True)
@@ -731,7 +738,7 @@ def _sheared_drag_element(state, data, e, fe, Ke, coef, work):
     ed, inv = _direction(x, data.conn, e, dim)
     for end in range(2):
         U, dU = _current_at(data.cz, data.cu, x[data.conn[e, end], dim - 1], dim)
-        _drag_end(v, data, e, end, ed, inv, U, _height_column(dU, dim), 1.0, fe, Ke, kx, kv, dim)
+        _drag_end(v, data, (e, end), (ed, inv, 1.0), (U, _height_column(dU, dim)), (fe, Ke), (kx, kv))
 
 
 @jit.jit(inline=True)
@@ -755,15 +762,22 @@ def _wave_drag_element(state, data, e, fe, Ke, coef, work):
         node = data.conn[e, end]
         U, dU = _current_at(data.cz, data.cu, x[node, dim - 1], dim)
         uw, _, G, _ = sea_at_node(data.sea, x, node, t, kx != 0.0)
-        _drag_end(v, data, e, end, ed, inv, (U[0] + uw[0], U[1] + uw[1], U[2] + uw[2]),
-                  _plus(_height_column(dU, dim), G), wet, fe, Ke, kx, kv, dim)
+        _drag_end(v, data, (e, end), (ed, inv, wet),
+                  ((U[0] + uw[0], U[1] + uw[1], U[2] + uw[2]), _plus(_height_column(dU, dim), G)), (fe, Ke), (kx, kv))
 
 
 @jit.jit(inline=True)
-def _along_line_end(acc, ed, inv, mn, dm, sign, end, fe, Ke, kx, ka, dim):
+def _along_line_end(acc, geometry, inertia, end, out, coef):
     """End ``end`` of :func:`_along_line` compiled, times ``sign``, into ``fe``: ``f = sign (mn acc +
-    dm (acc . e) e)`` at the acceleration ``acc`` (a 3-tuple), its ``-kx d f / d x`` (through ``e``)
-    and, where ``acc`` is the node's own, ``ka (-d f / d a)`` into ``Ke``."""
+    dm (acc . e) e)`` (``inertia = (mn, dm, sign)``) at the acceleration ``acc`` (a 3-tuple) on
+    an element of direction ``ed`` and ``1 / |d| = inv`` (``geometry = (ed, inv)``), its ``-kx
+    d f / d x`` (through ``e``) and, where ``acc`` is the node's own, ``ka (-d f / d a)`` into
+    ``Ke`` (``out = (fe, Ke)``, ``coef = (kx, ka)``)."""
+    ed, inv = geometry
+    mn, dm, sign = inertia
+    fe, Ke = out
+    kx, ka = coef
+    dim = fe.shape[1]
     s = acc[0] * ed[0] + acc[1] * ed[1] + acc[2] * ed[2]
     for p in range(3):  # a constant trip count: unrolled
         if p < dim:
@@ -796,7 +810,7 @@ def _added_mass_element(state, data, e, fe, Ke, coef, work):
     for end in range(2):
         node = data.conn[e, end]
         acc = (component(a, node, 0, dim), component(a, node, 1, dim), component(a, node, 2, dim))
-        _along_line_end(acc, ed, inv, data.mn[e], data.dm[e], -1.0, end, fe, Ke, kx, ka, dim)
+        _along_line_end(acc, (ed, inv), (data.mn[e], data.dm[e], -1.0), end, (fe, Ke), (kx, ka))
 
 
 @jit.jit(inline=True)
@@ -811,7 +825,7 @@ def _wave_inertia_element(state, data, e, fe, Ke, coef, work):
     mn, dm = data.mn[e] * wet, data.dm[e] * wet
     for end in range(2):
         _, aw, _, G = sea_at_node(data.sea, x, data.conn[e, end], t, kx != 0.0)
-        _along_line_end(aw, ed, inv, mn, dm, 1.0, end, fe, Ke, kx, 0.0, dim)
+        _along_line_end(aw, (ed, inv), (mn, dm, 1.0), end, (fe, Ke), (kx, 0.0))
         if kx == 0.0:
             continue
         for p in range(3):  # through a_w(x_a): d f_a / d x_a = (mn I + dm e e^T) da_w / dx
@@ -858,7 +872,7 @@ def _point_drag_element(state, data, e, fe, Ke, coef, work):
     dim = x.shape[1]
     node = data.conn[e, 0]
     U, dU = _current_at(data.cz, data.cu, x[node, dim - 1], dim)
-    _point_drag_at(v, data, node, U, _height_column(dU, dim), fe, Ke, kx, kv, dim)
+    _point_drag_at(v, data, node, (U, _height_column(dU, dim)), (fe, Ke), (kx, kv))
 
 
 @jit.jit(inline=True)
@@ -870,13 +884,18 @@ def _wave_point_drag_element(state, data, e, fe, Ke, coef, work):
     node = data.conn[e, 0]
     U, dU = _current_at(data.cz, data.cu, x[node, dim - 1], dim)
     uw, _, G, _ = sea_at_node(data.sea, x, node, t, kx != 0.0)
-    _point_drag_at(v, data, node, (U[0] + uw[0], U[1] + uw[1], U[2] + uw[2]), _plus(_height_column(dU, dim), G), fe,
-                   Ke, kx, kv, dim)
+    _point_drag_at(v, data, node, ((U[0] + uw[0], U[1] + uw[1], U[2] + uw[2]), _plus(_height_column(dU, dim), G)),
+                   (fe, Ke), (kx, kv))
 
 
 @jit.jit(inline=True)
-def _point_drag_at(v, data, node, U, G, fe, Ke, kx, kv, dim):
-    """The drag on a point at ``node`` in water moving at ``U`` (gradient ``G``, as :func:`_drag_end`'s)."""
+def _point_drag_at(v, data, node, water, out, coef):
+    """The drag on a point at ``node`` in water moving at ``U`` (gradient ``G``; ``water = (U,
+    G)``, ``out = (fe, Ke)`` and ``coef = (kx, kv)`` as :func:`_drag_end`'s)."""
+    U, G = water
+    fe, Ke = out
+    kx, kv = coef
+    dim = v.shape[1]
     u = (component(v, node, 0, dim) - U[0], component(v, node, 1, dim) - U[1], component(v, node, 2, dim) - U[2])
     speed = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
     k = data.k

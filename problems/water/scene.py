@@ -45,16 +45,18 @@ def _rest(stiffness, e, w, slope, sink=0.0):
     return (Seabed.resting_depth(stiffness, e, w * c) - sink * c) / c
 
 
-def static_seabed(w, length, stiffness, friction, direction, floor=0.0, groups=None, slope=None, bathymetry=None):
+def static_seabed(w, length, stiffness, friction, floor=0.0, groups=None, slope=None, bathymetry=None):
     """The seabed of a static line of wet weight ``w`` per length and ``length``: a penalty of
     stiffness ``stiffness w / length`` whose surface sits the penetration under the line's own
     weight above the seabed at ``floor``, so that a grounded line rests at the seabed's height
     (and an anchor on it carries its share of the seabed's reaction like every other grounded
-    node); the penalty's error is then confined to the touchdown. ``friction`` is MoorPy's
-    ``CB``, fully mobilised against ``direction`` (anchor towards fairlead). ``slope``: the
+    node); the penalty's error is then confined to the touchdown. ``friction = (CB,
+    direction)``: MoorPy's ``CB``, fully mobilised against ``direction`` (anchor towards
+    fairlead). ``slope``: the
     plane's gradient (rise per horizontal distance along x, y) through height ``floor`` at the
     origin. ``bathymetry``: a seabed on a grid (:class:`~.bathymetry.Bathymetry`) instead of the
     plane, without friction, its penalty lifted as the plane's."""
+    friction, direction = friction
     k = stiffness * w / length
     e = SMOOTHING * w / k
     if bathymetry is not None:
@@ -90,21 +92,25 @@ def seabed_in_water(level, stiffness, w, **options) -> Seabed:
                   **options)
 
 
-def loads_in_water(line, group, rho, kbot, cbot, level, sliding, direction, current=None, slope=None, waves=None,
-                   bathymetry=None):
+def loads_in_water(line, group, water, bed):
     """The loads of a line in water on its string group ``group``, MoorDyn's line model: a
     seabed at height ``level`` of stiffness ``kbot`` and damping ``cbot`` per unit area (times
     the diameter) with the regularised sliding friction ``sliding`` against ``direction``,
     Morison drag relative to the ``current`` and the ``waves`` (a :class:`~.waves.Sea`; with the
     waves' push on the line, :class:`~.hydrodynamics.WaveInertia`), the axial damping ``BA``
-    and the added mass (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``, ``Cdn``, ``Cdt``,
-    ``BA``, ``Can`` and ``Cat``. (The wet weight itself is a body force the caller adds.) On a
-    ``bathymetry`` (a grid, :class:`~.bathymetry.Bathymetry`) the seabed is its
-    :class:`~.bathymetry.GridSeabed`, the friction in its local tangent plane."""
-    d = line["diameter"]
-    loads = [seabed_in_water(level, kbot * d, line["wet_weight"], damping=cbot * d, sliding=sliding,
-                             direction=direction, groups=[group], slope=slope, bathymetry=bathymetry),
-             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=current, groups=[group], waves=waves)]
+    and the added mass (``Can``, ``Cat``). ``line`` is a mapping with ``diameter``, ``wet_weight``,
+    ``Cdn``, ``Cdt``, ``BA``, ``Can`` and ``Cat``; ``water`` one with ``rho`` and, where there
+    are any, the ``current`` and the ``waves``; ``bed`` one with ``level``, ``kbot``, ``cbot``,
+    ``sliding``, ``direction`` and, where the seabed is not level, its ``slope`` (a gradient) or
+    its ``bathymetry`` (a grid, :class:`~.bathymetry.Bathymetry`: the seabed is then its
+    :class:`~.bathymetry.GridSeabed`, the friction in its local tangent plane). (The wet weight
+    itself is a body force the caller adds.)"""
+    d, rho, waves = line["diameter"], water["rho"], water.get("waves")
+    loads = [seabed_in_water(bed["level"], bed["kbot"] * d, line["wet_weight"], damping=bed["cbot"] * d,
+                             sliding=bed["sliding"], direction=bed["direction"], groups=[group], slope=bed.get("slope"),
+                             bathymetry=bed.get("bathymetry")),
+             MorisonDrag(d, Cdn=line["Cdn"], Cdt=line["Cdt"], rho=rho, current=water.get("current"), groups=[group],
+                         waves=waves)]
     loads += waves_on_line(d, waves, line["Can"], line["Cat"], rho, [group])
     if line["BA"] > 0.0:
         loads.append(AxialDamping(line["BA"], groups=[group]))
