@@ -9,7 +9,7 @@ A law reaches the kernels as a record, whatever made it:
 - :class:`FunctionLaw`: any other law (``from_callable``, ``expr:TEXT``, a :class:`Material`
   subclass that gives :meth:`~cosserat_strings.materials.base.Material.scalar_law`, a law
   registered by another package) by three compiled scalar functions ``g(a)``, ``dg(a)``,
-  ``energy(a)``, passed as first-class function values of one type (:func:`compile_scalar_law`).
+  ``energy(a)``, held by the addresses of their C entry points (:func:`compile_scalar_law`).
 
 Because each record type is the same for every law of its kind, each kernel is compiled
 once for the closed forms, once for all tables and once for all laws of functions, and
@@ -38,8 +38,37 @@ ClosedLaw = collections.namedtuple("ClosedLaw", ["code", "slack"])
 #: A tabulated law's PCHIP pieces: ``knots (m+1,)``, ``coef (4, m)``, ``anti (5, m)``, and
 #: ``ends`` (g and slope at both ends, the primitive at the last knot and at a = 1).
 TableLaw = collections.namedtuple("TableLaw", ["slack", "knots", "coef", "anti", "ends"])
-#: A law of three compiled scalar functions ``g``, ``dg``, ``energy`` (and ``slack``).
+#: A law of three compiled scalar functions ``g``, ``dg``, ``energy`` (and ``slack``), held by
+#: the addresses of their C entry points ``double f(double)``: a record of plain numbers, which
+#: numba's dispatcher types at C speed (a record of the function objects themselves was typed in
+#: Python at every call: 0.24 ms a call on the N = 22 ring, against 5 us for a built-in law's).
 FunctionLaw = collections.namedtuple("FunctionLaw", ["slack", "g", "dg", "energy"])
+
+#: The compiled functions whose addresses :class:`FunctionLaw` records hold, kept alive for them.
+_ENTRY_POINTS: dict = {}
+
+
+def scalar_function(address):
+    """The compiled scalar function at ``address`` (a field of a :class:`FunctionLaw`), callable
+    from Python."""
+    return _ENTRY_POINTS[address].ctypes
+
+
+if jit.available():
+    from llvmlite import ir
+    from numba import types as _types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _call_at(typingctx, address, a):
+        """``f(a)`` in compiled code, for the C function ``double f(double)`` at ``address``."""
+        def codegen(context, builder, signature, args):
+            function = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()])
+            return builder.call(builder.inttoptr(args[0], function.as_pointer()), [args[1]])
+        return _types.float64(address, _types.float64), codegen
+else:  # pragma: no cover - without numba no law of functions is made
+    def _call_at(address, a):
+        return scalar_function(address)(a)
 
 _COMPLEX_STEP = 1e-30
 _GAUSS_T, _GAUSS_W = np.polynomial.legendre.leggauss(20)
@@ -136,14 +165,14 @@ def _closed_energy(rec, a):
 def _function_law(rec, a):
     if rec.slack and a < 1.0:
         return 0.0, 0.0
-    return rec.g(a), rec.dg(a)
+    return _call_at(rec.g, a), _call_at(rec.dg, a)
 
 
 @jit.jit(inline=True)
 def _function_energy(rec, a):
     if rec.slack and a < 1.0:
         return 0.0
-    return rec.energy(a)
+    return _call_at(rec.energy, a)
 
 
 def law(rec, a):
@@ -238,10 +267,12 @@ def compile_scalar_law(g, dg=None, energy_fn=None, slope="complex-step") -> Func
             return gj(a)
 
         funcs = [numba.cfunc(sig)(f) for f in (value, slope_fn, energy_of)]
+        for f in funcs:
+            _ENTRY_POINTS[int(f.address)] = f
     except Exception as exc:  # noqa: BLE001 - numba's typing and lowering errors have no common base
         first = str(exc).strip().splitlines()
         raise NotCompilable(first[0] if first else type(exc).__name__) from None
-    return FunctionLaw(False, *funcs)
+    return FunctionLaw(False, *(int(f.address) for f in funcs))
 
 
 def compile_checked(material, label, g, dg=None, energy_fn=None, slope="complex-step"):
@@ -280,7 +311,8 @@ def check_against(rec: FunctionLaw, material, stretches=(0.6, 0.9, 1.0, 1.1, 1.4
     a = np.asarray(stretches, dtype=float)
     g, dg = material.response(a)
     e = material.energy(a)
-    got = np.array([[rec.g(s), rec.dg(s), rec.energy(s)] for s in a]).T
+    g_, dg_, e_ = (scalar_function(f) for f in (rec.g, rec.dg, rec.energy))
+    got = np.array([[g_(s), dg_(s), e_(s)] for s in a]).T
     for name, ref, val in zip(("g", "dg/da", "energy"), (g, dg, e), got):
         ref = np.asarray(ref, dtype=float) * np.ones_like(a)
         ok = np.isfinite(ref)

@@ -38,13 +38,15 @@ def test_expression_slope_is_the_derivative(text):
 
 def energy_oracles(law, rec):
     """The compiled energy's derivative is the compiled g; g' is dg; energy(1) = 0."""
-    g = np.array([rec.g(a) for a in STRETCHES])
-    dg = np.array([rec.dg(a) for a in STRETCHES])
-    e = lambda a: np.array([rec.energy(s) for s in np.atleast_1d(a)])  # noqa: E731
+    g_of, dg_of = compiled.scalar_function(rec.g), compiled.scalar_function(rec.dg)
+    g = np.array([g_of(a) for a in STRETCHES])
+    dg = np.array([dg_of(a) for a in STRETCHES])
+    e_of = compiled.scalar_function(rec.energy)
+    e = lambda a: np.array([e_of(s) for s in np.atleast_1d(a)])  # noqa: E731
     np.testing.assert_allclose(central(e, STRETCHES), g, rtol=1e-6, atol=1e-9)
-    gf = lambda a: np.array([rec.g(s) for s in np.atleast_1d(a)])  # noqa: E731
+    gf = lambda a: np.array([g_of(s) for s in np.atleast_1d(a)])  # noqa: E731
     np.testing.assert_allclose(central(gf, STRETCHES), dg, rtol=1e-6, atol=1e-8)
-    assert rec.energy(1.0) == pytest.approx(0.0, abs=1e-15)
+    assert e_of(1.0) == pytest.approx(0.0, abs=1e-15)
     return g, dg
 
 
@@ -85,7 +87,7 @@ def test_each_kind_of_law_compiles_to_the_closed_form(make):
     x = STRETCHES - 1.0
     np.testing.assert_allclose(g, x + 5 * x**3, rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(dg, 1 + 15 * x**2, rtol=1e-7)
-    np.testing.assert_allclose([rec.energy(a) for a in STRETCHES], x**2 / 2 + 5 * x**4 / 4, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose([compiled.scalar_function(rec.energy)(a) for a in STRETCHES], x**2 / 2 + 5 * x**4 / 4, rtol=1e-12, atol=1e-15)
 
 
 @needs_numba
