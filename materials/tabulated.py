@@ -38,6 +38,9 @@ class Tabulated(Material):
     stretch: np.ndarray = attrs.field(converter=lambda v: _as_table("stretch", v))
     g: np.ndarray = attrs.field(converter=lambda v: _as_table("g", v))
     _spline: object = attrs.field(init=False, repr=False)  # a scipy PchipInterpolator
+    _slope: object = attrs.field(init=False, repr=False)  # its derivative, and its antiderivative:
+    _anti: object = attrs.field(init=False, repr=False)  # made once (each is a new PPoly), not per call
+    _end_values: tuple = attrs.field(init=False, repr=False)  # the table's ends: stretch, g, slope
 
     name = "tabulated"
     description = "monotone interpolation of measured stretch-force data"
@@ -60,7 +63,12 @@ class Tabulated(Material):
             raise InputError("stretch", s[s <= 0][0], "stretches > 0")
         from scipy.interpolate import PchipInterpolator  # scipy.interpolate costs 0.2 s to import: when a table is made
 
-        object.__setattr__(self, "_spline", PchipInterpolator(s, g, extrapolate=False))
+        spline = PchipInterpolator(s, g, extrapolate=False)
+        object.__setattr__(self, "_spline", spline)
+        object.__setattr__(self, "_slope", spline.derivative())
+        object.__setattr__(self, "_anti", spline.antiderivative())
+        d = self._slope
+        object.__setattr__(self, "_end_values", (s[0], s[-1], g[0], g[-1], float(d(s[0])), float(d(s[-1]))))
 
     @classmethod
     def from_csv(cls, path, P: float = 1.0) -> "Tabulated":
@@ -101,9 +109,7 @@ class Tabulated(Material):
         return cls(data[:, 0], data[:, 1] / (P if header[1] == "force" else 1.0))
 
     def _ends(self):
-        s, g = self.stretch, self.g
-        d = self._spline.derivative()
-        return s[0], s[-1], g[0], g[-1], float(d(s[0])), float(d(s[-1]))
+        return self._end_values
 
     def response(self, a):
         a = np.asarray(a, dtype=float)
@@ -111,7 +117,7 @@ class Tabulated(Material):
         inside = np.clip(a, s0, s1)
         g = np.where(a < s0, g0 + d0 * (a - s0),
                      np.where(a > s1, g1 + d1 * (a - s1), self._spline(inside)))
-        dg = np.where(a < s0, d0, np.where(a > s1, d1, self._spline.derivative()(inside)))
+        dg = np.where(a < s0, d0, np.where(a > s1, d1, self._slope(inside)))
         return g, dg
 
     def compiled(self):
@@ -119,13 +125,13 @@ class Tabulated(Material):
 
     def _compile(self):
         s0, s1, g0, g1, d0, d1 = self._ends()
-        anti = self._spline.antiderivative()
+        anti = self._anti
         ends = [g0, g1, d0, d1, float(anti(s1)), float(self._primitive(np.float64(1.0)))]
         return compiled.table(self._spline.x, self._spline.c, anti.c, ends)
 
     def _primitive(self, a):
         s0, s1, g0, g1, d0, d1 = self._ends()
-        anti = self._spline.antiderivative()
+        anti = self._anti
         inside = np.clip(a, s0, s1)
         lo = a - s0
         hi = a - s1

@@ -5,7 +5,7 @@ from ...rotating_circle import RotatingCircle
 from .. import peers
 
 from .rings import WP_RING
-from .timing import marginal_step, median_time
+from .timing import marginal_step, medians_in_turns
 
 
 def step_cases(repeats, log, t_end=5.0):
@@ -82,14 +82,13 @@ def law_cases(repeats, log, n_points=22, t_end=20.0):
             ring = RotatingCircle(n_points=n_points, t_end=t_end, integrator=integrator, dt=dt,
                                   **WP_RING)
             ring.solve()  # warm-up (compiled kernels)
-            base = median_time(ring.solve, repeats)
             for name, law in laws.items():
                 p = ring.with_settings(material=law)
                 p.solve()  # warm-up: the law's own compiled functions
-                wall = median_time(p.solve, repeats)
+                base, wall = medians_in_turns((ring.solve, p.solve), repeats)  # the baseline in the same turns
                 cases.append(dict(name=f"law-{name}-{kind}", n_points=n_points, integrator=integrator,
                                   wall_time_s=wall, us_per_point_per_iteration=None, baseline="builtin-linear-law",
                                   baseline_wall_time_s=base, ratio_to_baseline=wall / base))
-                log(f"  law-{name}-{kind}: {integrator} {wall * 1e3:.1f} ms, the built-in linear law "
+                log(f"  law-{name}-{kind}: {integrator} {wall * 1e3:.1f} ms, the built-in linear law in the same turns "
                     f"{base * 1e3:.1f} ms; ratio {wall / base:.2f}")
     return cases

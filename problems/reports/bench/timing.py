@@ -6,11 +6,6 @@ import statistics
 import time
 
 
-
-
-
-
-
 def median_time(fn, repeats):
     return timed(fn, repeats)[0]
 
@@ -38,3 +33,22 @@ def marginal_step(run, t_end, repeats):
     ``run(t_end)`` returns the number of steps it took."""
     (w1, n1), (w2, n2) = (timed(lambda t=t: run(t), repeats) for t in (t_end, 2.0 * t_end))
     return (w2 - w1) / (n2 - n1)
+
+
+def medians_in_turns(fns, repeats):
+    """Median wall times of the calls ``fns`` timed in turns: ``repeats`` rounds of one call of
+    each, so that a drift of the machine's pace between batches falls on all of them alike
+    (timed one batch after the other, the same law swapped in read 0.92 and 2.99 of the
+    built-in one in two bench runs). The collector is paused as in :func:`timed`."""
+    times = [[] for _ in fns]
+    gc.collect()
+    gc.disable()
+    try:
+        for _ in range(max(1, repeats)):
+            for fn, out in zip(fns, times):
+                start = time.perf_counter()
+                fn()
+                out.append(time.perf_counter() - start)
+    finally:
+        gc.enable()
+    return [statistics.median(t) for t in times]
