@@ -56,6 +56,7 @@ class StaticSolver(Solver):
         self._newton_results = []
         self._factors = []
         self._element_scale = 0.0  # the largest element force at the converged increments' tangents
+        self._forces = None  # the internal and external force at the current state, where known
 
     def _start(self):
         m = self.model
@@ -66,6 +67,7 @@ class StaticSolver(Solver):
         self._increment = 1.0 / self.load_steps
         self._path = [(0.0, m.free_part(self.x))]
         self._element_scale = 0.0
+        self._forces = None
 
     @property
     def done(self):
@@ -82,7 +84,11 @@ class StaticSolver(Solver):
 
         def fun(q):  # the force alone: line-search trials need no tangent
             x = m.expand(q, xp)
-            return (asm.internal_force(x) - lam * asm.external_force(x, self.t))[m.free]
+            f_int, f_ext = asm.internal_force(x), asm.external_force(x, self.t)
+            # the last two residuals' parts (Newton may stand at the one before its last trial):
+            # where it stops at one of them, the next increment's force scale
+            cache["forces"] = [*cache.get("forces", [])[-1:], (q, f_int, f_ext)]
+            return (f_int - lam * f_ext)[m.free]
 
         def stiffness(x, lower):
             assembled = asm.internal_force_and_stiffness(x, lower=lower)
@@ -104,8 +110,13 @@ class StaticSolver(Solver):
         return fun, jac, cache
 
     def _scale(self, lam):
-        f = self.asm.internal_force(self.x)[self.model.free]
-        g = lam * self.asm.external_force(self.x, self.t)[self.model.free]
+        """The force scale at the current state for load factor ``lam``: the largest internal and
+        external force there, from the last residual where it was evaluated at this state."""
+        if self._forces is not None:
+            f_int, f_ext = self._forces
+        else:
+            f_int, f_ext = self.asm.internal_force(self.x), self.asm.external_force(self.x, self.t)
+        f, g = f_int[self.model.free], lam * f_ext[self.model.free]
         s = max(float(np.max(np.abs(f), initial=0.0)), float(np.max(np.abs(g), initial=0.0)))
         return s if s > 0 else 1.0
 
@@ -128,6 +139,7 @@ class StaticSolver(Solver):
                 self.x = m.expand(res.x, m.prescribed(self.t)[0])
                 self.load_factor = target
                 self._element_scale = cache["scale"]
+                self._forces = next((f[1:] for f in cache.get("forces", []) if f[0] is res.x), None)
                 self._factors.append(target)
                 if res.iterations <= 4:  # easy: grow back towards the first increment
                     self._increment = min(2.0 * self._increment, 1.0 / self.load_steps)
