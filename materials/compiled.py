@@ -91,9 +91,11 @@ def _piece(knots, a):
     return lo
 
 
-# A table is evaluated out of line: its code, inlined into every kernel, would cost each of
-# them its compile time; a closed form is inlined (a call costs more than the law).
-@jit.jit
+# A table is inlined, as a closed form is: its kernels (compiled only for tables) take about
+# 1 s more to compile on an empty cache (average acceleration on the ring: 10.9 s against
+# 9.7 s), and a call, which passes the record's five arrays, cost more than the arithmetic
+# (the ring by yoshida-4: 1.37-1.41 of the built-in law's time against 1.46-1.50 out of line).
+@jit.jit(inline=True)
 def _table(rec, a):
     knots, ends = rec.knots, rec.ends
     if a < knots[0]:
@@ -108,7 +110,7 @@ def _table(rec, a):
     return g, dg
 
 
-@jit.jit
+@jit.jit(inline=True)
 def _table_primitive(rec, a):
     knots, ends = rec.knots, rec.ends
     if a < knots[0]:
