@@ -87,7 +87,8 @@ def test_each_kind_of_law_compiles_to_the_closed_form(make):
     x = STRETCHES - 1.0
     np.testing.assert_allclose(g, x + 5 * x**3, rtol=1e-13, atol=1e-15)
     np.testing.assert_allclose(dg, 1 + 15 * x**2, rtol=1e-7)
-    np.testing.assert_allclose([compiled.scalar_function(rec.energy)(a) for a in STRETCHES], x**2 / 2 + 5 * x**4 / 4, rtol=1e-12, atol=1e-15)
+    energy_of = compiled.scalar_function(rec.energy)
+    np.testing.assert_allclose([energy_of(a) for a in STRETCHES], x**2 / 2 + 5 * x**4 / 4, rtol=1e-12, atol=1e-15)
 
 
 @needs_numba

@@ -74,8 +74,9 @@ def composition_run(state, scheme, steps, system, rec):
     Advances ``state = (x, v, acc)`` (arrays (n_nodes, dim), updated in place) over the
     free nodes by ``steps = (dt, n_steps, every, offset, last)`` (the last step is of
     ``last``, landing on the end time), with ``scheme = (kicks, drifts)`` and ``system =
-    (free, kdata, f_ext, mass)``: for each drift ``a_i`` with the kick ``b_i`` before it, ``v += b_i dt acc``, ``x += a_i dt v``, ``acc = M^-1 (f_ext - f_int(x))``;
-    then ``v += b_m dt acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
+    (free, kdata, f_ext, mass)``: for each drift ``a_i`` with the kick ``b_i`` before it,
+    ``v += b_i dt acc``, ``x += a_i dt v``, ``acc = M^-1 (f_ext - f_int(x))``; then
+    ``v += b_m dt acc``, with ``f_int`` from :func:`element_force`. The mass is isotropic,
     ``M = M_s (x) I_dim`` over whole free nodes, so ``mass`` is the factor of the scalar
     ``M_s`` and every coordinate is solved at once; ``f_ext`` has shape (n_free_nodes, dim).
     Constrained nodes stay fixed. After step ``s`` (counted from ``offset``), a multiple of
@@ -282,8 +283,8 @@ def newmark_run(state, scheme, steps, system, tangent, newton, memory, out):
     ``scheme = (beta, gamma, alpha_hht)``; ``steps = (dt, n_steps, every, offset)`` as in
     :func:`composition_run`, every step of ``dt``; ``system = (free, kdata, f_ext, mass)``:
     the free dofs (indices into ``x.ravel()``), the group's compiled force, and ``f_ext``
-    and ``mass`` (see :func:`matvec`) over the free dofs; ``tangent`` (see :func:`tangent_solve`) the
-    factorised ``c M + K`` kept from an earlier step of this ``dt``; ``newton = (atol, rtol,
+    and ``mass`` (see :func:`matvec`) over the free dofs; ``tangent`` (see
+    :func:`tangent_solve`) the factorised ``c M + K`` kept from an earlier step of this ``dt``; ``newton = (atol, rtol,
     xtol, max_iter, contraction, mass_norm)`` as :class:`NewtonOptions`, the tolerance
     ``atol + rtol scale`` with the step's force scale of :func:`step_force_scale`.
     ``memory = (f_int, acc_prev)``, free arrays, carry the internal force at the current
@@ -378,11 +379,11 @@ def _loaded_residual(q, step, system, K, out, work):
     positions ``q`` with the loads at the end velocity ``v_pred + gamma dt c (q - x_pred)``
     and acceleration ``c (q - x_pred)``: ``step = (t, x_pred, v_pred, c, gdt, w, coupling,
     old)``, with ``t`` the time at the step's end and ``gdt = gamma dt``. ``system`` as in
-    :func:`newmark_loaded_run`; ``K`` (empty: none) receives the
-    step matrix (``c M`` plus the stiffness share); the free internal and external forces and
-    the residual go to ``out = (fi, fe, r)``; ``work = (xw, vw, aw, scratch)``: the work state
-    the positions are set into, and a free-dof scratch array. Returns the element outside its
-    domain (or -1), and the residual's largest entry and squared norm."""
+    :func:`newmark_loaded_run`; ``K`` (empty: none) receives the step matrix (``c M`` plus
+    the stiffness share); the free internal and external forces and the residual go to
+    ``out = (fi, fe, r)``; ``work = (xw, vw, aw, scratch)``: the work state the positions are
+    set into, and a free-dof scratch array. Returns the element outside its domain (or -1),
+    and the residual's largest entry and squared norm."""
     t, x_pred, v_pred, c, gdt, w, coupling, old = step
     parts, eq, layout, f_const, free, mass = system
     M, cM = mass
@@ -454,8 +455,8 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
     acc_prev, lu, kept)``: free arrays carried from step to step, and the factor ``lu`` (the
     shape of ``cM``), valid where ``kept[0]`` is 1 (both carried from call to call).
     ``out = (rec, counts)``, the counts (iterations, residuals, solves, backtracks,
-    factorisations) incremented. Other arguments as in :func:`newmark_run`, with the same return: ``(status,
-    steps_done)``; status nonzero when step ``steps_done + 1`` needs the numpy route, and
+    factorisations) incremented. Other arguments as in :func:`newmark_run`, with the same
+    return: ``(status, steps_done)``; status nonzero when step ``steps_done + 1`` needs the numpy route, and
     why: :data:`DOMAIN` (a state outside an element's domain), :data:`ITERATIONS` (too
     many, or a residual not finite), :data:`PIVOT` (a pivot too small), :data:`NO_DECREASE`
     (no decrease of the residual along a fresh Newton direction within the backtracks),

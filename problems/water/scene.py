@@ -52,10 +52,10 @@ def static_seabed(w, length, stiffness, friction, floor=0.0, groups=None, slope=
     (and an anchor on it carries its share of the seabed's reaction like every other grounded
     node); the penalty's error is then confined to the touchdown. ``friction = (CB,
     direction)``: MoorPy's ``CB``, fully mobilised against ``direction`` (anchor towards
-    fairlead). ``slope``: the
-    plane's gradient (rise per horizontal distance along x, y) through height ``floor`` at the
-    origin. ``bathymetry``: a seabed on a grid (:class:`~.bathymetry.Bathymetry`) instead of the
-    plane, without friction, its penalty lifted as the plane's."""
+    fairlead). ``slope``: the plane's gradient (rise per horizontal distance along x, y)
+    through height ``floor`` at the origin. ``bathymetry``: a seabed on a grid
+    (:class:`~.bathymetry.Bathymetry`) instead of the plane, without friction, its penalty
+    lifted as the plane's."""
     friction, direction = friction
     k = stiffness * w / length
     e = SMOOTHING * w / k

@@ -46,8 +46,9 @@ def integrator_step_cases(repeats, log, budget_s=0.15):
         cls = registry.integrators.get(name)
         p = ring.with_settings(integrator=name, dt=None if cls.explicit else 1e-3, t_end=20.0 if cls.explicit else 0.2)
         p.solve()  # warm-up: compiled kernels loaded (a first solve's pace includes it)
-        first = p.solve()  # its pace sets the horizon (from the warm-up's, the first integrator's was
-        # 10x too short: 0.11 s for average acceleration against 1.2 s for energy-momentum)
+        # its pace sets the horizon (taken from the warm-up, the first integrator's came out 10x
+        # too short: 0.11 s for average acceleration against 1.2 s for energy-momentum)
+        first = p.solve()
         if cls.explicit:  # a step's cost does not depend on its length: a quarter of it, for a long enough
             p = p.with_settings(dt=0.25 * first.dt)  # count of steps within a horizon the ring stays stable over
         per = first.wall_time_s / max(1, first.counters.n_steps)
