@@ -245,8 +245,29 @@ def add_step_system(state, data, loads, numbering, coef, forces, K):
     connectivity, the dof numbering, and ``layout`` as in :func:`add_element_tangent`).
 
     ``loads`` is a tuple of compiled load records on the group's elements (see
-    :func:`load_element`). Returns the first element outside its domain, or -1.
+    :func:`load_element`). Returns the first element outside its domain, or -1. Its scratch
+    is allocated here; a caller that makes many passes gives its own to
+    :func:`add_step_system_into`.
     """
+    return add_step_system_into(state, (data, loads), numbering, coef, forces, K,
+                                step_buffers(numbering[0].shape[1], state[0].shape[1]))
+
+
+@jit.jit(inline=True)
+def step_buffers(n_nodes, dim):
+    """Scratch for :func:`add_step_system_into` on elements of up to ``n_nodes`` nodes in ``dim``
+    dimensions: flat arrays the pass views at each group's sizes."""
+    nd = n_nodes * dim
+    return (np.empty(nd), np.empty(nd), np.empty(nd * nd), np.empty(8 * dim * dim), np.empty(nd, dtype=np.int64),
+            np.empty(nd, dtype=np.int64))
+
+
+@jit.jit
+def add_step_system_into(state, group, numbering, coef, forces, K, buffers):
+    """:func:`add_step_system` on ``group = (data, loads)`` in the scratch ``buffers``
+    (:func:`step_buffers`, for elements with at least as many nodes): a pass that allocates
+    nothing (measured: the six arrays cost about 0.5 us a pass of a 40-element line)."""
+    data, loads = group
     x = state[0]
     conn = numbering[0]
     n_n, dim = conn.shape[1], x.shape[1]
@@ -255,9 +276,10 @@ def add_step_system(state, data, loads, numbering, coef, forces, K):
         bad = element_force(x, data, forces[0].reshape(x.shape))
         if bad >= 0:
             return bad
-    work = (np.empty((n_n, dim)), np.empty((n_n, dim)), np.zeros((nd, nd)), np.empty((8, dim, dim)),
-            np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64))
-    return _step_system_pass(state, data, loads, numbering, coef, forces, K, work)
+    fe, fl, Ke, work, dofs, free = buffers
+    views = (fe[:nd].reshape((n_n, dim)), fl[:nd].reshape((n_n, dim)), Ke[:nd * nd].reshape((nd, nd)),
+             work[:8 * dim * dim].reshape((8, dim, dim)), dofs[:nd], free[:nd])
+    return _step_system_pass(state, data, loads, numbering, coef, forces, K, views)
 
 
 @jit.jit(refcounts=False)

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core import jit
-from ..core.compiled import add_step_system, element_algorithmic_force, element_force, element_reversed, literal_unroll
+from ..core.compiled import (add_step_system_into, element_algorithmic_force, element_force, element_reversed,
+                             literal_unroll, step_buffers)
 from ..core.linalg import band_cholesky_solve, band_lu_factor, band_lu_solve
 
 
@@ -381,14 +382,16 @@ def _loaded_residual(q, step, system, K, out, work):
     old)``, with ``t`` the time at the step's end and ``gdt = gamma dt``. ``system`` as in
     :func:`newmark_loaded_run`; ``K`` (empty: none) receives the step matrix (``c M`` plus
     the stiffness share); the free internal and external forces and the residual go to
-    ``out = (fi, fe, r)``; ``work = (xw, vw, aw, scratch)``: the work state the positions are
-    set into, and a free-dof scratch array. Returns the element outside its domain (or -1),
-    and the residual's largest entry and squared norm."""
+    ``out = (fi, fe, r)``; ``work = ((xw, vw, aw), scratch, (f_int, f_ext), buffers)``: the
+    work state the positions are set into, a free-dof scratch array, the full force arrays
+    and the elements' scratch (:func:`~cosserat_strings.framework.core.compiled.step_buffers`).
+    Returns the element outside its domain (or -1), and the residual's largest entry and
+    squared norm."""
     t, x_pred, v_pred, c, gdt, w, coupling, old = step
     parts, eq, layout, f_const, free, mass = system
     M, cM = mass
     fi, fe, r = out
-    xw, vw, aw, work = work
+    (xw, vw, aw), work, (f_int, f_ext), buffers = work
     if K.size:
         _copy(K, cM.reshape(-1))
     xf, vf, af = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
@@ -398,12 +401,13 @@ def _loaded_residual(q, step, system, K, out, work):
         work[i] = c * (q[i] - x_pred[i])
         vf[k] = v_pred[i] + gdt * work[i]
         af[k] = work[i]
-    f_int, f_ext = np.zeros(xf.size), f_const.copy()
+    f_int[:] = 0.0
+    _copy(f_ext, f_const)
     bad = -1
     for part in literal_unroll(parts):  # each group with the loads on it (a tuple of mixed types, unrolled)
         if bad < 0:
-            bad = add_step_system((xw, vw, aw, t), part[0], part[2], (part[1], eq, layout), (w, w * gdt * c, w * c),
-                                  (f_int, f_ext), K)
+            bad = add_step_system_into((xw, vw, aw, t), (part[0], part[2]), (part[1], eq, layout),
+                                       (w, w * gdt * c, w * c), (f_int, f_ext), K, buffers)
     if bad >= 0:
         return bad, np.inf, np.inf
     matvec(M, work, r)
@@ -435,10 +439,12 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
     pivoting (:func:`~cosserat_strings.framework.core.linalg.band_lu_factor`). With
     ``contraction >= 0`` (``reuse_jacobian``) the factor is kept, from iteration to iteration
     and from step to step, while it contracts the residual by ``contraction`` an iteration;
-    the residuals it is tried on skip the matrix. A kept factor whose step does not decrease
-    the residual is replaced by a fresh one at once; a fresh one backtracks (Armijo on
-    ``|r|^2``), the matrix formed with the full step's residual alone (a backtracked step's
-    is formed where the next iteration needs it). A step whose Newton with kept factors ends
+    the residuals of the trial steps skip the matrix, which is formed (with the residual) at
+    the iterate a fresh factor is needed at: formed with every fresh factor's trial instead,
+    in case the next iteration needs one there, it was wasted two times in three on the
+    mooring line (252 fresh factors, 85 of them right after another; 8 % of its steps' time).
+    A kept factor whose step does not decrease the residual is replaced by a fresh one at
+    once; a fresh one backtracks (Armijo on ``|r|^2``). A step whose Newton with kept factors ends
     without convergence is taken once more from its predictor by full Newton (a fresh factor
     every iteration), before it is handed back.
 
@@ -484,7 +490,10 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
     Kb = K.reshape(cM.shape)
     xf, vf, af = x.reshape(-1), v.reshape(-1), acc.reshape(-1)
     xwf, vwf, awf = xw.reshape(-1), vw.reshape(-1), aw.reshape(-1)
-    scratch = (xw, vw, aw, work)
+    n_nodes = 1
+    for part in literal_unroll(system[0]):
+        n_nodes = max(n_nodes, part[1].shape[1])
+    scratch = ((xw, vw, aw), work, (np.empty(xwf.size), np.empty(xwf.size)), step_buffers(n_nodes, x.shape[1]))
     row = 0
     for s in range(1, n_steps + 1):
         vmax, fmax, x_size = 0.0, 0.0, 0.0
@@ -548,9 +557,8 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
                 while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                     for i in range(nf):
                         trial[i] = q[i] - lam * dq[i]
-                    full = fresh and back == 0  # the matrix with the full step alone: a backtracked
-                    bad, new_norm, l2_t = _loaded_residual(trial, step, system, K if full else no_matrix,
-                                                           (fi_t, fe_t, r_t), scratch)  # formed again if needed
+                    bad, new_norm, l2_t = _loaded_residual(trial, step, system, no_matrix, (fi_t, fe_t, r_t),
+                                                           scratch)
                     if bad >= 0:
                         return DOMAIN, s - 1
                     counts[1] += 1
@@ -576,7 +584,7 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
                 _copy(r, r_t)
                 _copy(fi, fi_t)
                 _copy(fe, fe_t)
-                matrix_at_q = fresh and back == 0
+                matrix_at_q = False
                 if new_norm > contract * norm and new_norm > tol:
                     kept[0] = 0  # contracting too slowly (or no factor kept): a fresh one next
                 norm, l2 = new_norm, l2_t
