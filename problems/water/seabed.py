@@ -289,14 +289,6 @@ def smooth_penalty(s, k, eps):
 
 
 @jit.jit(inline=True)
-def _normal(data, q, z):
-    """Component ``q`` of the seabed's unit normal (x, then y in 3-D, then the vertical ``z``)."""
-    if q == 0:
-        return data.nx
-    return data.nz if q == z else data.ny
-
-
-@jit.jit(inline=True)
 def _seabed_element(state, data, e, fe, Ke, coef, work):
     """:meth:`Seabed.element_forces`, ``element_tangents`` and ``element_damping`` of element
     ``e``, compiled (see :func:`~cosserat_strings.framework.core.compiled.load_element`).
@@ -309,11 +301,12 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
     k, eps = data.k, data.smoothing
     half = 0.5 * data.D[e]
     tangent = kx != 0.0 or kv != 0.0
+    n = (data.nx, data.ny, data.nz) if dim == 3 else (data.nx, data.nz, 0.0)  # the normal, hoisted
     for end in range(2):
         rest = data.rests_on[e, end]
         d = data.z * data.nz
         for q in range(dim):
-            d -= _normal(data, q, z) * x[rest, q]
+            d -= n[q] * x[rest, q]
         sig = 1.0  # the smooth penalty's switch, d p / d depth over k: the logistic of d / eps
         if eps == 0.0:
             if not d > 0.0:
@@ -329,9 +322,9 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
         c = (data.damping / k) * half * dp
         vn = 0.0
         for q in range(dim):
-            vn += _normal(data, q, z) * v[node, q]
+            vn += n[q] * v[node, q]
         for q in range(dim):
-            fe[end, q] += (half * p - c * vn) * _normal(data, q, z)
+            fe[end, q] += (half * p - c * vn) * n[q]
         i = end * dim + z
         if data.sliding > 0.0:  # -mu N u / r on the horizontal velocity u, r = sqrt(|u|^2 + c^2)
             u = (v[node, 0], component(v, node, 1, z))  # the horizontal components (one in a plane)
@@ -357,7 +350,7 @@ def _seabed_element(state, data, e, fe, Ke, coef, work):
             g -= kx * 0.5 * data.damping * data.D[e] * sig * (1.0 - sig) / eps * vn
         for q in range(dim):
             for m in range(dim):
-                Ke[end * dim + q, end * dim + m] += g * _normal(data, q, z) * _normal(data, m, z)
+                Ke[end * dim + q, end * dim + m] += g * n[q] * n[m]
 
 
 if jit.available():
