@@ -289,36 +289,53 @@ class Assembler(Diagnostics):
                 parts.append((force, group.conn, tuple(records)))
         return tuple(parts)
 
+    def forces(self, x, t, v=None, a=None, fictitious=True):
+        """``(f_int, f_ext)`` (n_dofs,) at state ``x`` (velocity ``v``, acceleration ``a``, as in
+        :meth:`external_force`) and time ``t``, the fictitious loads left out unless
+        ``fictitious``: through one compiled pass over elements and loads where every load
+        compiles (:meth:`compiled_parts`; measured on a 40-segment line in water, 0.45 ms by the
+        numpy loads, some tens of microseconds compiled), else :meth:`internal_force` and the
+        numpy loads of :meth:`external_force`, the reference the compiled pass is tested against."""
+        m = self.model
+        varying = [ld for ld in m.loads if not ld.constant_force and (fictitious or not ld.fictitious)]
+        dead = self.constant_external_force() if fictitious else self._real_dead_force().copy()
+        parts = self.compiled_parts(varying) if varying else None
+        if parts is None:
+            return self.internal_force(x), dead + self._external(varying, x, t, v, a) if varying else dead
+        zero = np.zeros_like(x)
+        state = (np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(zero if v is None else v, dtype=float),
+                 np.ascontiguousarray(zero if a is None else a, dtype=float), float(t))
+        layout = (1, int(m.n_free), int(self.bandwidth), np.zeros(0, dtype=np.int64))
+        f_int = np.zeros(m.n_dofs)
+        for data, conn, records in parts:
+            bad = add_step_system(state, data, records, (conn, m.eq, layout), (0.0, 0.0, 0.0), (f_int, dead),
+                                  np.zeros(0))
+            if bad >= 0:
+                raise DomainError("the state left the element's domain", element=int(bad))
+        return f_int, dead
+
+    def _real_dead_force(self):
+        """The force of the loads with ``constant_force`` that are not fictitious, assembled once."""
+        if "fext_constant_real" not in self._work:
+            constant = [ld for ld in self.model.loads if ld.constant_force and not ld.fictitious]
+            self._work["fext_constant_real"] = (self._external(constant, self.model.X, 0.0) if constant
+                                                else np.zeros(self.model.n_dofs))
+        return self._work["fext_constant_real"]
+
     def support_forces(self, nodes, t, x, v, acc) -> np.ndarray:
         """The force the rest of the world exerts at ``nodes`` in each of the states ``x``, ``v``,
         ``acc`` (n_states, n_nodes, dim) at times ``t`` (n_states,): ``f_int + M acc - f_ext``
         there (fictitious loads left out, as in :meth:`contact_forces`), shape (n_states,
         len(nodes), dim): the supports' reaction, the loads there (nodal ones too) left out. At a
         node that one element alone touches and no nodal load acts on, it is that element's
-        contact force there. Through one compiled pass over elements and loads a state where
-        every load compiles (:meth:`compiled_parts`), else the numpy route."""
+        contact force there (each state by :meth:`forces`)."""
         m = self.model
         nodes = np.asarray(nodes, dtype=np.intp)
-        loads = [ld for ld in m.loads if not ld.fictitious]
-        varying = [ld for ld in loads if not ld.constant_force]
-        parts = self.compiled_parts(varying) if varying else None
-        constant = [ld for ld in loads if ld.constant_force]
-        dead = self._external(constant, m.X, 0.0) if constant else np.zeros(m.n_dofs)
         M = self.full_mass()
         out = np.empty((len(t), nodes.size, m.dim))
-        layout = (1, int(m.n_free), int(self.bandwidth), np.zeros(0, dtype=np.int64))
         for r in range(len(t)):  # a state at a time: one compiled pass (or a vectorised assembly) each
             xr, vr, ar = (np.ascontiguousarray(a[r], dtype=float) for a in (x, v, acc))
-            if parts is not None:
-                f_int, f_ext = np.zeros(m.n_dofs), dead.copy()
-                for data, conn, records in parts:
-                    bad = add_step_system((xr, vr, ar, float(t[r])), data, records, (conn, m.eq, layout),
-                                          (0.0, 0.0, 0.0), (f_int, f_ext), np.zeros(0))
-                    if bad >= 0:
-                        raise DomainError("the state left the element's domain", element=int(bad))
-            else:
-                f_int = self.internal_force(xr)
-                f_ext = dead + self._external(varying, xr, float(t[r]), vr, ar)
+            f_int, f_ext = self.forces(xr, float(t[r]), vr, ar, fictitious=False)
             out[r] = (f_int + M @ ar.reshape(-1) - f_ext).reshape(-1, m.dim)[nodes]
         return out
 
