@@ -311,8 +311,8 @@ def _step_system_pass(state, data, loads, numbering, coef, forces, K, work_array
             for p in range(dim):
                 i = end * dim + p
                 dofs[i] = conn[e, end] * dim + p
-                free[i] = eq[dofs[i]]
-                if want:
+                if want:  # the free numbering, for the matrix alone (measured 7 % of a force pass)
+                    free[i] = eq[dofs[i]]
                     f_int[dofs[i]] += fe[end, p]
                 f_ext[dofs[i]] += fl[end, p]
         if want:
