@@ -295,7 +295,13 @@ class Assembler(Diagnostics):
         ``fictitious``: through one compiled pass over elements and loads where every load
         compiles (:meth:`compiled_parts`; measured on a 40-segment line in water, 0.45 ms by the
         numpy loads, some tens of microseconds compiled), else :meth:`internal_force` and the
-        numpy loads of :meth:`external_force`, the reference the compiled pass is tested against."""
+        numpy loads of :meth:`external_force`, the reference the compiled pass is tested against.
+
+        The solvers' starts and the static residual keep the numpy loads: there the pass would be
+        compiled for each new combination of loads (measured on an empty cache: a first
+        ``cosserat run mooring-line --set analysis=dynamic`` took 59 s against 47 s), to save
+        half a millisecond a run on a mooring line, or a tenth of the spinning string's
+        iteration at N = 2 10^5."""
         m = self.model
         varying = [ld for ld in m.loads if not ld.constant_force and (fictitious or not ld.fictitious)]
         dead = self.constant_external_force() if fictitious else self._real_dead_force().copy()

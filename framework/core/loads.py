@@ -304,8 +304,8 @@ class RotatingFrame(Load):
         data = self.compiled(group)
         if data is None:  # a group whose mass is not isotropic
             return self.omega**2 * group.mass_times(self._perp(x))
-        F = np.zeros((group.n_elems, group.n_nodes_e, group.dim))
-        _frame_all(data, np.ascontiguousarray(x, dtype=float), F, np.zeros((0, 0, 0)), 0.0)
+        F = np.empty((group.n_elems, group.n_nodes_e, group.dim))
+        _frame_all(data, np.ascontiguousarray(x, dtype=float), (F, np.zeros((0, 0, 0))), 0.0, self._scratch(group))
         return F
 
     def element_tangents(self, group, x, t):
@@ -314,10 +314,15 @@ class RotatingFrame(Load):
             block = np.kron(np.eye(group.n_nodes_e), self._projector(group.dim))
             return self.omega**2 * group.mass() @ block
         nd = group.n_dofs_e
-        K = np.zeros((group.n_elems, nd, nd))
-        _frame_all(data, np.ascontiguousarray(x, dtype=float), np.zeros((group.n_elems, group.n_nodes_e, group.dim)),
-                   K, -1.0)
+        K = np.empty((group.n_elems, nd, nd))
+        F = np.empty((group.n_elems, group.n_nodes_e, group.dim))
+        _frame_all(data, np.ascontiguousarray(x, dtype=float), (F, K), -1.0, self._scratch(group))
         return K
+
+    @staticmethod
+    def _scratch(group):
+        """One element's force and matrix, the scratch of :func:`_frame_all`."""
+        return np.zeros((group.n_nodes_e, group.dim)), np.zeros((group.n_dofs_e, group.n_dofs_e))
 
     def compiled(self, group):
         """The centrifugal load on ``group``'s elements for compiled code (:func:`_frame_element`),
@@ -389,18 +394,32 @@ def _frame_element(x, data, e, fe, Ke, kx):
                         Ke[a * dim + p, b * dim + q] -= kx * m * P[p, q]
 
 
-@jit.jit
-def _frame_all(data, x, F, K, kx):
+@jit.jit(refcounts=False)
+def _frame_all(data, x, out, kx, scratch):
     """Every element's centrifugal force into ``F (n_elems, n_nodes_e, dim)`` and, where ``K
-    (n_elems, n_dofs_e, n_dofs_e)`` is not empty, ``-kx`` times its tangent (the numpy route's,
-    from the same kernel)."""
-    nd = data.conn.shape[1] * x.shape[1]
-    spare = np.zeros((nd, nd))
+    (n_elems, n_dofs_e, n_dofs_e)`` is not empty, ``-kx`` times its tangent (``out = (F, K)``;
+    the numpy route's, from the same kernel), element by element in ``scratch = (fe, Ke)``
+    (no views of ``F`` and ``K`` per element, and no reference counts: with them the pass over
+    the spinning string's 2e5 elements took 8 ms)."""
+    F, K = out
+    fe, Ke = scratch
+    n_n, dim = fe.shape
+    nd = n_n * dim
     for e in range(data.conn.shape[0]):
-        if K.shape[0] == 0:
-            _frame_element(x, data, e, F[e], spare, 0.0)
-        else:
-            _frame_element(x, data, e, F[e], K[e], kx)
+        for a in range(n_n):
+            for p in range(dim):
+                fe[a, p] = 0.0
+        for i in range(nd):
+            for j in range(nd):
+                Ke[i, j] = 0.0
+        _frame_element(x, data, e, fe, Ke, kx)
+        for a in range(n_n):
+            for p in range(dim):
+                F[e, a, p] = fe[a, p]
+        if K.shape[0]:
+            for i in range(nd):
+                for j in range(nd):
+                    K[e, i, j] = Ke[i, j]
 
 
 class AtRest(Load):

@@ -412,8 +412,7 @@ class TimeIntegrator(Solver):
         and velocity ``v`` (None: at rest; only loads that depend on it see it)."""
         m, asm = self.model, self.asm
         a = m.expand(np.zeros(m.n_free), acc_fixed) if asm.acceleration_dependent else None
-        f_int, f_ext = asm.forces(x, t, v, a)
-        rhs = m.free_part(f_ext - f_int) - self.coupling(acc_fixed)
+        rhs = m.free_part(asm.external_force(x, t, v, a) - asm.internal_force(x)) - self.coupling(acc_fixed)
         self.counters.n_fev += 1
         self.counters.n_solve += 1
         if a is not None:  # an added mass: (M + A(x)) acc = f_ext(acc = 0 on the free dofs) - f_int

@@ -368,13 +368,10 @@ class Newmark(TimeIntegrator):
         c = 1.0 / (s.beta * dt * dt)
         first = self.step_index
         memory = self.memory
+        f_int = (memory.f_int if memory.f_int is not None else m.free_part(asm.internal_force(self.x))).copy()
         kept = self._loaded_f_ext  # the force the last compiled run ended with, where no step came between
-        if kept is not None and kept[0] == first and memory.f_int is not None:
-            f_int, f_ext = memory.f_int.copy(), kept[1].copy()
-        else:
-            f_int, f_ext = (m.free_part(f) for f in asm.forces(self.x, self.t, self.v, self.acc))
-            if memory.f_int is not None:
-                f_int = memory.f_int.copy()
+        f_ext = (kept[1] if kept is not None and kept[0] == first else
+                 m.free_part(asm.external_force(self.x, self.t, self.v, self.acc))).copy()
         acc_prev = (memory.acc_prev if memory.acc_prev is not None else m.free_part(self.acc)).copy()
         tables = self._support_table(first, n_steps)
         opts = self._options_for(dt, c, m.free_part(self.x))

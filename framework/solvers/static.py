@@ -84,7 +84,7 @@ class StaticSolver(Solver):
 
         def fun(q):  # the force alone: line-search trials need no tangent
             x = m.expand(q, xp)
-            f_int, f_ext = asm.forces(x, self.t)  # one compiled pass where every load compiles
+            f_int, f_ext = asm.internal_force(x), asm.external_force(x, self.t)
             # the last two residuals' parts (Newton may stand at the one before its last trial):
             # where it stops at one of them, the next increment's force scale
             cache["forces"] = [*cache.get("forces", [])[-1:], (q, f_int, f_ext)]
@@ -115,7 +115,7 @@ class StaticSolver(Solver):
         if self._forces is not None:
             f_int, f_ext = self._forces
         else:
-            f_int, f_ext = self.asm.forces(self.x, self.t)
+            f_int, f_ext = self.asm.internal_force(self.x), self.asm.external_force(self.x, self.t)
         f, g = f_int[self.model.free], lam * f_ext[self.model.free]
         s = max(float(np.max(np.abs(f), initial=0.0)), float(np.max(np.abs(g), initial=0.0)))
         return s if s > 0 else 1.0
