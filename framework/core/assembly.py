@@ -289,28 +289,22 @@ class Assembler(Diagnostics):
                 parts.append((force, group.conn, tuple(records)))
         return tuple(parts)
 
-    def forces(self, x, t, v=None, a=None, fictitious=True):
-        """``(f_int, f_ext)`` (n_dofs,) at state ``x`` (velocity ``v``, acceleration ``a``, as in
-        :meth:`external_force`) and time ``t``, the fictitious loads left out unless
-        ``fictitious``: through one compiled pass over elements and loads where every load
-        compiles (:meth:`compiled_parts`; measured on a 40-segment line in water, 0.45 ms by the
-        numpy loads, some tens of microseconds compiled), else :meth:`internal_force` and the
-        numpy loads of :meth:`external_force`, the reference the compiled pass is tested against.
-
-        The solvers' starts and the static residual keep the numpy loads: there the pass would be
-        compiled for each new combination of loads (measured on an empty cache: a first
-        ``cosserat run mooring-line --set analysis=dynamic`` took 59 s against 47 s), to save
-        half a millisecond a run on a mooring line, or a tenth of the spinning string's
-        iteration at N = 2 10^5."""
+    def _real_forces(self, x, t, v, a):
+        """``(f_int, f_ext)`` (n_dofs,) at state ``x`` (velocity ``v``, acceleration ``a``) and
+        time ``t``, the fictitious loads left out: through one compiled pass over elements and
+        loads where every load compiles (:meth:`compiled_parts`), else :meth:`internal_force` and
+        the numpy loads, the reference the compiled pass is tested against. (The solvers' starts
+        and the static residual keep the numpy loads: there the pass would be compiled for each
+        new combination of loads; measured on an empty cache, a first ``cosserat run
+        mooring-line --set analysis=dynamic`` took 59 s against 47 s, to save half a
+        millisecond a run warm.)"""
         m = self.model
-        varying = [ld for ld in m.loads if not ld.constant_force and (fictitious or not ld.fictitious)]
-        dead = self.constant_external_force() if fictitious else self._real_dead_force().copy()
+        varying = [ld for ld in m.loads if not ld.constant_force and not ld.fictitious]
+        dead = self._real_dead_force().copy()
         parts = self.compiled_parts(varying) if varying else None
         if parts is None:
             return self.internal_force(x), dead + self._external(varying, x, t, v, a) if varying else dead
-        zero = np.zeros_like(x)
-        state = (np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(zero if v is None else v, dtype=float),
-                 np.ascontiguousarray(zero if a is None else a, dtype=float), float(t))
+        state = (x, v, a, float(t))
         layout = (1, int(m.n_free), int(self.bandwidth), np.zeros(0, dtype=np.int64))
         f_int = np.zeros(m.n_dofs)
         for data, conn, records in parts:
@@ -334,14 +328,14 @@ class Assembler(Diagnostics):
         there (fictitious loads left out, as in :meth:`contact_forces`), shape (n_states,
         len(nodes), dim): the supports' reaction, the loads there (nodal ones too) left out. At a
         node that one element alone touches and no nodal load acts on, it is that element's
-        contact force there (each state by :meth:`forces`)."""
+        contact force there (each state by :meth:`_real_forces`)."""
         m = self.model
         nodes = np.asarray(nodes, dtype=np.intp)
         M = self.full_mass()
         out = np.empty((len(t), nodes.size, m.dim))
         for r in range(len(t)):  # a state at a time: one compiled pass (or a vectorised assembly) each
             xr, vr, ar = (np.ascontiguousarray(a[r], dtype=float) for a in (x, v, acc))
-            f_int, f_ext = self.forces(xr, float(t[r]), vr, ar, fictitious=False)
+            f_int, f_ext = self._real_forces(xr, float(t[r]), vr, ar)
             out[r] = (f_int + M @ ar.reshape(-1) - f_ext).reshape(-1, m.dim)[nodes]
         return out
 

@@ -399,8 +399,8 @@ def _frame_all(data, x, out, kx, scratch):
     """Every element's centrifugal force into ``F (n_elems, n_nodes_e, dim)`` and, where ``K
     (n_elems, n_dofs_e, n_dofs_e)`` is not empty, ``-kx`` times its tangent (``out = (F, K)``;
     the numpy route's, from the same kernel), element by element in ``scratch = (fe, Ke)``
-    (no views of ``F`` and ``K`` per element, and no reference counts: with them the pass over
-    the spinning string's 2e5 elements took 8 ms)."""
+    (no views of ``F`` and ``K`` per element, and no reference counts: with them the spinning
+    string's 2e5 elements took 12.6 ms, without 7.8-8.7 ms)."""
     F, K = out
     fe, Ke = scratch
     n_n, dim = fe.shape
