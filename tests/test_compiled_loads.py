@@ -239,6 +239,10 @@ def test_a_step_that_kept_factors_fail_is_taken_by_full_newton_in_the_compiled_l
                              newton=NewtonOptions(reuse_jacobian=False)).solve()
     assert kept.counters.n_jev == 0 and full.counters.n_jev == 0  # every step compiled
     assert kept.counters.n_factor < 0.5 * kept.counters.newton_iterations
+    # full Newton's trials form the step matrix it factorises next: about one pass an iteration
+    # (two before: the trial's residual, then the matrix at the accepted trial)
+    c = full.counters
+    assert c.n_fev <= 1.1 * (c.n_steps + c.newton_iterations + c.n_backtracks), c
     assert np.ptp(full.x[:, -1, 0]) > 9.0  # the fairlead surged 5 m each way
     np.testing.assert_allclose(kept.x, full.x, rtol=0, atol=1e-7)
 

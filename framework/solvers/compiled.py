@@ -443,6 +443,9 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
     the iterate a fresh factor is needed at: formed with every fresh factor's trial instead,
     in case the next iteration needs one there, it was wasted two times in three on the
     mooring line (252 fresh factors, 85 of them right after another; 8 % of its steps' time).
+    Full Newton (``contraction < 0``) factorises at every accepted iterate, so there the trials
+    form it, unless the last contraction, squared, says the trial converges (the line at dt =
+    0.4 s: 555 passes instead of 884 for the same 413 iterations, 19.0 -> 16.6 ms).
     A kept factor whose step does not decrease the residual is replaced by a fresh one at
     once; a fresh one backtracks (Armijo on ``|r|^2``). A step whose Newton with kept factors ends
     without convergence is taken once more from its predictor by full Newton (a fresh factor
@@ -495,6 +498,7 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
         n_nodes = max(n_nodes, part[1].shape[1])
     scratch = ((xw, vw, aw), work, (np.empty(xwf.size), np.empty(xwf.size)), step_buffers(n_nodes, x.shape[1]))
     row = 0
+    first = last = 1.0  # the residual's contraction in the last step's first iteration, and in the last one
     for s in range(1, n_steps + 1):
         vmax, fmax, x_size = 0.0, 0.0, 0.0
         for j in range(nc):
@@ -554,11 +558,18 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
                 small = step_max <= xtol * (1.0 + x_size)
                 floor = norm <= 1e3 * tol
                 lam, back, accepted = 1.0, 0, False
+                # full Newton factorises at every iterate: its trials form the step matrix too,
+                # unless the last contraction (quadratic) says this one converges. (Kept factors
+                # need a fresh one after a trial as often as not, unforeseeably: there a trial
+                # with the matrix was a wasted half of a pass as often as it saved one.)
+                ratio = last if it > 1 else first
+                with_matrix = contract < 0.0 and norm * ratio * ratio > tol
+                matrix_at_q = False
                 while True:  # a backtracking line search on |r|^2 (Armijo), as newton's
                     for i in range(nf):
                         trial[i] = q[i] - lam * dq[i]
-                    bad, new_norm, l2_t = _loaded_residual(trial, step, system, no_matrix, (fi_t, fe_t, r_t),
-                                                           scratch)
+                    bad, new_norm, l2_t = _loaded_residual(trial, step, system, K if with_matrix else no_matrix,
+                                                           (fi_t, fe_t, r_t), scratch)
                     if bad >= 0:
                         return DOMAIN, s - 1
                     counts[1] += 1
@@ -584,7 +595,10 @@ def newmark_loaded_run(state, scheme, steps, system, prescribed, newton, memory,
                 _copy(r, r_t)
                 _copy(fi, fi_t)
                 _copy(fe, fe_t)
-                matrix_at_q = False
+                matrix_at_q = with_matrix
+                last = new_norm / norm
+                if it == 1:
+                    first = last
                 if new_norm > contract * norm and new_norm > tol:
                     kept[0] = 0  # contracting too slowly (or no factor kept): a fresh one next
                 norm, l2 = new_norm, l2_t
