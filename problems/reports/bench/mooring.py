@@ -7,6 +7,7 @@ import numpy as np
 
 from ....framework import create_integrator
 from ....framework.core.errors import SolverError
+from ....framework.solvers.newton import NewtonOptions
 
 from .timing import timed
 
@@ -28,32 +29,43 @@ STEPS = (0.75, 0.6, 0.5, 0.4, 0.3, 0.25, 0.2, 0.1)
 INTEGRATORS = ("average-acceleration", "hht-alpha")
 
 
+#: Newton's two modes, tried with each: factors kept while they contract (Newmark's default),
+#: and a fresh factor every iteration (``reuse_jacobian=False``), which takes the single line,
+#: whose touchdown moves every step, through 413 iterations instead of 627 at dt = 0.4 s.
+NEWTON = {"kept-factors": NewtonOptions(reuse_jacobian=True), "full": NewtonOptions(reuse_jacobian=False)}
+
+
+def _integrator(start, problem, config):
+    integrator, dt, newton = config
+    return create_integrator(start, integrator, dt=dt, t_end=problem.t_end, newton=NEWTON[newton])
+
+
 def as_accurate_and_fastest(start, problem, steps, error_md, error_of):
-    """Of the configurations ``(integrator, dt)`` (:data:`INTEGRATORS` with each of ``steps``)
-    whose run from ``start`` has an error (``error_of(result)``) at most the peer's
-    ``error_md`` (the most accurate if none has), the fastest (the median of
-    :data:`CHOICE_REPEATS` timed runs each): ``((integrator, dt), {(integrator, dt): error})``."""
+    """Of the configurations ``(integrator, dt, newton)`` (:data:`INTEGRATORS` with each of
+    ``steps`` and each of :data:`NEWTON`'s modes) whose run from ``start`` has an error
+    (``error_of(result)``) at most the peer's ``error_md`` (the most accurate if none has), the
+    fastest (the median of :data:`CHOICE_REPEATS` timed runs each): ``((integrator, dt,
+    newton), {(integrator, dt): error})`` (the modes converge to the same states, to Newton's
+    tolerance: the error is measured with the first that runs)."""
     errors, walls = {}, {}
-    for config in ((integrator, dt) for integrator in INTEGRATORS for dt in steps):
-        integrator, dt = config
+    for config in ((integrator, dt, newton) for integrator in INTEGRATORS for dt in steps for newton in NEWTON):
         try:
-            walls[config], run = timed(create_integrator(start, integrator, dt=dt, t_end=problem.t_end).solve,
-                                       CHOICE_REPEATS)
+            walls[config], run = timed(_integrator(start, problem, config).solve, CHOICE_REPEATS)
         except SolverError:
             continue
-        errors[config] = error_of(run)
-    accurate = [c for c, e in errors.items() if e <= error_md] or [min(errors, key=errors.get)]
+        errors.setdefault(config[:2], error_of(run))
+    accurate = [c for c in walls if errors[c[:2]] <= error_md] or \
+        [c for c in walls if c[:2] == min(errors, key=errors.get)]
     return min(accurate, key=walls.get), errors
 
 
 def against_peer(start, problem, config, peer_wall, repeats):
-    """Our run from ``start`` in the configuration ``(integrator, dt)`` and the peer's
+    """Our run from ``start`` in the configuration ``(integrator, dt, newton)`` and the peer's
     (``peer_wall()``, its wall time), timed in turns: ``(median ours, median peer, our last
     result)``."""
     ours, theirs = [], []
-    integrator, dt = config
     for _ in range(max(repeats, 3)):
-        wall, result = timed(create_integrator(start, integrator, dt=dt, t_end=problem.t_end).solve, 1)
+        wall, result = timed(_integrator(start, problem, config).solve, 1)
         ours.append(wall)
         theirs.append(peer_wall())
     return statistics.median(ours), statistics.median(theirs), result
@@ -64,16 +76,17 @@ def peer_case(name, problem, ours, peer, log, measure):
     (config, errors, wall, result)`` (:func:`as_accurate_and_fastest`, :func:`against_peer`),
     ``peer = (error, wall, dt, tried)``, MoorDyn at its cheapest stable, accurate step ``dt``
     (:func:`~..moordyn_peer.cheapest_step`, the steps ``tried``)."""
-    (integrator, dt), errors, wall, result = ours
+    (integrator, dt, newton), errors, wall, result = ours
     error_md, base, dt_md, tried = peer
-    log(f"  {name}: {wall * 1e3:.1f} ms ({integrator}, dt = {dt:g} s), MoorDyn {base * 1e3:.1f} ms (RK2 at "
+    log(f"  {name}: {wall * 1e3:.1f} ms ({integrator}, dt = {dt:g} s, Newton {newton}), MoorDyn {base * 1e3:.1f} ms (RK2 at "
         f"its cheapest stable, accurate step dtM = {dt_md:.3g} s); ratio {wall / base:.3f}; {measure} "
         f"{errors[(integrator, dt)]:.2e}, MoorDyn's {error_md:.2e}")
     by_integrator = {i: {str(d): e for (j, d), e in errors.items() if j == i} for i in INTEGRATORS}
     return [dict(name=name, n_points=problem.n_points, wall_time_s=wall, us_per_point_per_iteration=None,
                  baseline="moordyn-rk2-cheapest-step", baseline_dt=dt_md,
                  baseline_steps_tried={f"{k:.4g}": bool(v) for k, v in tried.items()}, baseline_wall_time_s=base,
-                 ratio_to_baseline=wall / base, dt=dt, integrator=integrator, error=errors[(integrator, dt)],
+                 ratio_to_baseline=wall / base, dt=dt, integrator=integrator, newton=newton,
+                 error=errors[(integrator, dt)],
                  baseline_error=error_md, errors_by_dt=by_integrator[integrator], errors_by_integrator=by_integrator,
                  newton_iterations=result.counters.newton_iterations)]
 
