@@ -24,9 +24,10 @@ STEPS = (0.75, 0.6, 0.5, 0.4, 0.3, 0.25, 0.2, 0.1)
 
 
 #: The implicit schemes tried with each step: average acceleration and HHT-alpha (its default
-#: alpha, -0.1), whose damping of the highest modes takes the single line through fewer
-#: Newton iterations at the same step (560 against 629 at dt = 0.6 s, N = 40).
-INTEGRATORS = ("average-acceleration", "hht-alpha")
+#: alpha, -0.1, and more damping, -0.2 and -0.3 of the family's -1/3), whose damping of the
+#: highest modes takes the single line through fewer Newton iterations at the same step (560
+#: against 629 at dt = 0.6 s, N = 40; full Newton at dt = 0.5 s: 416 at -0.1, 343 at -0.3).
+INTEGRATORS = ("average-acceleration", "hht-alpha", "hht-alpha:-0.2", "hht-alpha:-0.3")
 
 
 #: Newton's two modes, tried with each: factors kept while they contract (Newmark's default),
