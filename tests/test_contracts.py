@@ -123,6 +123,8 @@ def test_integrator_contract(name):
     traj = solver.solve()
     assert solver.status == "finished"
     assert traj.t[0] == 0.0 and traj.t[-1] == t_end and np.all(np.diff(traj.t) > 0)
+    again = solver.solve()  # a second solve starts afresh: nothing of the first carries over
+    assert np.array_equal(again.t, traj.t) and np.array_equal(again.x, traj.x) and np.array_equal(again.v, traj.v)
     c = traj.counters
     assert c.n_steps == math.ceil(t_end / dt - 1e-9) and c.n_fev >= c.n_steps
     if not cls.explicit:

@@ -130,6 +130,7 @@ class Solver:
 
     # -- driver ----------------------------------------------------------------------
     def start(self) -> None:
+        self.counters = Counters()  # a run's own work: an earlier run's result keeps its counts
         try:
             self._start()
             self._check_state()

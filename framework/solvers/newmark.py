@@ -123,6 +123,10 @@ class Newmark(TimeIntegrator):
         self._loaded = self._loaded_route() if self._fast is None else None
         self._numpy_next = self._compiled_last = False
         self._loaded_f_ext = self._supports = self._loaded_factor = None
+        # nothing of an earlier run carries into this one: HHT's first step reads the internal
+        # force the memory holds, and a solve again of the same solver began from the end of
+        # the last (measured: 8.6e-4 m apart on a short mooring line)
+        self.memory, self._floor, self._stiffness = StepMemory(), None, None
         resume = self.model.resume
         if resume:
             self._resume(resume)
