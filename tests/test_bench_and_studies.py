@@ -6,7 +6,7 @@ import attrs
 import numpy as np
 import pytest
 
-from cosserat_strings.framework import Assembler
+from cosserat_strings.framework import Assembler, create_integrator
 from cosserat_strings.problems.reports.bench.chains import baseline_iteration, newton_iteration, tensioned_chain
 from cosserat_strings.framework.meta.cli import main
 from cosserat_strings.framework.meta.semidiscrete import solve_with_scipy
@@ -108,3 +108,34 @@ def test_convergence_study_orders(tmp_path):
     err = direct.errors(direct.summary(direct.solve()), direct.exact())["root_tension"]
     row = [r for r in summary["runs"] if r["method"] == "alpha=2" and r["n_points"] == 16][0]
     assert row["root_tension"] == pytest.approx(err, rel=1e-9)
+
+
+def test_the_mooring_cases_pick_the_fastest_configuration_as_accurate_as_the_peer():
+    """The MoorDyn cases' search (:func:`as_accurate_and_fastest`) over integrators, steps and
+    Newton's modes, on a short line: the configuration it returns is one that ran, with an
+    error at most the peer's, and each (integrator, step) has one error (both Newton modes
+    reach the same states); with a peer more accurate than every run, the most accurate."""
+    from cosserat_strings.problems import MooringLine
+    from cosserat_strings.problems.reports.bench.mooring import INTEGRATORS, NEWTON, as_accurate_and_fastest
+
+    p = MooringLine(analysis="dynamic", n_points=8, t_end=2.0, dt=0.05)
+    start = p.static_start(p.build())
+    fine = create_integrator(start, "average-acceleration", dt=0.0125, t_end=p.t_end).solve()
+    x_ref = np.asarray(fine.x)[-1]
+
+    def error_of(run):
+        return float(np.abs(np.asarray(run.x)[-1] - x_ref).max())
+
+    steps = (0.2, 0.1)
+    config, errors = as_accurate_and_fastest(start, p, steps, np.inf, error_of)
+    assert set(errors) == {(i, dt) for i in INTEGRATORS for dt in steps}
+    assert config[:2] in errors and config[2] in NEWTON
+    bar = sorted(errors.values())[len(errors) // 2]  # half of the configurations as accurate as this
+    config, _ = as_accurate_and_fastest(start, p, steps, bar, error_of)
+    assert errors[config[:2]] <= bar
+    config, _ = as_accurate_and_fastest(start, p, steps, -1.0, error_of)  # none is: the most accurate
+    assert errors[config[:2]] == min(errors.values())
+    # both modes converge to the same states: the error does not depend on the mode
+    for newton in NEWTON.values():
+        run = create_integrator(start, "hht-alpha", dt=0.1, t_end=p.t_end, newton=newton).solve()
+        assert error_of(run) == pytest.approx(errors[("hht-alpha", 0.1)], rel=1e-6, abs=1e-9)
