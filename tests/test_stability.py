@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from cosserat_strings.framework import Assembler, CentralDifference
-from cosserat_strings.framework.core.errors import InputError, StabilityError
+from cosserat_strings.framework import Assembler, CentralDifference, create_integrator
+from cosserat_strings.framework.core.errors import ConvergenceError, InputError, StabilityError
 from cosserat_strings.framework.solvers import EnergyMomentum
 from cosserat_strings.framework.solvers import critical_time_step
 from cosserat_strings.problems import RotatingCircle
@@ -169,6 +169,24 @@ def test_adaptive_steps_reject_grow_and_land_on_t_end():
     assert traj.accepted_dt.sum() == pytest.approx(2.0, rel=1e-12)
     assert traj.accepted_dt.max() > 1.3 * traj.accepted_dt.min()  # the step follows the motion
     assert traj.counters.n_rejected == len(traj.rejected)
+    solver = create_integrator(p.build(), "average-acceleration", adaptive=True, dt=0.05, t_end=2.0, rtol=1e-5)
+    first, again = solver.solve(), solver.solve()  # again from the first try, not the last run's step
+    assert np.array_equal(first.x, again.x) and np.array_equal(first.accepted_dt, again.accepted_dt)
+    assert first.rejected and again.rejected == first.rejected
+
+
+def test_adaptive_steps_that_cannot_meet_the_tolerance_fail_at_dt_min_instead_of_crawling():
+    """A mooring line at rest, its fairlead ramped in smoothly: the first steps barely move it,
+    and the error estimate relative to the step's displacement does not fall with the step.
+    Accepted at dt_min, the run went on at 1e-7 s a step (2e7 steps for 2 s); it stops there,
+    located, and names what to change."""
+    from cosserat_strings.problems import MooringLine
+
+    p = MooringLine(analysis="dynamic", n_points=8, t_end=2.0, dt=0.05)
+    start = p.static_start(p.build())
+    with pytest.raises(ConvergenceError, match="dt_min") as info:
+        create_integrator(start, "average-acceleration", adaptive=True, dt=0.1, t_end=p.t_end).solve()
+    assert info.value.time == 0.0 and "rtol" in str(info.value)
 
 
 def test_adaptive_error_follows_the_tolerance():

@@ -46,6 +46,11 @@ class AdaptiveNewmark(Newmark):
     def label(self) -> str:
         return f"adaptive {self.scheme.name}"
 
+    def _start(self):
+        super()._start()
+        self._h = min(self.dt, self.dt_max)  # a solve again starts from the first try, not the last run's step
+        self.accepted_dt, self.rejected = [], []
+
     @property
     def done(self):
         return self.t >= self.t_end * (1.0 - 1e-14)
@@ -68,8 +73,14 @@ class AdaptiveNewmark(Newmark):
             estimate = h * h * max(coefficient, 1e-3) * float(np.abs(self.acc - snap[2]).max())
             size = max(float(np.abs(self.x - snap[0]).max()), 1e-300)
             eta = estimate / (self.rtol * size)
-            if eta > 1.0 and h > self.dt_min:
+            if eta > 1.0:
                 self.x, self.v, self.acc, self.t, self.memory = snap
+                if h <= self.dt_min:  # accepted there, the run went on at dt_min for ever (the estimate no smaller)
+                    raise ConvergenceError(
+                        f"the local error estimate is {eta:.3g} times the tolerance even at dt_min = "
+                        f"{self.dt_min:.3g}: relative to the step's displacement ({size:.3g}) it does not fall "
+                        "with the step here (a start from rest, whose first steps barely move, or an acceleration "
+                        "that jumps from step to step); raise rtol or dt_min, or take fixed steps", time=self.t)
                 self._reject(h, f"error estimate {eta:.3g} x tolerance", factor=max(0.2, 0.9 / math.sqrt(eta)))
                 continue
             self.accepted_dt.append(h)
