@@ -54,9 +54,10 @@ def as_accurate_and_fastest(start, problem, steps, error_md, error_of):
             walls[config], run = timed(_integrator(start, problem, config).solve, CHOICE_REPEATS)
         except SolverError:
             continue
-        errors.setdefault(config[:2], error_of(run))
-    accurate = [c for c in walls if errors[c[:2]] <= error_md] or \
-        [c for c in walls if c[:2] == min(errors, key=errors.get)]
+        if config[:2] not in errors:
+            errors[config[:2]] = error_of(run)
+    best = min(errors, key=errors.get)
+    accurate = [c for c in walls if errors[c[:2]] <= error_md] or [c for c in walls if c[:2] == best]
     return min(accurate, key=walls.get), errors
 
 
